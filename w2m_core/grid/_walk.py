@@ -1,0 +1,182 @@
+"""From a walk to the grid: dominant orientation, alignment and the inverse-distance map.
+
+References
+----------
+Mura et al., "Walk2Map", Eurographics 2021, Sec. 3.2 (inverse-distance input, 0.5 m cut-off).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from shapely.geometry import LineString, Point
+
+from w2m_core.errors import InvalidInputError, WalkTooLargeError
+from w2m_core.grid._dfpg import cell_centres_m
+from w2m_core.params import GridParams
+from w2m_core.types import GridTransform, Walk
+
+
+def resample_polyline(xy_m: NDArray[np.float64], step_m: float) -> NDArray[np.float64]:
+    """Points every ``step_m`` metres along a polyline (first and last point kept).
+
+    Parameters
+    ----------
+    xy_m : (k, 2) metres.   step_m : spacing, metres (> 0).
+
+    Returns
+    -------
+    (p, 2) metres; a stationary polyline gives its first point only.
+    """
+    xy = np.asarray(xy_m, dtype=np.float64)
+    if not step_m > 0:
+        raise InvalidInputError(f"step_m={step_m}; it must be positive")
+    seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] <= 0:
+        return xy[:1].copy()
+    keep = np.concatenate([[True], seg > 0])
+    s, pts = s[keep], xy[keep]
+    q = np.arange(0.0, s[-1], step_m)
+    q = np.append(q, s[-1]) if s[-1] - q[-1] > 1e-9 else q
+    return np.c_[np.interp(q, s, pts[:, 0]), np.interp(q, s, pts[:, 1])]
+
+
+def dominant_orientation_rad(
+    xy_m: NDArray[np.float64],
+    stretch_m: float = 1.0,
+    straightness: float = 0.97,
+    kappa: float = 20.0,
+) -> float:
+    """The walk's dominant axis direction modulo 90 degrees, estimated from its straight stretches.
+
+    The polyline is resampled every 0.1 m; chords of length ``stretch_m`` whose arc is at most
+    ``1 / straightness`` times longer are straight stretches. Their directions, folded modulo 90
+    degrees (angle times four), vote with a von Mises kernel of concentration ``kappa``; the peak,
+    refined by a local circular mean, is the answer.
+
+    Parameters
+    ----------
+    xy_m : (k, 2) metres, any frame.
+    stretch_m : chord length that defines a stretch, metres.
+    straightness : chord / arc ratio above which a stretch counts as straight.
+    kappa : concentration of the voting kernel on the 4-theta circle.
+
+    Returns
+    -------
+    Angle in radians in [-pi/4, pi/4): rotating the walk by minus this angle aligns its stretches
+    with the x and y axes. 0 if the walk has no straight stretch.
+    """
+    pts = resample_polyline(np.asarray(xy_m, dtype=np.float64), 0.1)
+    w = max(1, int(round(stretch_m / 0.1)))
+    if pts.shape[0] <= w:
+        return 0.0
+    chord = pts[w:] - pts[:-w]
+    chord_len = np.linalg.norm(chord, axis=1)
+    arc = 0.1 * w
+    ok = chord_len >= straightness * arc * 0.999
+    if not np.any(ok):
+        ok = chord_len >= 0.5 * arc
+        if not np.any(ok):
+            return 0.0
+    theta4 = 4.0 * np.arctan2(chord[ok, 1], chord[ok, 0])
+    wts = chord_len[ok]
+    phi = np.linspace(-np.pi, np.pi, 720, endpoint=False)
+    score = (wts[None, :] * np.exp(kappa * (np.cos(theta4[None, :] - phi[:, None]) - 1.0))).sum(axis=1)
+    peak = phi[int(np.argmax(score))]
+    near = np.cos(theta4 - peak) > np.cos(np.pi / 4)  # votes within 22.5 deg of the peak in theta
+    ref = np.angle(np.sum(wts[near] * np.exp(1j * theta4[near]))) if np.any(near) else peak
+    ang = float(ref) / 4.0
+    return float((ang + np.pi / 4) % (np.pi / 2) - np.pi / 4)
+
+
+def align_walk(
+    walk: Walk,
+    params: GridParams = GridParams(),
+    rotation_rad: float | None = None,
+) -> tuple[Walk, GridTransform]:
+    """Rotate a walk onto its dominant axes and centre its bounding box in the grid.
+
+    Parameters
+    ----------
+    walk : the walk, in its own frame.
+    params : the grid.
+    rotation_rad : rotation to apply (counter-clockwise); by default minus the estimated
+        :func:`dominant_orientation_rad`.
+
+    Returns
+    -------
+    aligned : the walk in the grid frame (same ``t_s``).
+    transform : walk frame to grid frame; ``transform.grid_to_walk`` maps results back.
+
+    Raises
+    ------
+    WalkTooLargeError
+        If the rotated walk's bounding box (plus the grid margin on each side) exceeds the grid.
+    """
+    rot = -dominant_orientation_rad(walk.xy_m) if rotation_rad is None else float(rotation_rad)
+    c, s = np.cos(rot), np.sin(rot)
+    rotated = walk.xy_m @ np.array([[c, -s], [s, c]]).T
+    lo, hi = rotated.min(axis=0), rotated.max(axis=0)
+    extent = hi - lo
+    usable = params.size_m - 2 * params.margin_cells * params.cell_size_m
+    if np.any(extent > usable):
+        raise WalkTooLargeError(
+            f"the walk spans {extent[0]:.2f} m x {extent[1]:.2f} m after alignment, but the grid holds "
+            f"at most {usable:.2f} m ({params.n_cells} cells of {params.cell_size_m} m less a margin of "
+            f"{params.margin_cells} cells); split the walk into single rooms"
+        )
+    centre_rot = (lo + hi) / 2.0
+    centre_walk = np.array([[c, s], [-s, c]]) @ centre_rot  # inverse rotation
+    half = params.size_m / 2.0
+    transform = GridTransform(rot, (float(centre_walk[0]), float(centre_walk[1])), (half, half))
+    return Walk(walk.t_s, transform.walk_to_grid(walk.xy_m)), transform
+
+
+def inverse_distance_map(
+    xy_grid_m: NDArray[np.float64],
+    n_cells: int = 64,
+    cell_size_m: float = 0.25,
+    cutoff_m: float = 0.5,
+) -> NDArray[np.float32]:
+    """The inverse-distance map I^walk: 1 on the path, falling linearly to 0 at ``cutoff_m``.
+
+    Distances are from each cell centre to the walk polyline (its segments, not only its samples).
+
+    Parameters
+    ----------
+    xy_grid_m : (k, 2) grid-frame metres, k >= 1.
+    n_cells : cells per side.   cell_size_m : metres.   cutoff_m : metres.
+
+    Returns
+    -------
+    (n, n) float32 in [0, 1], ``[i, j]`` for the cell of row i (y) and column j (x).
+    """
+    xy = np.asarray(xy_grid_m, dtype=np.float64)
+    if xy.ndim != 2 or xy.shape[1] != 2 or xy.shape[0] < 1:
+        raise InvalidInputError(f"xy_grid_m has shape {xy.shape}, expected (k, 2) with k >= 1")
+    if not np.all(np.isfinite(xy)):
+        raise InvalidInputError("xy_grid_m contains NaN or inf")
+    out = np.zeros((n_cells, n_cells), dtype=np.float32)
+    centres = cell_centres_m(n_cells, cell_size_m)
+    lo, hi = xy.min(axis=0) - cutoff_m, xy.max(axis=0) + cutoff_m
+    j0, i0 = np.maximum(np.floor(lo / cell_size_m).astype(int), 0)
+    j1, i1 = np.minimum(np.ceil(hi / cell_size_m).astype(int), n_cells)
+    if j1 <= j0 or i1 <= i0:
+        return out
+    sub = centres[i0:i1, j0:j1]
+    moving = np.any(np.abs(np.diff(xy, axis=0)) > 0, axis=1) if xy.shape[0] > 1 else np.zeros(0, bool)
+    if moving.any():
+        keep = np.concatenate([[True], moving])
+        geom = LineString(xy[keep]).simplify(0.002)
+    else:
+        geom = Point(xy[0])
+    d = shapely.distance(shapely.points(sub[..., 0], sub[..., 1]), geom)
+    out[i0:i1, j0:j1] = np.clip(1.0 - d / cutoff_m, 0.0, 1.0)
+    return out
+
+
+def walk_idm(walk_grid: Walk, params: GridParams = GridParams()) -> NDArray[np.float32]:
+    """:func:`inverse_distance_map` of a walk already in the grid frame."""
+    return inverse_distance_map(walk_grid.xy_m, params.n_cells, params.cell_size_m, params.idm_cutoff_m)
