@@ -1,0 +1,1 @@
+"""walk2map: floor plans from indoor walks (the pure science; no database, no Prefect)."""

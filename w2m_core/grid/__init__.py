@@ -37,8 +37,8 @@ __all__ = [
     "align_walk",
     "bounds_of_mask",
     "cell_centres_m",
-    "door_segments",
     "dominant_orientation_rad",
+    "door_segments",
     "empty_grid",
     "extract_boundary_loop",
     "footprint_polygon",
@@ -53,6 +53,6 @@ __all__ = [
     "segments_from_cells",
     "shift_grid",
     "transform_grid",
-    "wall_masks",
     "walk_idm",
+    "wall_masks",
 ]

@@ -74,7 +74,7 @@ class BoundaryLoop:
             ci, cj = (int(v) for v in self.inside_cell[k])
             d = self.direction[k]
             # Right-hand normal of the direction (dx, dy) is (dy, -dx): the step into the interior.
-            step_x, step_y = int(round(d[1])), int(round(-d[0]))
+            step_x, step_y = round(d[1]), round(-d[0])
             for _ in range(2 * n_max):
                 key = _exit_segment(o, ci, cj, step_x, step_y)
                 if key in lut:

@@ -40,7 +40,8 @@ def resample_polyline(xy_m: NDArray[np.float64], step_m: float) -> NDArray[np.fl
     s, pts = s[keep], xy[keep]
     q = np.arange(0.0, s[-1], step_m)
     q = np.append(q, s[-1]) if s[-1] - q[-1] > 1e-9 else q
-    return np.c_[np.interp(q, s, pts[:, 0]), np.interp(q, s, pts[:, 1])]
+    out: NDArray[np.float64] = np.c_[np.interp(q, s, pts[:, 0]), np.interp(q, s, pts[:, 1])]
+    return out
 
 
 def dominant_orientation_rad(
@@ -69,7 +70,7 @@ def dominant_orientation_rad(
     with the x and y axes. 0 if the walk has no straight stretch.
     """
     pts = resample_polyline(np.asarray(xy_m, dtype=np.float64), 0.1)
-    w = max(1, int(round(stretch_m / 0.1)))
+    w = max(1, round(stretch_m / 0.1))
     if pts.shape[0] <= w:
         return 0.0
     chord = pts[w:] - pts[:-w]
