@@ -271,6 +271,8 @@ class Plan:
     confidence : per-cell probabilities on ``grid``, when the method provides them.
     model_version : which method and weights produced the plan.
     n_walks : how many walks went in.
+    walks_grid : the input walks in the grid frame (for drawing and diagnostics).
+    extra : JSON-serialisable properties carried into the plan file.
     """
 
     footprint: Polygon
@@ -284,6 +286,7 @@ class Plan:
     model_version: str
     n_walks: int = 1
     confidence: CellConfidence | None = None
+    walks_grid: tuple[Walk, ...] = ()
     extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:

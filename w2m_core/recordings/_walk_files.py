@@ -164,7 +164,7 @@ def _check_file(path: Path) -> None:
 def _open_text(path: Path) -> io.TextIOBase:
     if path.name.lower().endswith(".gz"):
         return io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8-sig", newline="")
-    return io.TextIOWrapper(open(path, "rb"), encoding="utf-8-sig", newline="")  # noqa: SIM115
+    return io.TextIOWrapper(open(path, "rb"), encoding="utf-8-sig", newline="")
 
 
 def _csv_records(path: Path) -> Iterator[tuple[int, list[str]]]:
@@ -207,6 +207,22 @@ def _first_ragged_record(path: Path, n_fields: int) -> tuple[int, int] | None:
     return None
 
 
+def _read_csv_columns(path: Path, raw: dict[str, str], typ: pa.DataType) -> pa.Table:
+    """The walk columns (raw header names in ``raw``) of a CSV file, parsed as ``typ``."""
+    gz = path.name.lower().endswith(".gz")
+    with pa.input_stream(str(path), compression="gzip" if gz else None) as src:
+        return pa_csv.read_csv(
+            src,
+            read_options=pa_csv.ReadOptions(encoding="utf8"),
+            convert_options=pa_csv.ConvertOptions(
+                include_columns=[raw[c] for c in WALK_COLUMNS],
+                column_types={raw[c]: typ for c in WALK_COLUMNS},
+                null_values=[],
+                strings_can_be_null=False,
+            ),
+        )
+
+
 def _check_columns(path: Path, names: list[str], where: str) -> tuple[str, ...]:
     """Check the required columns are present once each; return the extra columns."""
     missing = [c for c in WALK_COLUMNS if c not in names]
@@ -228,7 +244,7 @@ def read_walk_csv(path: PathLike, *, return_report: Literal[True]) -> tuple[Walk
 @overload
 def read_walk_csv(path: PathLike, *, return_report: bool) -> Walk | tuple[Walk, WalkReadReport]: ...
 def read_walk_csv(path: PathLike, *, return_report: bool = False) -> Walk | tuple[Walk, WalkReadReport]:
-    """Read a walk CSV (plain, or gzipped when the name ends in ``.gz``).
+    r"""Read a walk CSV (plain, or gzipped when the name ends in ``.gz``).
 
     The header must name ``t_s``, ``x_m`` and ``y_m`` (any order, surrounding spaces ignored); other
     columns are ignored and listed in the report. Values may carry surrounding spaces. Empty lines are
@@ -256,7 +272,7 @@ def read_walk_csv(path: PathLike, *, return_report: bool = False) -> Walk | tupl
     --------
     >>> import tempfile, pathlib
     >>> p = pathlib.Path(tempfile.mkdtemp()) / "walk.csv"
-    >>> _ = p.write_text("t_s,x_m,y_m,note\\n0,0,0,a\\n1,1,0,b\\n1,1,2,c\\n")
+    >>> _ = p.write_text("t_s,x_m,y_m,note\n0,0,0,a\n1,1,0,b\n1,1,2,c\n")
     >>> walk, report = read_walk_csv(p, return_report=True)
     >>> walk.xy_m.tolist(), report.n_duplicates_merged, report.extra_columns
     ([[0.0, 0.0], [1.0, 1.0]], 1, ('note',))
@@ -268,16 +284,10 @@ def read_walk_csv(path: PathLike, *, return_report: bool = False) -> Walk | tupl
     extra = _check_columns(p, header, " line 1")
     raw = {name: raw_header[header.index(name)] for name in WALK_COLUMNS}
     try:
-        with pa.input_stream(str(p), compression="detect") as src:
-            table = pa_csv.read_csv(
-                src,
-                read_options=pa_csv.ReadOptions(encoding="utf8"),
-                convert_options=pa_csv.ConvertOptions(
-                    include_columns=[raw[c] for c in WALK_COLUMNS],
-                    column_types={raw[c]: pa.string() for c in WALK_COLUMNS},
-                    strings_can_be_null=False,
-                ),
-            )
+        try:  # fast path: let the CSV parser convert; any failure is located on the string path
+            table = _read_csv_columns(p, raw, pa.float64())
+        except pa.ArrowInvalid:
+            table = _read_csv_columns(p, raw, pa.string())
     except (pa.ArrowInvalid, pa.ArrowKeyError, OSError, EOFError) as exc:
         ragged = _first_ragged_record(p, len(header))
         if ragged is not None:
@@ -339,9 +349,16 @@ def write_walk_csv(walk: Walk, path: PathLike) -> Path:
     gz = p.name.lower().endswith(".gz")
 
     def write(tmp: Path) -> None:
-        with pa.output_stream(str(tmp), compression="gzip" if gz else None) as out:
-            out.write((",".join(WALK_COLUMNS) + "\n").encode())
-            pa_csv.write_csv(table, out, pa_csv.WriteOptions(include_header=False))
+        header = (",".join(WALK_COLUMNS) + "\n").encode()
+        options = pa_csv.WriteOptions(include_header=False)
+        if gz:  # Python's gzip at level 6: several times faster than Arrow's default level 9
+            with gzip.open(tmp, "wb", compresslevel=6) as fz:
+                fz.write(header)
+                pa_csv.write_csv(table, fz, options)
+        else:
+            with pa.output_stream(str(tmp)) as out:
+                out.write(header)
+                pa_csv.write_csv(table, out, options)
 
     return _write_atomically(p, write)
 

@@ -1,0 +1,328 @@
+"""The ``w2m`` command line (typer + rich).
+
+Exit status 0 on success; on bad input a one-line error on stderr naming the input, and status 2
+(see the contracts in the README).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from w2m_core.errors import W2MError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="walk2map: floor plans from indoor walks.")
+data_app = typer.Typer(no_args_is_help=True, help="Synthetic data sets.")
+app.add_typer(data_app, name="data")
+console = Console()
+err_console = Console(stderr=True)
+
+WALK_SUFFIXES = (".csv", ".csv.gz", ".parquet")
+T = TypeVar("T")
+
+
+def _fail(message: str) -> None:
+    err_console.print(f"w2m: error: {message}", markup=False, highlight=False, soft_wrap=True)
+    raise typer.Exit(2)
+
+
+@contextmanager
+def _user_errors(what: str = "") -> Iterator[None]:
+    """Turn the project's errors into a one-line message and exit status 2."""
+    try:
+        yield
+    except W2MError as exc:
+        prefix = f"{what}: " if what and what not in str(exc) else ""
+        _fail(f"{prefix}{exc}")
+
+
+def _progress() -> Progress:
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=False,
+    )
+
+
+def _is_walk_file(p: Path) -> bool:
+    name = p.name.lower()
+    return p.is_file() and any(name.endswith(s) for s in WALK_SUFFIXES)
+
+
+# ---------------------------------------------------------------- data
+@data_app.command("make")
+def data_make(
+    out: Annotated[Path, typer.Option(help="output folder")],
+    family: Annotated[str, typer.Option(help="room source: simple, complex or real")] = "complex",
+    n: Annotated[int, typer.Option(help="number of samples (rooms)")] = 1000,
+    seed: Annotated[int, typer.Option(help="base seed")] = 0,
+    walks_per_room: Annotated[int, typer.Option(help="walks simulated per room")] = 1,
+    noise: Annotated[str, typer.Option(help="simulated, or measured (odometry errors)")] = "simulated",
+    workers: Annotated[int, typer.Option(help="worker processes")] = 2,
+) -> None:
+    """Write a deterministic, sharded train/val/test data set (rooms disjoint across splits)."""
+    from storage.datasets import make_dataset
+    from w2m_core.synth.dataset import SampleSpec
+
+    if family not in ("simple", "complex", "real"):
+        _fail(f"--family {family!r}: use simple, complex or real")
+    with _user_errors("data make"):
+        spec = SampleSpec(family=family, seed=seed, walks_per_room=walks_per_room, noise=noise)  # type: ignore[arg-type]
+        t0 = time.perf_counter()
+        with _progress() as bar:
+            task = bar.add_task(f"{family} rooms", total=n)
+            manifest = make_dataset(out, spec, n, workers=workers, progress=lambda k: bar.advance(task, k))
+        dt = time.perf_counter() - t0
+    splits = ", ".join(f"{s} {v['n_samples']}" for s, v in manifest["splits"].items())
+    console.print(f"wrote {n} samples to {out} ({splits}) in {dt:.1f} s ({n / dt:.0f} samples/s)")
+
+
+# ---------------------------------------------------------------- plan
+def _read_walks(paths: Sequence[Path]) -> list[Any]:
+    from w2m_core.recordings import read_walk
+
+    walks = []
+    for p in paths:
+        with _user_errors(str(p)):
+            walks.append(read_walk(p))
+    return walks
+
+
+def _write_outputs(plan: Any, out: Path, png: Path | None, title: str) -> None:
+    from w2m_core.grid import walk_idm
+    from w2m_core.planfile import write_plan_geojson
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_plan_geojson(plan, out)
+    if png is not None:
+        from w2m_core.render import render_plan_png
+
+        walk_grid = plan.walks_grid[0] if plan.walks_grid else None
+        idm = walk_idm(walk_grid) if walk_grid is not None else None
+        png.parent.mkdir(parents=True, exist_ok=True)
+        render_plan_png(
+            png,
+            idm=idm,
+            plan_grid=plan.grid,
+            walk_xy_grid_m=None if walk_grid is None else walk_grid.xy_m,
+            title=title,
+            confidence=plan.confidence,
+        )
+
+
+def _plan(walks: Sequence[Any]) -> Any:
+    from w2m_core.pipeline import plan_walks
+
+    return plan_walks(walks)
+
+
+@app.command("plan")
+def plan_cmd(
+    walks: Annotated[list[Path], typer.Argument(help="walk files of one room (CSV or Parquet)")],
+    out: Annotated[Path, typer.Option(help="plan GeoJSON to write")],
+    png: Annotated[Path | None, typer.Option(help="also draw the plan to this PNG")] = None,
+) -> None:
+    """One room's floor plan from its walk(s)."""
+    for p in walks:
+        if not p.exists():
+            _fail(f"{p}: no such file")
+    loaded = _read_walks(walks)
+    with _user_errors(str(walks[0])):
+        plan = _plan(loaded)
+    _write_outputs(plan, out, png, title=walks[0].name)
+    console.print(
+        f"{out}: footprint {plan.footprint.area:.1f} m², {len(plan.doors)} door(s), "
+        f"furniture {plan.furniture.area:.1f} m² ({plan.model_version})"
+    )
+
+
+def _room_inputs(rooms_dir: Path) -> list[tuple[str, list[Path]]]:
+    rooms: list[tuple[str, list[Path]]] = []
+    for entry in sorted(rooms_dir.iterdir()):
+        if entry.is_dir():
+            files = sorted(p for p in entry.iterdir() if _is_walk_file(p))
+            rooms.append((entry.name, files))
+        elif _is_walk_file(entry):
+            name = entry.name
+            for s in WALK_SUFFIXES:
+                if name.lower().endswith(s):
+                    name = name[: -len(s)]
+                    break
+            rooms.append((name, [entry]))
+    return rooms
+
+
+@app.command("plan-many")
+def plan_many_cmd(
+    rooms_dir: Annotated[Path, typer.Argument(help="ROOMS_DIR/<room>/ walk files, or ROOMS_DIR/<room>.csv")],
+    out: Annotated[Path, typer.Option(help="output folder: <room>.geojson per room")],
+    png: Annotated[bool, typer.Option(help="also write <room>.png")] = False,
+) -> None:
+    """Plans of many rooms; one bad room is reported and skipped, the others still come out."""
+    if not rooms_dir.is_dir():
+        _fail(f"{rooms_dir}: not a folder")
+    rooms = _room_inputs(rooms_dir)
+    if not rooms:
+        _fail(f"{rooms_dir}: no room folders or walk files (.csv, .csv.gz, .parquet) inside")
+    out.mkdir(parents=True, exist_ok=True)
+    failed: list[tuple[str, str]] = []
+    with _progress() as bar:
+        task = bar.add_task("rooms", total=len(rooms))
+        for name, files in rooms:
+            try:
+                if not files:
+                    raise W2MError(f"{rooms_dir / name}: no walk files inside")
+                from w2m_core.recordings import read_walk
+
+                plan = _plan([read_walk(p) for p in files])
+                _write_outputs(plan, out / f"{name}.geojson", out / f"{name}.png" if png else None, name)
+            except W2MError as exc:
+                failed.append((name, str(exc)))
+            bar.advance(task)
+    ok = len(rooms) - len(failed)
+    console.print(f"planned {ok} of {len(rooms)} rooms into {out}")
+    for name, why in failed:
+        err_console.print(f"w2m: skipped room {name}: {why}", markup=False, highlight=False, soft_wrap=True)
+    if failed:
+        (out / "failed.json").write_text(json.dumps(dict(failed), indent=2))
+        if ok == 0:
+            raise typer.Exit(2)
+
+
+# ---------------------------------------------------------------- eval
+def _score_table(title: str, tables: Sequence[Any]) -> Table:
+    t = Table(title=title)
+    t.add_column("method")
+    t.add_column("element")
+    for col in ("precision", "recall", "F1", "rooms"):
+        t.add_column(col, justify="right")
+    for table in tables:
+        d = table.to_dict()
+        for element in ("interior", "doors", "furniture"):
+            row = d[element]
+            t.add_row(
+                table.method, element, f"{row['precision']:.3f}", f"{row['recall']:.3f}",
+                f"{row['f1']:.3f}", str(row["n_rooms_precision"]) + "/" + str(row["n_rooms_recall"]),
+            )
+        t.add_row(table.method, "footprint IoU", "", "", f"{d['footprint_iou']:.3f}", str(d["n_rooms"]))
+    return t
+
+
+def evaluate_split(root: Path, split: str, n: int | None, align: str) -> tuple[Any, float]:
+    """Score the heuristic baseline end to end on a stored split."""
+    from storage.datasets import iter_split
+    from w2m_core.grid import door_segments, footprint_polygon, mask_to_polygons
+    from w2m_core.metrics import aggregate_scores, score_plan_features
+    from w2m_core.pipeline import plan_many
+
+    samples = list(iter_split(root, split, n))  # type: ignore[arg-type]
+    if not samples:
+        raise W2MError(f"{root}: split {split!r} is empty")
+    scores = []
+    t0 = time.perf_counter()
+    batch = 64
+    with _progress() as bar:
+        task = bar.add_task(f"baseline on {split}", total=len(samples))
+        for k in range(0, len(samples), batch):
+            chunk = samples[k : k + batch]
+            plans = plan_many([[s.walks[0]] for s in chunk])
+            for s, p in zip(chunk, plans, strict=True):
+                truth = s.grid
+                scores.append(
+                    score_plan_features(
+                        p.footprint, p.doors, p.furniture,
+                        footprint_polygon(truth), door_segments(truth),
+                        mask_to_polygons(truth.furniture, truth.cell_size_m),
+                        cell_size_m=truth.cell_size_m, align=align,  # type: ignore[arg-type]
+                    )
+                )
+            bar.advance(task, len(chunk))
+    dt = time.perf_counter() - t0
+    return aggregate_scores(scores, "heuristic baseline"), dt
+
+
+@app.command("eval")
+def eval_cmd(
+    data: Annotated[Path | None, typer.Option(help="data-set folder made by `w2m data make`")] = None,
+    split: Annotated[str, typer.Option(help="train, val or test")] = "test",
+    n: Annotated[int | None, typer.Option(help="score at most this many rooms")] = None,
+    align: Annotated[str, typer.Option(help="none, or bbox_centre (as the paper does for measured walks)")] = "auto",
+    pred: Annotated[Path | None, typer.Option(help="folder of predicted plan GeoJSON files")] = None,
+    truth: Annotated[Path | None, typer.Option(help="folder of ground-truth plan GeoJSON files (same names)")] = None,
+    markdown: Annotated[Path | None, typer.Option(help="also write the table as Markdown")] = None,
+) -> None:
+    """The paper-style precision / recall / F1 table (Sec. 7.1), plus footprint IoU."""
+    from w2m_core.metrics import aggregate_scores, score_plan_features
+
+    if (data is None) == (pred is None):
+        _fail("give either --data DIR (score the baseline on a data set) or --pred DIR --truth DIR")
+    with _user_errors():
+        if data is not None:
+            from storage.datasets import read_manifest
+
+            manifest = read_manifest(data)
+            if align == "auto":
+                align = "bbox_centre" if manifest["spec"].get("noise") == "measured" else "none"
+            table, dt = evaluate_split(data, split, n, align)
+            title = f"{data} [{split}], {table.n_rooms} rooms, align {align} ({dt:.1f} s)"
+        else:
+            from w2m_core.planfile import read_plan_geojson
+
+            if truth is None:
+                _fail("--pred needs --truth")
+            assert truth is not None
+            scores = []
+            for p in sorted(pred.glob("*.geojson")):  # type: ignore[union-attr]
+                t = truth / p.name
+                if not t.is_file():
+                    err_console.print(f"w2m: no ground truth {t} for {p}; skipped", markup=False)
+                    continue
+                a, b = read_plan_geojson(p), read_plan_geojson(t)
+                scores.append(
+                    score_plan_features(
+                        a.footprint, a.doors, a.furniture, b.footprint, b.doors, b.furniture,
+                        align="none" if align == "auto" else align,  # type: ignore[arg-type]
+                    )
+                )
+            if not scores:
+                _fail(f"{pred}: no plan with a matching ground truth in {truth}")
+            table = aggregate_scores(scores, "plans")
+            title = f"{pred} vs {truth}, {table.n_rooms} rooms"
+    console.print(_score_table(title, [table]))
+    if markdown is not None:
+        markdown.write_text(table.to_markdown() + "\n")
+
+
+# ---------------------------------------------------------------- demo
+@app.command("demo")
+def demo_cmd(
+    out: Annotated[Path, typer.Option(help="where the demo writes its files")] = Path("demo-out"),
+    rooms: Annotated[int, typer.Option(help="rooms to generate")] = 6,
+    seed: Annotated[int, typer.Option(help="seed")] = 7,
+) -> None:
+    """Generate rooms and walks, plan them, score them and draw them."""
+    from flows.demo import run_demo
+
+    with _user_errors("demo"):
+        run_demo(out, rooms, seed, console, _progress)
+
+
+def main(argv: Sequence[str] | None = None) -> None:  # pragma: no cover - console entry
+    """Run the CLI."""
+    app(args=list(argv) if argv is not None else sys.argv[1:])
+
+
+_: Callable[..., Any] = main

@@ -1,0 +1,232 @@
+"""The composition: walks in, a floor plan out, in the frame of the first walk.
+
+A *method* maps one prepared walk (aligned to the grid, with its inverse-distance map) to a labelled
+:class:`~w2m_core.types.FloorPlanGrid` and, optionally, per-cell probabilities. The pipeline does the
+rest: alignment before, vectorisation and the transform back to the walk's frame after.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy import ndimage
+from shapely import affinity
+from shapely.geometry import LineString, MultiPolygon, Polygon
+
+from w2m_core.baseline import heuristic_plan_grid
+from w2m_core.errors import InvalidInputError
+from w2m_core.grid import (
+    FOUR_CONNECTED,
+    align_walk,
+    door_segments,
+    footprint_polygon,
+    mask_to_polygons,
+    polygons_to_mask,
+    walk_idm,
+)
+from w2m_core.params import GridParams
+from w2m_core.types import CellConfidence, FloorPlanGrid, GridTransform, Plan, Walk
+
+BASELINE_VERSION = "heuristic-1"
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PreparedWalk:
+    """A walk ready for a method.
+
+    Attributes
+    ----------
+    walk_grid : the walk in the grid frame.
+    transform : its walk frame to grid frame.
+    idm : (n, n) float32, the inverse-distance map I^walk.
+    """
+
+    walk_grid: Walk
+    transform: GridTransform
+    idm: NDArray[np.float32]
+
+
+MethodResult = tuple[FloorPlanGrid, CellConfidence | None]
+Method = Callable[[Sequence[PreparedWalk], GridParams], list[MethodResult]]
+
+
+def prepare_walk(walk: Walk, params: GridParams = GridParams(), rotation_rad: float | None = None) -> PreparedWalk:
+    """Align a walk to the grid and rasterise it (see :func:`w2m_core.grid.align_walk`)."""
+    aligned, transform = align_walk(walk, params, rotation_rad)
+    return PreparedWalk(aligned, transform, walk_idm(aligned, params))
+
+
+def heuristic_method(prepared: Sequence[PreparedWalk], params: GridParams) -> list[MethodResult]:
+    """The non-learned baseline as a method (no probabilities)."""
+    return [(heuristic_plan_grid(p.walk_grid.xy_m, params), None) for p in prepared]
+
+
+def evidence_confidences(
+    grid: FloorPlanGrid, idm: NDArray[np.float32]
+) -> tuple[float, tuple[float, ...], tuple[float, ...]]:
+    """Feature confidences from walk evidence, for methods without probabilities.
+
+    - footprint: the fraction of free interior cells the walk came within the cut-off of;
+    - door: the mean inverse-distance value of the interior cells just inside the door;
+    - furniture region: the fraction of the free cells bordering it (4-neighbourhood) that the walk
+      came within the cut-off of, i.e. how well the walk encloses it.
+
+    Returns
+    -------
+    footprint confidence, door confidences (in :func:`door_segments` order), furniture confidences
+    (in :func:`mask_to_polygons` order of the furniture mask).
+    """
+    seen = idm > 0
+    free = grid.free
+    fp = float(seen[free].mean()) if free.any() else 0.0
+    c = grid.cell_size_m
+    doors = []
+    for line in door_segments(grid):
+        (x0, y0), (x1, y1) = line.coords
+        inside = _cells_beside(grid, x0, y0, x1, y1, c)
+        doors.append(float(idm[inside[:, 0], inside[:, 1]].mean()) if inside.size else 0.0)
+    furn_confs = []
+    furn = mask_to_polygons(grid.furniture, c)
+    for poly in furn.geoms:
+        m = polygons_to_mask(poly, grid.n_cells, c)
+        ring = ndimage.binary_dilation(m, FOUR_CONNECTED) & ~m & free
+        furn_confs.append(float(seen[ring].mean()) if ring.any() else 0.0)
+    return fp, tuple(doors), tuple(furn_confs)
+
+
+def _cells_beside(grid: FloorPlanGrid, x0: float, y0: float, x1: float, y1: float, c: float) -> NDArray[np.intp]:
+    """Interior cells adjacent to a straight door line."""
+    n = grid.n_cells
+    if abs(y1 - y0) < abs(x1 - x0):
+        i = int(round(y0 / c))
+        js = np.arange(int(round(min(x0, x1) / c)), int(round(max(x0, x1) / c)))
+        cand = np.r_[np.c_[np.full_like(js, i - 1), js], np.c_[np.full_like(js, i), js]]
+    else:
+        j = int(round(x0 / c))
+        is_ = np.arange(int(round(min(y0, y1) / c)), int(round(max(y0, y1) / c)))
+        cand = np.r_[np.c_[is_, np.full_like(is_, j - 1)], np.c_[is_, np.full_like(is_, j)]]
+    ok = (cand >= 0).all(axis=1) & (cand < n).all(axis=1)
+    cand = cand[ok]
+    return cand[grid.interior[cand[:, 0], cand[:, 1]]]
+
+
+def probability_confidences(
+    grid: FloorPlanGrid, conf: CellConfidence
+) -> tuple[float, tuple[float, ...], tuple[float, ...]]:
+    """Feature confidences as mean probabilities over the feature's cells or segments."""
+    interior = grid.interior
+    fp = float(conf.interior_prob[interior].mean()) if interior.any() else 0.0
+    c = grid.cell_size_m
+    doors = []
+    for line in door_segments(grid):
+        (x0, y0), (x1, y1) = line.coords
+        if abs(y1 - y0) < abs(x1 - x0):
+            i = int(round(y0 / c))
+            j0, j1 = sorted((int(round(x0 / c)), int(round(x1 / c))))
+            doors.append(float(conf.door_prob_h[i, j0:j1].mean()))
+        else:
+            j = int(round(x0 / c))
+            i0, i1 = sorted((int(round(y0 / c)), int(round(y1 / c))))
+            doors.append(float(conf.door_prob_v[i0:i1, j].mean()))
+    furn = mask_to_polygons(grid.furniture, c)
+    furn_confs = [
+        float(conf.furniture_prob[polygons_to_mask(p, grid.n_cells, c)].mean()) for p in furn.geoms
+    ]
+    return fp, tuple(doors), tuple(furn_confs)
+
+
+def grid_to_plan(
+    grid: FloorPlanGrid,
+    transform: GridTransform,
+    idm: NDArray[np.float32],
+    model_version: str,
+    confidence: CellConfidence | None = None,
+    n_walks: int = 1,
+    walks_grid: tuple[Walk, ...] = (),
+) -> Plan:
+    """Vectorise a labelled grid into a :class:`~w2m_core.types.Plan` in the walk's frame.
+
+    The footprint is the largest interior component (holes filled); furniture is clipped to it;
+    doors are the straight runs of door segments.
+    """
+    if confidence is None:
+        fp_conf, door_conf, furn_conf = evidence_confidences(grid, idm)
+    else:
+        fp_conf, door_conf, furn_conf = probability_confidences(grid, confidence)
+    back = transform.shapely_grid_to_walk()
+    footprint = affinity.affine_transform(footprint_polygon(grid), back)
+    doors = tuple(affinity.affine_transform(d, back) for d in door_segments(grid))
+    furn_grid = mask_to_polygons(grid.furniture, grid.cell_size_m)
+    furn_polys: list[Polygon] = []
+    confs: list[float] = []
+    for poly, cf in zip(furn_grid.geoms, furn_conf, strict=True):
+        p = affinity.affine_transform(poly, back)
+        clipped = p.intersection(footprint)
+        for part in getattr(clipped, "geoms", [clipped]):
+            if isinstance(part, Polygon) and part.area > 1e-9:
+                furn_polys.append(shapely.set_precision(part, 1e-6))
+                confs.append(cf)
+    door_list: list[LineString] = list(doors)
+    return Plan(
+        footprint=footprint,
+        doors=tuple(door_list),
+        furniture=MultiPolygon(furn_polys),
+        footprint_confidence=float(np.clip(fp_conf, 0, 1)),
+        door_confidences=tuple(float(np.clip(x, 0, 1)) for x in door_conf),
+        furniture_confidences=tuple(float(np.clip(x, 0, 1)) for x in confs),
+        grid=grid,
+        transform=transform,
+        model_version=model_version,
+        n_walks=n_walks,
+        confidence=confidence,
+        walks_grid=walks_grid,
+    )
+
+
+def plan_walks(
+    walks: Sequence[Walk],
+    method: Method = heuristic_method,
+    model_version: str = BASELINE_VERSION,
+    params: GridParams = GridParams(),
+) -> Plan:
+    """One room's floor plan from its walk(s), in the frame of the first walk.
+
+    Raises
+    ------
+    InvalidInputError
+        If no walk is given, or several (fusing walks recorded in different frames needs their
+        registration, which this version does not do yet: plan each walk on its own).
+    WalkTooLargeError
+        If a walk does not fit the grid.
+    """
+    if len(walks) == 0:
+        raise InvalidInputError("no walk given; pass at least one walk of the room")
+    if len(walks) > 1:
+        raise InvalidInputError(
+            f"{len(walks)} walks given; fusing several walks of one room is not supported yet, "
+            "plan each walk on its own"
+        )
+    return plan_many([walks], method, model_version, params)[0]
+
+
+def plan_many(
+    rooms: Sequence[Sequence[Walk]],
+    method: Method = heuristic_method,
+    model_version: str = BASELINE_VERSION,
+    params: GridParams = GridParams(),
+) -> list[Plan]:
+    """Plans of many rooms, one walk each, the method called once on the whole batch."""
+    prepared = []
+    for k, walks in enumerate(rooms):
+        if len(walks) != 1:
+            raise InvalidInputError(f"room {k}: expected exactly one walk, got {len(walks)}")
+        prepared.append(prepare_walk(walks[0], params))
+    results = method(prepared, params)
+    return [
+        grid_to_plan(grid, p.transform, p.idm, model_version, conf, n_walks=1, walks_grid=(p.walk_grid,))
+        for p, (grid, conf) in zip(prepared, results, strict=True)
+    ]

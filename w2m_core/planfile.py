@@ -1,0 +1,478 @@
+"""Plan GeoJSON: writing a :class:`~w2m_core.types.Plan` and reading it back.
+
+The format is a public interface (``docs/contracts.md``, "Plan GeoJSON"). A plan file is a GeoJSON
+``FeatureCollection`` whose features each carry ``properties.kind`` and ``properties.confidence``
+(in [0, 1]):
+
+- ``footprint``: exactly one ``Polygon``, the interior space enclosed by the walls;
+- ``door``: one 2-point ``LineString`` per door, on the footprint boundary;
+- ``furniture``: ``Polygon`` or ``MultiPolygon``, inside the footprint (writers emit one ``Polygon``
+  feature per furniture polygon).
+
+Coordinates are metres in the frame of the (first) input walk, rounded to 1 mm; polygons follow the
+RFC 7946 winding (exterior counter-clockwise, holes clockwise). The collection's ``properties`` carry
+``model_version``, ``cell_size_m``, ``n_walks``, the ``grid_transform`` (walk frame to grid frame) and
+every JSON-serialisable entry of ``Plan.extra``. Features of unknown kinds are kept aside by the
+reader, so files from newer writers still read.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from shapely.geometry import LineString, MultiPolygon, Polygon
+from shapely.geometry.polygon import orient
+from shapely.validation import explain_validity
+
+from w2m_core.errors import InvalidInputError
+from w2m_core.types import Plan
+
+__all__ = [
+    "FEATURE_KINDS",
+    "PlanFeatures",
+    "PlanNotFoundError",
+    "plan_features_from_geojson",
+    "plan_to_geojson",
+    "read_plan_geojson",
+    "write_plan_geojson",
+]
+
+FEATURE_KINDS: tuple[str, str, str] = ("footprint", "door", "furniture")
+"""The feature kinds a plan file defines."""
+
+_DIGITS = 3  # 1 mm
+_RESERVED = ("model_version", "cell_size_m", "n_walks", "n_cells", "grid_transform", "crs")
+
+PathLike = str | os.PathLike[str]
+
+
+class PlanNotFoundError(InvalidInputError, FileNotFoundError):
+    """A plan file does not exist (catch it as ``InvalidInputError`` or ``FileNotFoundError``)."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PlanFeatures:
+    """The geometry and confidences of a plan file.
+
+    Attributes
+    ----------
+    footprint : the room's interior, metres, in the file's frame.
+    doors : one 2-point segment per door, in file order.
+    furniture : every furniture polygon (parts of a ``MultiPolygon`` feature become separate
+        polygons), in file order; empty when there is none.
+    footprint_confidence : in [0, 1].
+    door_confidences : in [0, 1], one per door.
+    furniture_confidences : in [0, 1], one per polygon of ``furniture.geoms``.
+    properties : the collection's ``properties`` (``model_version``, ``cell_size_m``, ``n_walks`` ...).
+    extra_features : features of kinds this reader does not know, as parsed JSON, untouched.
+    """
+
+    footprint: Polygon
+    doors: tuple[LineString, ...]
+    furniture: MultiPolygon
+    footprint_confidence: float
+    door_confidences: tuple[float, ...]
+    furniture_confidences: tuple[float, ...]
+    properties: dict[str, Any] = field(default_factory=dict)
+    extra_features: tuple[dict[str, Any], ...] = ()
+
+    @property
+    def model_version(self) -> str | None:
+        """``properties.model_version`` when present."""
+        v = self.properties.get("model_version")
+        return None if v is None else str(v)
+
+    @property
+    def cell_size_m(self) -> float | None:
+        """``properties.cell_size_m`` when present."""
+        v = self.properties.get("cell_size_m")
+        return None if v is None else float(v)
+
+    @property
+    def n_walks(self) -> int | None:
+        """``properties.n_walks`` when present."""
+        v = self.properties.get("n_walks")
+        return None if v is None else int(v)
+
+
+# --------------------------------------------------------------------------------------------------
+# writing
+
+
+def _round(xy: NDArray[np.float64]) -> list[list[float]]:
+    # ``+ 0.0`` turns -0.0 into 0.0.
+    out: list[list[float]] = (np.round(np.asarray(xy, dtype=np.float64)[:, :2], _DIGITS) + 0.0).tolist()
+    return out
+
+
+def _polygon_coords(poly: Polygon) -> list[list[list[float]]]:
+    p = orient(poly, sign=1.0)
+    return [_round(np.asarray(p.exterior.coords))] + [_round(np.asarray(r.coords)) for r in p.interiors]
+
+
+def _door_coords(door: LineString, k: int) -> list[list[float]]:
+    xy = np.asarray(door.coords, dtype=np.float64)[:, :2]
+    if xy.shape[0] < 2 or door.length == 0:
+        raise InvalidInputError(f"door {k} is degenerate ({xy.shape[0]} points, length {door.length:g} m)")
+    a, b = xy[0], xy[-1]
+    if xy.shape[0] > 2:
+        d = b - a
+        off = np.abs(d[0] * (xy[:, 1] - a[1]) - d[1] * (xy[:, 0] - a[0])) / float(np.hypot(*d))
+        if off.max() > 10.0**-_DIGITS:
+            raise InvalidInputError(
+                f"door {k} is not straight (a point lies {off.max():.3f} m off its chord); split it "
+                "into one LineString per straight door"
+            )
+    return _round(np.stack([a, b]))
+
+
+def _jsonable(value: Any) -> tuple[bool, Any]:
+    """(ok, value converted to plain JSON types) for a ``Plan.extra`` entry."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    elif isinstance(value, np.generic):
+        value = value.item()
+    elif isinstance(value, tuple):
+        value = list(value)
+    try:
+        json.dumps(value, allow_nan=False)
+    except (TypeError, ValueError):
+        return False, None
+    return True, value
+
+
+def _normalise_crs(crs: str) -> str:
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
+    try:
+        c = CRS.from_user_input(crs)
+    except CRSError as exc:
+        raise InvalidInputError(
+            f"crs={crs!r} is not a coordinate reference system pyproj knows ({exc})"
+        ) from exc
+    if not c.is_projected or any(ax.unit_name not in ("metre", "meter") for ax in c.axis_info[:2]):
+        raise InvalidInputError(
+            f"crs={crs!r} is not a projected CRS in metres; plan coordinates are metres, so name "
+            "the projected CRS the walk was recorded in (for example a UTM zone, 'EPSG:32632')"
+        )
+    auth = c.to_authority()
+    return f"{auth[0]}:{auth[1]}" if auth else str(c.to_string())
+
+
+def plan_to_geojson(plan: Plan, crs: str | None = None) -> dict[str, Any]:
+    """The plan as a GeoJSON ``FeatureCollection`` (a dict ready for ``json.dump``).
+
+    Parameters
+    ----------
+    plan : the plan; its geometries are in the walk frame, metres, and are written as they are.
+    crs : optional name of the projected CRS (metres) that the walk frame *is*, e.g. ``"EPSG:32632"``
+        when the walk was recorded in UTM coordinates. The coordinates are not transformed; the CRS is
+        recorded as a legacy GeoJSON ``crs`` member and as ``properties.crs``. Omit it for a local
+        frame.
+
+    Returns
+    -------
+    dict
+        ``{"type": "FeatureCollection", "properties": {...}, "features": [...]}``: one ``footprint``
+        Polygon, one ``door`` LineString per door, one ``furniture`` Polygon per furniture polygon;
+        coordinates rounded to 1 mm.
+
+    Raises
+    ------
+    InvalidInputError
+        The footprint is empty, a door is degenerate or not straight, or ``crs`` is not a projected
+        CRS in metres.
+    """
+    if plan.footprint.is_empty:
+        raise InvalidInputError("the plan's footprint is empty; there is nothing to write")
+    features: list[dict[str, Any]] = [
+        {
+            "type": "Feature",
+            "properties": {
+                "kind": "footprint",
+                "confidence": float(plan.footprint_confidence),
+                "area_m2": round(float(plan.footprint.area), 4),
+            },
+            "geometry": {"type": "Polygon", "coordinates": _polygon_coords(plan.footprint)},
+        }
+    ]
+    for k, (door, conf) in enumerate(zip(plan.doors, plan.door_confidences, strict=True)):
+        coords = _door_coords(door, k)
+        features.append(
+            {
+                "type": "Feature",
+                "properties": {
+                    "kind": "door",
+                    "confidence": float(conf),
+                    "width_m": round(float(math.dist(coords[0], coords[1])), 4),
+                },
+                "geometry": {"type": "LineString", "coordinates": coords},
+            }
+        )
+    for poly, conf in zip(plan.furniture.geoms, plan.furniture_confidences, strict=True):
+        features.append(
+            {
+                "type": "Feature",
+                "properties": {
+                    "kind": "furniture",
+                    "confidence": float(conf),
+                    "area_m2": round(float(poly.area), 4),
+                },
+                "geometry": {"type": "Polygon", "coordinates": _polygon_coords(poly)},
+            }
+        )
+    t = plan.transform
+    props: dict[str, Any] = {}
+    for key, value in plan.extra.items():
+        ok, v = _jsonable(value)
+        if ok and isinstance(key, str) and key not in _RESERVED:
+            props[key] = v
+    props.update(
+        {
+            "model_version": str(plan.model_version),
+            "cell_size_m": float(plan.cell_size_m),
+            "n_walks": int(plan.n_walks),
+            "n_cells": int(plan.grid.n_cells),
+            "grid_transform": {
+                "rotation_rad": float(t.rotation_rad),
+                "pivot_walk_m": [float(t.pivot_walk_m[0]), float(t.pivot_walk_m[1])],
+                "pivot_grid_m": [float(t.pivot_grid_m[0]), float(t.pivot_grid_m[1])],
+            },
+        }
+    )
+    out: dict[str, Any] = {"type": "FeatureCollection"}
+    if crs is not None:
+        name = _normalise_crs(crs)
+        props["crs"] = name
+        out["crs"] = {"type": "name", "properties": {"name": name}}
+    out["properties"] = props
+    out["features"] = features
+    return out
+
+
+def write_plan_geojson(plan: Plan, path: PathLike, crs: str | None = None) -> Path:
+    """Write :func:`plan_to_geojson` of ``plan`` to ``path`` (UTF-8 JSON).
+
+    The file is written to a temporary name and renamed into place.
+
+    Returns
+    -------
+    The path written.
+    """
+    p = Path(path)
+    text = json.dumps(plan_to_geojson(plan, crs=crs), allow_nan=False)
+    tmp = p.with_name(f".{p.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_text(text + "\n", encoding="utf-8")
+        os.replace(tmp, p)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return p
+
+
+# --------------------------------------------------------------------------------------------------
+# reading
+
+
+def _positions(coords: Any, depth: int, where: str) -> Any:
+    """Check nested coordinate arrays of the given depth (1 = one position) hold finite numbers."""
+    if depth == 1:
+        ok = (
+            isinstance(coords, list)
+            and len(coords) >= 2
+            and all(
+                isinstance(c, int | float) and not isinstance(c, bool) and math.isfinite(c) for c in coords
+            )
+        )
+        if not ok:
+            raise InvalidInputError(f"{where}: {coords!r} is not a position [x, y] of finite numbers")
+        return coords[:2]
+    if not isinstance(coords, list):
+        raise InvalidInputError(f"{where}: coordinates must be nested lists, got {type(coords).__name__}")
+    return [_positions(c, depth - 1, where) for c in coords]
+
+
+def _polygon_from(rings: list[Any], where: str) -> Polygon:
+    if not rings:
+        raise InvalidInputError(f"{where}: a Polygon needs at least an exterior ring")
+    for r in rings:
+        if len(r) < 4:
+            raise InvalidInputError(f"{where}: a polygon ring needs at least 4 positions, got {len(r)}")
+    poly = Polygon(rings[0], rings[1:])
+    if not poly.is_valid:
+        raise InvalidInputError(f"{where}: the polygon is invalid ({explain_validity(poly)})")
+    if poly.is_empty or poly.area <= 0:
+        raise InvalidInputError(f"{where}: the polygon has no area")
+    return poly
+
+
+def _confidence(props: dict[str, Any], where: str) -> float:
+    c = props.get("confidence")
+    if isinstance(c, bool) or not isinstance(c, int | float) or not math.isfinite(c) or not 0.0 <= c <= 1.0:
+        raise InvalidInputError(f"{where}: properties.confidence must be a number in [0, 1], got {c!r}")
+    return float(c)
+
+
+def plan_features_from_geojson(
+    obj: dict[str, Any], *, source: str = "plan GeoJSON", strict: bool = False, tol_m: float = 0.01
+) -> PlanFeatures:
+    """Validate a plan ``FeatureCollection`` and return its geometry.
+
+    Parameters
+    ----------
+    obj : the parsed GeoJSON.
+    source : how to name the input in error messages (a file name).
+    strict : also check that every door lies on the footprint boundary and every furniture polygon
+        inside the footprint, within ``tol_m``.
+    tol_m : tolerance of the ``strict`` checks, metres.
+
+    Returns
+    -------
+    PlanFeatures
+
+    Raises
+    ------
+    InvalidInputError
+        The input breaks the contract; the message names ``source`` and the feature index.
+    """
+    if not isinstance(obj, dict) or obj.get("type") != "FeatureCollection":
+        got = obj.get("type") if isinstance(obj, dict) else type(obj).__name__
+        raise InvalidInputError(f"{source}: expected a GeoJSON FeatureCollection, got {got!r}")
+    feats = obj.get("features")
+    if not isinstance(feats, list):
+        raise InvalidInputError(f"{source}: 'features' must be a list")
+    props = obj.get("properties") or {}
+    if not isinstance(props, dict):
+        raise InvalidInputError(f"{source}: the collection's 'properties' must be an object")
+
+    footprints: list[tuple[int, Polygon, float]] = []
+    doors: list[LineString] = []
+    door_conf: list[float] = []
+    furn: list[Polygon] = []
+    furn_conf: list[float] = []
+    extra: list[dict[str, Any]] = []
+    door_at: list[int] = []  # feature index of every door / furniture polygon, for messages
+    furn_at: list[int] = []
+    for k, f in enumerate(feats):
+        where = f"{source} feature {k}"
+        if not isinstance(f, dict) or f.get("type") != "Feature":
+            raise InvalidInputError(f"{where}: expected a GeoJSON Feature")
+        fprops = f.get("properties")
+        if not isinstance(fprops, dict) or not isinstance(fprops.get("kind"), str) or not fprops["kind"]:
+            raise InvalidInputError(
+                f"{where}: properties.kind is missing; use one of {', '.join(FEATURE_KINDS)}"
+            )
+        kind = fprops["kind"]
+        if kind not in FEATURE_KINDS:
+            extra.append(f)
+            continue
+        where = f"{where} (kind {kind!r})"
+        conf = _confidence(fprops, where)
+        geom = f.get("geometry")
+        if not isinstance(geom, dict):
+            raise InvalidInputError(f"{where}: the geometry is missing")
+        gtype = geom.get("type")
+        coords = geom.get("coordinates")
+        if kind == "footprint":
+            if gtype != "Polygon":
+                raise InvalidInputError(f"{where}: a footprint must be a Polygon, got {gtype!r}")
+            footprints.append((k, _polygon_from(_positions(coords, 3, where), where), conf))
+        elif kind == "door":
+            if gtype != "LineString":
+                raise InvalidInputError(f"{where}: a door must be a LineString, got {gtype!r}")
+            pts = _positions(coords, 2, where)
+            if len(pts) != 2:
+                raise InvalidInputError(
+                    f"{where}: a door must be a 2-point LineString, got {len(pts)} points"
+                )
+            line = LineString(pts)
+            if line.length == 0:
+                raise InvalidInputError(f"{where}: the door has zero length")
+            doors.append(line)
+            door_conf.append(conf)
+            door_at.append(k)
+        else:
+            if gtype == "Polygon":
+                polys = [_polygon_from(_positions(coords, 3, where), where)]
+            elif gtype == "MultiPolygon":
+                polys = [_polygon_from(p, where) for p in _positions(coords, 4, where)]
+            else:
+                raise InvalidInputError(
+                    f"{where}: furniture must be a Polygon or MultiPolygon, got {gtype!r}"
+                )
+            furn.extend(polys)
+            furn_conf.extend([conf] * len(polys))
+            furn_at.extend([k] * len(polys))
+
+    if len(footprints) != 1:
+        at = ", ".join(str(k) for k, _, _ in footprints)
+        raise InvalidInputError(
+            f"{source}: expected exactly one footprint feature, found {len(footprints)}"
+            + (f" (features {at})" if footprints else "")
+        )
+    _, footprint, fp_conf = footprints[0]
+    if strict:
+        edge = footprint.boundary.buffer(tol_m)
+        region = footprint.buffer(tol_m)
+        for k, line in zip(door_at, doors, strict=True):
+            if not edge.covers(line):
+                raise InvalidInputError(
+                    f"{source} feature {k} (kind 'door'): the door is not on the footprint boundary"
+                )
+        for k, poly in zip(furn_at, furn, strict=True):
+            if not region.covers(poly):
+                raise InvalidInputError(
+                    f"{source} feature {k} (kind 'furniture'): the furniture is not inside the footprint"
+                )
+    return PlanFeatures(
+        footprint=footprint,
+        doors=tuple(doors),
+        furniture=MultiPolygon(furn),
+        footprint_confidence=fp_conf,
+        door_confidences=tuple(door_conf),
+        furniture_confidences=tuple(furn_conf),
+        properties=dict(props),
+        extra_features=tuple(extra),
+    )
+
+
+def read_plan_geojson(path: PathLike, *, strict: bool = False) -> PlanFeatures:
+    """Read and validate a plan GeoJSON file.
+
+    Parameters
+    ----------
+    path : the file.
+    strict : see :func:`plan_features_from_geojson`.
+
+    Returns
+    -------
+    PlanFeatures
+
+    Raises
+    ------
+    PlanNotFoundError
+        The file does not exist.
+    InvalidInputError
+        The file is not JSON or breaks the contract; the message names the file and the feature index.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise PlanNotFoundError(f"{p}: no such plan file; check the path")
+    try:
+        obj = json.loads(p.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise InvalidInputError(
+            f"{p} line {exc.lineno} column {exc.colno}: not valid JSON ({exc.msg})"
+        ) from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"{p}: cannot read the plan file ({exc})") from exc
+    return plan_features_from_geojson(obj, source=str(p), strict=strict)
