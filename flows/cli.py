@@ -24,7 +24,7 @@ from w2m_core.errors import W2MError
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="walk2map: floor plans from indoor walks.")
 data_app = typer.Typer(no_args_is_help=True, help="Synthetic data sets.")
 app.add_typer(data_app, name="data")
-console = Console()
+console = Console(width=None if sys.stdout.isatty() else 120)
 err_console = Console(stderr=True)
 
 WALK_SUFFIXES = (".csv", ".csv.gz", ".parquet")
@@ -207,17 +207,15 @@ def _score_table(title: str, tables: Sequence[Any]) -> Table:
     t = Table(title=title)
     t.add_column("method")
     t.add_column("element")
-    for col in ("precision", "recall", "F1", "rooms"):
+    for col in ("precision", "recall", "F1", "rooms (P/R)"):
         t.add_column(col, justify="right")
     for table in tables:
-        d = table.to_dict()
-        for element in ("interior", "doors", "furniture"):
-            row = d[element]
+        for row in table.rows:
             t.add_row(
-                table.method, element, f"{row['precision']:.3f}", f"{row['recall']:.3f}",
-                f"{row['f1']:.3f}", str(row["n_rooms_precision"]) + "/" + str(row["n_rooms_recall"]),
+                table.method, row.element, f"{row.precision:.3f}", f"{row.recall:.3f}", f"{row.f1:.3f}",
+                f"{row.n_rooms_precision}/{row.n_rooms_recall}",
             )
-        t.add_row(table.method, "footprint IoU", "", "", f"{d['footprint_iou']:.3f}", str(d["n_rooms"]))
+        t.add_row(table.method, "footprint IoU", "", "", f"{table.footprint_iou:.3f}", str(table.n_rooms_iou))
     return t
 
 
@@ -251,7 +249,7 @@ def evaluate_split(root: Path, split: str, n: int | None, align: str) -> tuple[A
                 )
             bar.advance(task, len(chunk))
     dt = time.perf_counter() - t0
-    return aggregate_scores(scores, "heuristic baseline"), dt
+    return aggregate_scores(scores, "heuristic"), dt
 
 
 @app.command("eval")

@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.progress import Progress
 
 from w2m_core.errors import W2MError
-from w2m_core.grid import door_segments, footprint_polygon, mask_to_polygons, walk_idm
+from w2m_core.grid import door_segments, features_to_grid, footprint_polygon, mask_to_polygons, walk_idm
 from w2m_core.metrics import aggregate_scores, score_plan_features
 from w2m_core.params import GridParams
 from w2m_core.pipeline import grid_to_plan, plan_walks
@@ -66,24 +66,29 @@ def run_demo(
                 walks = [read_walk(p) for p in sorted(room.glob("*.csv"))]
                 plan = plan_walks(walks)
                 write_plan_geojson(plan, plans_dir / f"{room.name}.geojson")
+                truth = truths[room.name].grid
+                true_fp, true_doors = footprint_polygon(truth), door_segments(truth)
+                true_furn = mask_to_polygons(truth.furniture, truth.cell_size_m)
+                score = score_plan_features(
+                    plan.footprint, plan.doors, plan.furniture, true_fp, true_doors, true_furn
+                )
+                scores.append(score)
                 render_plan_png(
                     plans_dir / f"{room.name}.png",
                     idm=walk_idm(plan.walks_grid[0], grid),
                     plan_grid=plan.grid,
+                    truth_grid=features_to_grid(true_fp, true_doors, true_furn, plan.transform),
                     walk_xy_grid_m=plan.walks_grid[0].xy_m,
                     title=room.name,
-                )
-                truth = truths[room.name].grid
-                scores.append(
-                    score_plan_features(
-                        plan.footprint, plan.doors, plan.furniture, footprint_polygon(truth),
-                        door_segments(truth), mask_to_polygons(truth.furniture, truth.cell_size_m),
-                    )
+                    scores_text=(
+                        f"interior P {score.interior_p:.2f} R {score.interior_r:.2f}   "
+                        f"doors P {score.door_p:.2f} R {score.door_r:.2f}   IoU {score.footprint_iou:.2f}"
+                    ),
                 )
             except W2MError as exc:
                 failed[room.name] = str(exc)
             bar.advance(task)
-    table = aggregate_scores(scores, "heuristic baseline")
+    table = aggregate_scores(scores, "heuristic")
     console.print(f"planned {len(scores)} rooms into {plans_dir} (GeoJSON + PNG)")
     for name, why in failed.items():
         console.print(f"[yellow]skipped {name}[/]: {why}")

@@ -8,12 +8,13 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 from scipy import ndimage
+from shapely import affinity
 from shapely.geometry import LineString, MultiPolygon, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from w2m_core.errors import EmptyGeometryError, InvalidInputError
-from w2m_core.grid._dfpg import cell_centres_m
-from w2m_core.types import FloorPlanGrid
+from w2m_core.grid._dfpg import cell_centres_m, make_grid, wall_masks
+from w2m_core.types import Cell, FloorPlanGrid, GridTransform
 
 FOUR_CONNECTED = ndimage.generate_binary_structure(2, 1)
 
@@ -193,3 +194,28 @@ def bounds_of_mask(mask: NDArray[np.bool_], cell_size_m: float = 0.25) -> Polygo
         return Polygon()
     c = cell_size_m
     return box(jj.min() * c, ii.min() * c, (jj.max() + 1) * c, (ii.max() + 1) * c)
+
+
+def features_to_grid(
+    footprint: BaseGeometry,
+    doors: Sequence[LineString],
+    furniture: BaseGeometry,
+    transform: GridTransform,
+    n_cells: int = 64,
+    cell_size_m: float = 0.25,
+    door_tol_m: float = 0.15,
+) -> FloorPlanGrid:
+    """Rasterise walk-frame plan geometry onto a grid reached through ``transform``.
+
+    Cells are set by centre containment; a door takes the wall segments whose midpoints lie within
+    ``door_tol_m`` of it (a tolerance, since a rotated door need not lie on grid lines).
+    """
+    fwd = transform.shapely_walk_to_grid()
+    fp = polygons_to_mask(affinity.affine_transform(footprint, fwd), n_cells, cell_size_m)
+    furn = polygons_to_mask(affinity.affine_transform(furniture, fwd), n_cells, cell_size_m) & fp
+    cells = np.where(furn, Cell.FURN, np.where(fp, Cell.IN, Cell.OUT)).astype(np.uint8)
+    wall_h, wall_v = wall_masks(fp)
+    door_h, door_v = lines_to_door_masks(
+        [affinity.affine_transform(d, fwd) for d in doors], n_cells, cell_size_m, door_tol_m
+    )
+    return make_grid(cells, door_h & wall_h, door_v & wall_v, cell_size_m)

@@ -183,11 +183,11 @@ class FamilyParams:
 
 
 SIMPLE_FAMILY = FamilyParams(
-    bbox_area_median_m2=9.3,
-    bbox_area_sigma_log=0.55,
+    bbox_area_median_m2=9.15,
+    bbox_area_sigma_log=0.6,
     bbox_area_range_m2=(3.5, 28.0),
     area_range_m2=(3.0, 26.0),
-    aspect_max=1.3,
+    aspect_max=1.2,
     min_bbox_side_m=1.5,
     shape_weights=(0.75, 0.21, 0.0, 0.0, 0.0, 0.02, 0.02),
     extra_feature_prob=0.0,

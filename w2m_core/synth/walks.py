@@ -427,7 +427,7 @@ class _Room:
         far: tuple[NDArray[np.intp], ...] | None = None
         for a, b in found:
             if not self.free[a, b]:
-                if np.asarray(self.furniture[a, b]):  # a door blocked by furniture: nearest free cell
+                if self.furniture[a, b]:  # a door blocked by furniture: use the nearest free cell
                     if far is None:
                         _, inds = ndimage.distance_transform_edt(~self.free, return_indices=True)
                         far = (inds[0], inds[1])
@@ -734,6 +734,7 @@ def _furniture_loops(room: _Room, rng: np.random.Generator) -> list[list[_Waypoi
 
 
 def _plan_tour(room: _Room, rng: np.random.Generator) -> F64:
+    """Stratified samples + furniture loops + doors, in travelling-salesman order (paper Sec. 6)."""
     p = room.params
     ii, jj = room.candidates()
     b = max(1, round(p.block_size_m / room.c))
@@ -786,6 +787,7 @@ def _plan_tour(room: _Room, rng: np.random.Generator) -> F64:
 
 
 def _plan_visits(room: _Room, rng: np.random.Generator) -> F64:
+    """Door -> furniture items and points of interest in random order (sometimes back to the door)."""
     p = room.params
     ii, jj = room.candidates()
     start, end = _start_and_end(room, rng)

@@ -86,7 +86,7 @@ def distance_to_free_m(grid: FloorPlanGrid, xy: NDArray[np.float64]) -> NDArray[
 
 
 def speeds(walk: Walk) -> NDArray[np.float64]:
-    return np.hypot(*np.diff(walk.xy_m, axis=0).T) / np.diff(walk.t_s)
+    return np.asarray(np.hypot(*np.diff(walk.xy_m, axis=0).T) / np.diff(walk.t_s), dtype=np.float64)
 
 
 _WALKS: dict[tuple[str, str, int], Walk] = {}

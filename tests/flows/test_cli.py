@@ -1,0 +1,114 @@
+"""The w2m command line, run through typer's runner (same process, real files)."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from shapely.geometry import Point
+from typer.testing import CliRunner
+
+from flows.cli import app
+from tests.common import rectangle_loop
+from w2m_core.planfile import read_plan_geojson
+from w2m_core.recordings import write_walk_csv
+from w2m_core.types import Walk
+
+runner = CliRunner()
+
+
+def _walk_file(path: Path, walk: Walk | None = None) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_walk_csv(walk or rectangle_loop(4.0, 3.0), path)
+    return path
+
+
+def test_plan_writes_geojson_and_png(tmp_path: Path) -> None:
+    walk = _walk_file(tmp_path / "walk.csv")
+    out, png = tmp_path / "plan.geojson", tmp_path / "plan.png"
+    r = runner.invoke(app, ["plan", str(walk), "--out", str(out), "--png", str(png)])
+    assert r.exit_code == 0, r.output
+    fc = json.loads(out.read_text())
+    assert fc["type"] == "FeatureCollection"
+    assert {"model_version", "cell_size_m", "n_walks"} <= set(fc["properties"])
+    kinds = [f["properties"]["kind"] for f in fc["features"]]
+    assert kinds.count("footprint") == 1
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    plan = read_plan_geojson(out)
+    assert plan.footprint.contains(Point(2.0, 1.5))
+    assert plan.footprint.area > 12.0  # the walked 4 x 3 m rectangle is inside
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("", "empty"),
+        ("t_s,x_m,y_m\n0,1,1\n", "at least two"),
+        ("t_s,x_m,y_m\n0,1,1\n1,nan,1\n2,1,1\n", "line 3"),
+        ("t_s,x_m,y_m\n0,1,1\n2,1,1\n1,1,1\n", "backwards"),
+        ("t_s,x_m\n0,1\n1,2\n", "y_m"),
+    ],
+    ids=["empty", "one-sample", "nan", "unsorted", "missing-column"],
+)
+def test_plan_bad_input_is_one_line_and_status_2(tmp_path: Path, content: str, message: str) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text(content)
+    r = runner.invoke(app, ["plan", str(bad), "--out", str(tmp_path / "p.geojson")])
+    assert r.exit_code == 2
+    assert "bad.csv" in r.output and message in r.output
+    assert not (tmp_path / "p.geojson").exists()
+
+
+def test_plan_walk_larger_than_grid(tmp_path: Path) -> None:
+    t = np.arange(0, 30, 0.1)
+    walk = _walk_file(tmp_path / "long.csv", Walk(t, np.c_[t, np.zeros_like(t)]))
+    r = runner.invoke(app, ["plan", str(walk), "--out", str(tmp_path / "p.geojson")])
+    assert r.exit_code == 2
+    assert "long.csv" in r.output and "grid holds" in r.output
+
+
+def test_plan_missing_file(tmp_path: Path) -> None:
+    r = runner.invoke(app, ["plan", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "p.geojson")])
+    assert r.exit_code == 2 and "no such file" in r.output
+
+
+def test_plan_many_skips_a_bad_room_and_plans_the_others(tmp_path: Path) -> None:
+    rooms = tmp_path / "rooms"
+    _walk_file(rooms / "a" / "walk.csv")
+    _walk_file(rooms / "b.csv", rectangle_loop(5.0, 2.0))
+    (rooms / "c").mkdir()
+    (rooms / "c" / "walk.csv").write_text("t_s,x_m,y_m\n0,0,0\n")
+    out = tmp_path / "out"
+    r = runner.invoke(app, ["plan-many", str(rooms), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    assert sorted(p.name for p in out.glob("*.geojson")) == ["a.geojson", "b.geojson"]
+    assert "skipped room c" in r.output
+    assert "c" in json.loads((out / "failed.json").read_text())
+
+
+def test_data_make_then_eval(tmp_path: Path) -> None:
+    data = tmp_path / "ds"
+    r = runner.invoke(app, ["data", "make", "--family", "simple", "--n", "30", "--seed", "1", "--out", str(data), "--workers", "1"])
+    assert r.exit_code == 0, r.output
+    assert json.loads((data / "manifest.json").read_text())["splits"]["test"]["n_samples"] == 3
+    md = tmp_path / "table.md"
+    r = runner.invoke(app, ["eval", "--data", str(data), "--split", "test", "--markdown", str(md)])
+    assert r.exit_code == 0, r.output
+    assert "interior" in r.output and "| Doors |" in md.read_text()
+
+
+def test_eval_plan_files_against_themselves_scores_one(tmp_path: Path) -> None:
+    walk = _walk_file(tmp_path / "w.csv")
+    (tmp_path / "pred").mkdir()
+    (tmp_path / "truth").mkdir()
+    for d in ("pred", "truth"):
+        assert runner.invoke(app, ["plan", str(walk), "--out", str(tmp_path / d / "r.geojson")]).exit_code == 0
+    md = tmp_path / "t.md"
+    r = runner.invoke(app, ["eval", "--pred", str(tmp_path / "pred"), "--truth", str(tmp_path / "truth"), "--markdown", str(md)])
+    assert r.exit_code == 0, r.output
+    assert "| Interior | 1.000 | 1.000 | 1.000 |" in md.read_text()
+
+
+def test_data_make_rejects_unknown_family(tmp_path: Path) -> None:
+    r = runner.invoke(app, ["data", "make", "--family", "castle", "--out", str(tmp_path)])
+    assert r.exit_code == 2 and "castle" in r.output
