@@ -34,10 +34,14 @@ def main() -> None:
     for workers in (1, 2):
         times = [_time(a.n, workers, a.family) for _ in range(a.repeats)]
         rates[workers] = a.n / statistics.median(times)
-        print(f"{a.family}: {workers} worker(s): median {statistics.median(times):.2f} s for {a.n} samples "
-              f"= {rates[workers]:.0f} samples/s (runs: {', '.join(f'{t:.2f}' for t in times)})")
-    print(f"speed-up with 2 workers: {rates[2] / rates[1]:.2f}x; "
-          f"20 000 samples would take {20000 / rates[2] / 60:.1f} min with 2 workers")
+        print(
+            f"{a.family}: {workers} worker(s): median {statistics.median(times):.2f} s for {a.n} samples "
+            f"= {rates[workers]:.0f} samples/s (runs: {', '.join(f'{t:.2f}' for t in times)})"
+        )
+    print(
+        f"speed-up with 2 workers: {rates[2] / rates[1]:.2f}x; "
+        f"20 000 samples would take {20000 / rates[2] / 60:.1f} min with 2 workers"
+    )
 
 
 if __name__ == "__main__":

@@ -1,0 +1,1 @@
+"""Thin orchestration: the command line, the demo, and (later) Prefect flows."""

@@ -212,7 +212,11 @@ def _score_table(title: str, tables: Sequence[Any]) -> Table:
     for table in tables:
         for row in table.rows:
             t.add_row(
-                table.method, row.element, f"{row.precision:.3f}", f"{row.recall:.3f}", f"{row.f1:.3f}",
+                table.method,
+                row.element,
+                f"{row.precision:.3f}",
+                f"{row.recall:.3f}",
+                f"{row.f1:.3f}",
                 f"{row.n_rooms_precision}/{row.n_rooms_recall}",
             )
         t.add_row(table.method, "footprint IoU", "", "", f"{table.footprint_iou:.3f}", str(table.n_rooms_iou))
@@ -241,10 +245,14 @@ def evaluate_split(root: Path, split: str, n: int | None, align: str) -> tuple[A
                 truth = s.grid
                 scores.append(
                     score_plan_features(
-                        p.footprint, p.doors, p.furniture,
-                        footprint_polygon(truth), door_segments(truth),
+                        p.footprint,
+                        p.doors,
+                        p.furniture,
+                        footprint_polygon(truth),
+                        door_segments(truth),
                         mask_to_polygons(truth.furniture, truth.cell_size_m),
-                        cell_size_m=truth.cell_size_m, align=align,  # type: ignore[arg-type]
+                        cell_size_m=truth.cell_size_m,
+                        align=align,  # type: ignore[arg-type]
                     )
                 )
             bar.advance(task, len(chunk))
@@ -257,9 +265,13 @@ def eval_cmd(
     data: Annotated[Path | None, typer.Option(help="data-set folder made by `w2m data make`")] = None,
     split: Annotated[str, typer.Option(help="train, val or test")] = "test",
     n: Annotated[int | None, typer.Option(help="score at most this many rooms")] = None,
-    align: Annotated[str, typer.Option(help="none, or bbox_centre (as the paper does for measured walks)")] = "auto",
+    align: Annotated[
+        str, typer.Option(help="none, or bbox_centre (as the paper does for measured walks)")
+    ] = "auto",
     pred: Annotated[Path | None, typer.Option(help="folder of predicted plan GeoJSON files")] = None,
-    truth: Annotated[Path | None, typer.Option(help="folder of ground-truth plan GeoJSON files (same names)")] = None,
+    truth: Annotated[
+        Path | None, typer.Option(help="folder of ground-truth plan GeoJSON files (same names)")
+    ] = None,
     markdown: Annotated[Path | None, typer.Option(help="also write the table as Markdown")] = None,
 ) -> None:
     """The paper-style precision / recall / F1 table (Sec. 7.1), plus footprint IoU."""
@@ -291,7 +303,12 @@ def eval_cmd(
                 a, b = read_plan_geojson(p), read_plan_geojson(t)
                 scores.append(
                     score_plan_features(
-                        a.footprint, a.doors, a.furniture, b.footprint, b.doors, b.furniture,
+                        a.footprint,
+                        a.doors,
+                        a.furniture,
+                        b.footprint,
+                        b.doors,
+                        b.furniture,
                         align="none" if align == "auto" else align,  # type: ignore[arg-type]
                     )
                 )

@@ -45,7 +45,9 @@ def run_demo(
     for k in range(n_rooms):
         family = "real" if (k % 3 == 2 and footprints) else "complex"
         spec = SampleSpec(family=family, seed=seed)  # type: ignore[arg-type]
-        samples.append((f"room-{k:02d}-{family}", make_sample(k, spec, footprints if family == "real" else None)))
+        samples.append(
+            (f"room-{k:02d}-{family}", make_sample(k, spec, footprints if family == "real" else None))
+        )
     for name, s in samples:
         d = rooms_dir / name
         d.mkdir(exist_ok=True)

@@ -61,7 +61,8 @@ def write_shard(path: Path, samples: Sequence[Sample]) -> None:
     """Write samples to one compressed shard (atomically: a temporary file, then a rename)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, **_pack(samples))
+    save: Any = np.savez_compressed
+    save(tmp, allow_pickle=False, **_pack(samples))
     os.replace(tmp, path)
 
 
@@ -75,8 +76,10 @@ def read_shard(path: Path, cell_size_m: float = 0.25) -> list[Sample]:
     out = []
     for k in range(b):
         walks = tuple(
-            Walk(d["walk_t_s"][off[k * w + q] : off[k * w + q + 1]],
-                 d["walk_xy_m"][off[k * w + q] : off[k * w + q + 1]].astype(np.float64))
+            Walk(
+                d["walk_t_s"][off[k * w + q] : off[k * w + q + 1]],
+                d["walk_xy_m"][off[k * w + q] : off[k * w + q + 1]].astype(np.float64),
+            )
             for q in range(w)
         )
         grid = FloorPlanGrid(d["cells"][k], d["seg_h"][k], d["seg_v"][k], cell_size_m)
@@ -85,7 +88,13 @@ def read_shard(path: Path, cell_size_m: float = 0.25) -> list[Sample]:
 
 
 def _spec_to_json(spec: SampleSpec) -> dict[str, Any]:
-    return json.loads(json.dumps(asdict(spec), default=list))
+    out: dict[str, Any] = json.loads(json.dumps(asdict(spec), default=_jsonable))
+    return out
+
+
+def _jsonable(x: Any) -> Any:
+    """Mappings (read-only behaviour tables) and tuples as JSON."""
+    return dict(x) if hasattr(x, "items") else list(x)
 
 
 def _work(args: tuple[SampleSpec, list[int], str]) -> tuple[str, list[int]]:

@@ -54,7 +54,9 @@ MethodResult = tuple[FloorPlanGrid, CellConfidence | None]
 Method = Callable[[Sequence[PreparedWalk], GridParams], list[MethodResult]]
 
 
-def prepare_walk(walk: Walk, params: GridParams = GridParams(), rotation_rad: float | None = None) -> PreparedWalk:
+def prepare_walk(
+    walk: Walk, params: GridParams = GridParams(), rotation_rad: float | None = None
+) -> PreparedWalk:
     """Align a walk to the grid and rasterise it (see :func:`w2m_core.grid.align_walk`)."""
     aligned, transform = align_walk(walk, params, rotation_rad)
     return PreparedWalk(aligned, transform, walk_idm(aligned, params))
@@ -98,20 +100,23 @@ def evidence_confidences(
     return fp, tuple(doors), tuple(furn_confs)
 
 
-def _cells_beside(grid: FloorPlanGrid, x0: float, y0: float, x1: float, y1: float, c: float) -> NDArray[np.intp]:
+def _cells_beside(
+    grid: FloorPlanGrid, x0: float, y0: float, x1: float, y1: float, c: float
+) -> NDArray[np.intp]:
     """Interior cells adjacent to a straight door line."""
     n = grid.n_cells
     if abs(y1 - y0) < abs(x1 - x0):
-        i = int(round(y0 / c))
-        js = np.arange(int(round(min(x0, x1) / c)), int(round(max(x0, x1) / c)))
+        i = round(y0 / c)
+        js = np.arange(round(min(x0, x1) / c), round(max(x0, x1) / c))
         cand = np.r_[np.c_[np.full_like(js, i - 1), js], np.c_[np.full_like(js, i), js]]
     else:
-        j = int(round(x0 / c))
-        is_ = np.arange(int(round(min(y0, y1) / c)), int(round(max(y0, y1) / c)))
+        j = round(x0 / c)
+        is_ = np.arange(round(min(y0, y1) / c), round(max(y0, y1) / c))
         cand = np.r_[np.c_[is_, np.full_like(is_, j - 1)], np.c_[is_, np.full_like(is_, j)]]
     ok = (cand >= 0).all(axis=1) & (cand < n).all(axis=1)
     cand = cand[ok]
-    return cand[grid.interior[cand[:, 0], cand[:, 1]]]
+    inside: NDArray[np.intp] = cand[grid.interior[cand[:, 0], cand[:, 1]]]
+    return inside
 
 
 def probability_confidences(
@@ -125,17 +130,15 @@ def probability_confidences(
     for line in door_segments(grid):
         (x0, y0), (x1, y1) = line.coords
         if abs(y1 - y0) < abs(x1 - x0):
-            i = int(round(y0 / c))
-            j0, j1 = sorted((int(round(x0 / c)), int(round(x1 / c))))
+            i = round(y0 / c)
+            j0, j1 = sorted((round(x0 / c), round(x1 / c)))
             doors.append(float(conf.door_prob_h[i, j0:j1].mean()))
         else:
-            j = int(round(x0 / c))
-            i0, i1 = sorted((int(round(y0 / c)), int(round(y1 / c))))
+            j = round(x0 / c)
+            i0, i1 = sorted((round(y0 / c), round(y1 / c)))
             doors.append(float(conf.door_prob_v[i0:i1, j].mean()))
     furn = mask_to_polygons(grid.furniture, c)
-    furn_confs = [
-        float(conf.furniture_prob[polygons_to_mask(p, grid.n_cells, c)].mean()) for p in furn.geoms
-    ]
+    furn_confs = [float(conf.furniture_prob[polygons_to_mask(p, grid.n_cells, c)].mean()) for p in furn.geoms]
     return fp, tuple(doors), tuple(furn_confs)
 
 

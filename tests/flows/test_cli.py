@@ -88,7 +88,23 @@ def test_plan_many_skips_a_bad_room_and_plans_the_others(tmp_path: Path) -> None
 
 def test_data_make_then_eval(tmp_path: Path) -> None:
     data = tmp_path / "ds"
-    r = runner.invoke(app, ["data", "make", "--family", "simple", "--n", "30", "--seed", "1", "--out", str(data), "--workers", "1"])
+    r = runner.invoke(
+        app,
+        [
+            "data",
+            "make",
+            "--family",
+            "simple",
+            "--n",
+            "30",
+            "--seed",
+            "1",
+            "--out",
+            str(data),
+            "--workers",
+            "1",
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert json.loads((data / "manifest.json").read_text())["splits"]["test"]["n_samples"] == 3
     md = tmp_path / "table.md"
@@ -102,9 +118,14 @@ def test_eval_plan_files_against_themselves_scores_one(tmp_path: Path) -> None:
     (tmp_path / "pred").mkdir()
     (tmp_path / "truth").mkdir()
     for d in ("pred", "truth"):
-        assert runner.invoke(app, ["plan", str(walk), "--out", str(tmp_path / d / "r.geojson")]).exit_code == 0
+        assert (
+            runner.invoke(app, ["plan", str(walk), "--out", str(tmp_path / d / "r.geojson")]).exit_code == 0
+        )
     md = tmp_path / "t.md"
-    r = runner.invoke(app, ["eval", "--pred", str(tmp_path / "pred"), "--truth", str(tmp_path / "truth"), "--markdown", str(md)])
+    r = runner.invoke(
+        app,
+        ["eval", "--pred", str(tmp_path / "pred"), "--truth", str(tmp_path / "truth"), "--markdown", str(md)],
+    )
     assert r.exit_code == 0, r.output
     assert "| Interior | 1.000 | 1.000 | 1.000 |" in md.read_text()
 

@@ -3,7 +3,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from storage.datasets import DatasetNotFoundError, iter_split, make_dataset, plan_shards, read_manifest, read_shard
+from storage.datasets import (
+    DatasetNotFoundError,
+    iter_split,
+    make_dataset,
+    plan_shards,
+    read_manifest,
+    read_shard,
+)
 from w2m_core.synth.dataset import SampleSpec, make_sample, split_of
 
 

@@ -66,7 +66,10 @@ class BoundaryLoop:
         (as in PlanIT's room graph).
         """
         m = len(self)
-        lut = {(int(o), int(i), int(j)): k for k, (o, (i, j)) in enumerate(zip(self.orientation, self.index, strict=True))}
+        lut = {
+            (int(o), int(i), int(j)): k
+            for k, (o, (i, j)) in enumerate(zip(self.orientation, self.index, strict=True))
+        }
         out = np.empty(m, dtype=np.int64)
         n_max = int(self.index.max()) + 2
         for k in range(m):

@@ -125,7 +125,9 @@ def shift_grid(grid: FloorPlanGrid, di: int, dj: int) -> FloorPlanGrid:
     """
     n = grid.n_cells
     rows, cols = np.nonzero(grid.cells != Cell.OUT)
-    if rows.size and (rows.min() + di < 0 or rows.max() + di >= n or cols.min() + dj < 0 or cols.max() + dj >= n):
+    if rows.size and (
+        rows.min() + di < 0 or rows.max() + di >= n or cols.min() + dj < 0 or cols.max() + dj >= n
+    ):
         raise InvalidInputError(f"shifting by ({di}, {dj}) cells moves the room out of the {n} x {n} grid")
 
     def move(a: NDArray[np.uint8]) -> NDArray[np.uint8]:
@@ -151,4 +153,6 @@ def transform_grid(grid: FloorPlanGrid, k_rot90: int, flip: bool = False) -> Flo
         cells, sh, sv = np.rot90(cells, -1), np.rot90(sv, -1), np.rot90(sh, -1)
     if flip:
         cells, sh, sv = cells[:, ::-1], sh[:, ::-1], sv[:, ::-1]
-    return FloorPlanGrid(np.ascontiguousarray(cells), np.ascontiguousarray(sh), np.ascontiguousarray(sv), grid.cell_size_m)
+    return FloorPlanGrid(
+        np.ascontiguousarray(cells), np.ascontiguousarray(sh), np.ascontiguousarray(sv), grid.cell_size_m
+    )

@@ -1,0 +1,1 @@
+"""Synthetic rooms, walks and data-set samples."""

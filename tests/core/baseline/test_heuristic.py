@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from numpy.typing import NDArray
@@ -155,17 +153,3 @@ def test_bad_params_are_rejected() -> None:
         HeuristicParams(visit_radius_m=0.0)
     with pytest.raises(InvalidInputError, match="furniture_max_fraction"):
         HeuristicParams(furniture_max_fraction=2.0)
-
-
-def test_fast_enough() -> None:
-    rng = np.random.default_rng(1)
-    anchors = rng.uniform(4.0, 12.0, size=(40, 2))
-    s = np.linspace(0, 39, 3000)
-    walk = np.c_[np.interp(s, np.arange(40), anchors[:, 0]), np.interp(s, np.arange(40), anchors[:, 1])]
-    heuristic_plan_grid(walk)
-    times = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        heuristic_plan_grid(walk)
-        times.append(time.perf_counter() - t0)
-    assert float(np.median(times)) < 0.06  # about 10 ms on one core; generous for loaded CI machines

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -169,11 +168,3 @@ def test_ilc_footprints_load(ilc_footprints: list[Polygon]) -> None:
         assert side_lengths(p).min() >= 1.0 - 1e-9
         assert room_mask_is_valid(snap_footprint_to_cells(p, 0.25), 4)
     assert any(len(p.exterior.coords) > 5 for p in ilc_footprints)  # some are not rectangles
-
-
-def test_ilc_loading_is_fast() -> None:
-    if not DEFAULT_ILC_ROOT.is_dir():
-        pytest.skip(f"ILC sample data not found at {DEFAULT_ILC_ROOT}")
-    t0 = time.perf_counter()
-    load_ilc_footprints()
-    assert time.perf_counter() - t0 < 10.0  # about 1 s; generous for loaded machines

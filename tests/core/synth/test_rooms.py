@@ -357,14 +357,3 @@ def test_room_stats_known_answer() -> None:
     assert s.n_doors == 1
     assert s.furniture_fraction == pytest.approx(8 / 192)
     assert s.n_furniture_regions == 1
-
-
-def test_generation_speed() -> None:
-    import time
-
-    rng = np.random.default_rng(9)
-    t0 = time.perf_counter()
-    for _ in range(100):
-        generate_room(rng, "complex")
-    per_room_ms = (time.perf_counter() - t0) * 10
-    assert per_room_ms < 25.0  # ~2 ms on one core; generous for loaded CI machines

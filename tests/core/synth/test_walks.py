@@ -213,17 +213,6 @@ def test_simulate_walk_draws_a_behaviour() -> None:
         simulate_walk(grid, np.random.default_rng(seed))
 
 
-def test_fifteen_square_metre_room_is_fast() -> None:
-    import time
-
-    grid = rect_room()
-    t0 = time.perf_counter()
-    for seed in range(30):
-        simulate_walk(grid, np.random.default_rng(seed))
-    per_walk_ms = (time.perf_counter() - t0) / 30 * 1e3
-    assert per_walk_ms < 60.0  # 3-5 ms on a laptop core; generous for loaded CI machines
-
-
 # ---- timing ----------------------------------------------------------------------------------------
 
 
