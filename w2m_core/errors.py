@@ -20,6 +20,18 @@ class RecordingError(InvalidInputError):
     """A recording file cannot be read; the message names the file and the line."""
 
 
+class RecordingNotFoundError(RecordingError, FileNotFoundError):
+    """A recording file does not exist (catch it as ``RecordingError`` or ``FileNotFoundError``)."""
+
+
+class PlanNotFoundError(InvalidInputError, FileNotFoundError):
+    """A plan file does not exist (catch it as ``InvalidInputError`` or ``FileNotFoundError``)."""
+
+
+class DataNotFoundError(InvalidInputError, FileNotFoundError):
+    """A data folder or data file that a function needs is missing."""
+
+
 class WalkTooLargeError(InvalidInputError):
     """A walk does not fit the floor-plan grid (it would be cropped)."""
 

@@ -31,7 +31,7 @@ from shapely.geometry import LineString, MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 
-from w2m_core.errors import InvalidInputError
+from w2m_core.errors import InvalidInputError, PlanNotFoundError
 from w2m_core.types import Plan
 
 __all__ = [
@@ -51,10 +51,6 @@ _DIGITS = 3  # 1 mm
 _RESERVED = ("model_version", "cell_size_m", "n_walks", "n_cells", "grid_transform", "crs")
 
 PathLike = str | os.PathLike[str]
-
-
-class PlanNotFoundError(InvalidInputError, FileNotFoundError):
-    """A plan file does not exist (catch it as ``InvalidInputError`` or ``FileNotFoundError``)."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -32,7 +32,7 @@ import pyarrow.csv as pa_csv
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
-from w2m_core.errors import RecordingError
+from w2m_core.errors import RecordingError, RecordingNotFoundError
 from w2m_core.types import Walk
 
 __all__ = [
@@ -54,10 +54,6 @@ _CSV_SUFFIXES = (".csv", ".csv.gz")
 _PARQUET_SUFFIXES = (".parquet", ".pq")
 
 PathLike = str | os.PathLike[str]
-
-
-class RecordingNotFoundError(RecordingError, FileNotFoundError):
-    """A recording file does not exist (catch it as ``RecordingError`` or ``FileNotFoundError``)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from shapely import affinity
 from shapely.geometry import MultiPolygon, Polygon, shape
 
-from w2m_core.errors import InvalidInputError
+from w2m_core.errors import DataNotFoundError, InvalidInputError
 from w2m_core.grid import mask_to_polygons
 from w2m_core.params import GridParams
 from w2m_core.synth.rooms import (
@@ -260,7 +260,7 @@ def load_ilc_footprints(
     root = Path(root)
     files = sorted(root.glob("*/geojson_map.json"))
     if not files:
-        raise InvalidInputError(
+        raise DataNotFoundError(
             f"no <floor>/geojson_map.json under {root}; pass root= the ILC sample folder (e.g. shared/data/ilc-site1)"
         )
     c = grid.cell_size_m

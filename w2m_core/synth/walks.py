@@ -846,6 +846,9 @@ def _here(room: _Room, xy: F64) -> _Waypoint:
     return _Waypoint(int(room.node_of[i[0], j[0]]), np.array(xy, dtype=np.float64))
 
 
+_WANDER_MAX_STEPS = 20_000  # a bound on loop iterations, far above what any room needs (~100-2000)
+
+
 def _plan_wander(room: _Room, rng: np.random.Generator) -> F64:
     """Momentum random walk steered loosely along geodesic routes to unvisited 1 m blocks."""
     p = room.params
@@ -884,8 +887,13 @@ def _plan_wander(room: _Room, rng: np.random.Generator) -> F64:
         loc = np.clip(np.searchsorted(blocks, cb), 0, blocks.size - 1)
         visited[loc[blocks[loc] == cb]] = True
 
-    while walked < max_len and visited.mean() < target:
+    g = q
+    steps = 0
+    while walked < max_len and visited.mean() < target and steps < _WANDER_MAX_STEPS:
+        steps += 1
         if guide is None or goal is None:
+            # the goal just reached (or the start) counts as visited even if no step landed in its block
+            visited[inv[g]] = True
             todo = np.nonzero(~visited[inv])[0]
             if todo.size == 0:
                 break

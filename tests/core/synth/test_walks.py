@@ -425,3 +425,12 @@ def test_params_are_hashable_and_read_only() -> None:
         p.behaviour_probs["tour"] = 1.0  # type: ignore[index]
     with pytest.raises(InvalidInputError):
         OdometryErrorParams(noise_std_m=-1.0)
+
+
+def test_wander_terminates_on_the_room_that_once_hung() -> None:
+    # complex sample 9562 of seed 0: a reached goal whose 1 m block no step landed in was never marked
+    # visited, so the wander loop chose it again forever.
+    from w2m_core.synth.dataset import SampleSpec, make_sample
+
+    s = make_sample(9562, SampleSpec(seed=0))
+    assert s.walks[0].n_samples > 10

@@ -1,0 +1,49 @@
+"""The networks of the Walk2Map cascade: U-Net (footprint, furniture) and the door graph network.
+
+References
+----------
+Mura et al., "Walk2Map: Extracting Floor Plans from Indoor Walk Trajectories", Eurographics 2021,
+Sec. 4 and 6.
+"""
+
+from w2m_core.nn._door_gcn import (
+    BLOCK_WIDTHS,
+    FILTER_HIDDEN,
+    DoorGCN,
+    balanced_door_weight,
+    door_loss,
+    gcn_train_step,
+)
+from w2m_core.nn._door_graph import (
+    K_CELLS,
+    N_EDGE_FEATURES,
+    N_NODE_FEATURES,
+    DoorGraph,
+    build_door_graph,
+    door_graph_to_pyg,
+    door_labels,
+    n_node_features,
+)
+from w2m_core.nn._unet import ADAM_BETAS, UNet, make_optimiser, masked_cross_entropy, unet_train_step
+
+__all__ = [
+    "ADAM_BETAS",
+    "BLOCK_WIDTHS",
+    "FILTER_HIDDEN",
+    "K_CELLS",
+    "N_EDGE_FEATURES",
+    "N_NODE_FEATURES",
+    "DoorGCN",
+    "DoorGraph",
+    "UNet",
+    "balanced_door_weight",
+    "build_door_graph",
+    "door_graph_to_pyg",
+    "door_labels",
+    "door_loss",
+    "gcn_train_step",
+    "make_optimiser",
+    "masked_cross_entropy",
+    "n_node_features",
+    "unet_train_step",
+]
