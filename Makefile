@@ -33,8 +33,27 @@ pytest: $(STAMP)
 
 test: lint typecheck pytest
 
-data: $(STAMP)
+# Training data (deterministic; about 6 minutes on 2 cores). Each set is made once.
+DATASETS := data/complex/manifest.json data/simple/manifest.json data/measured/manifest.json
+
+data/complex/manifest.json: | $(STAMP)
 	$(BIN)/w2m data make --family complex --n 20000 --seed 0 --out data/complex
+data/simple/manifest.json: | $(STAMP)
+	$(BIN)/w2m data make --family simple --n 10000 --seed 1 --out data/simple
+data/measured/manifest.json: | $(STAMP)
+	$(BIN)/w2m data make --family complex --n 10000 --seed 2 --noise measured --out data/measured
+
+data: $(DATASETS)
+
+# The shipped models: the U-Nets and the door GCN train in parallel, one thread each, then the
+# temperatures are fitted on the validation split and the model card is written.
+train: $(DATASETS)
+	mkdir -p logs
+	$(BIN)/w2m train --stage doors --threads 1 > logs/train-doors.log 2>&1 & pid=$$!; \
+	$(BIN)/w2m train --stage footprint --threads 1 > logs/train-footprint.log 2>&1 && \
+	$(BIN)/w2m train --stage furniture --threads 1 > logs/train-furniture.log 2>&1; s=$$?; \
+	wait $$pid || exit 1; exit $$s
+	$(BIN)/w2m train --stage calibrate --threads 2 | tee logs/train-calibrate.log
 
 eval: $(STAMP)
 	$(BIN)/w2m eval --data data/complex --split test --n 500

@@ -321,6 +321,59 @@ def eval_cmd(
         markdown.write_text(table.to_markdown() + "\n")
 
 
+# ---------------------------------------------------------------- train
+@app.command("train")
+def train_cmd(
+    stage: Annotated[
+        str, typer.Option(help="footprint, doors, furniture, calibrate (after the three), or all")
+    ] = "all",
+    data: Annotated[
+        Path, typer.Option(help="folder with the simple/, complex/ and measured/ data sets")
+    ] = Path("data"),
+    out: Annotated[Path | None, typer.Option(help="model folder to write (default: the shipped one)")] = None,
+    threads: Annotated[int, typer.Option(help="torch threads")] = 2,
+    width: Annotated[int, typer.Option(help="U-Net first-layer width")] = 16,
+    quick: Annotated[
+        bool, typer.Option(help="a tiny smoke-test budget (minutes, not the shipped models)")
+    ] = False,
+) -> None:
+    """Train, calibrate and save the cascade (``make train`` runs the stages in parallel)."""
+    import torch
+
+    from flows.train import STAGES, TrainBudget
+    from storage.models import DEFAULT_MODEL_DIR
+
+    torch.set_num_threads(threads)
+    names = ["footprint", "doors", "furniture", "calibrate"] if stage == "all" else [stage]
+    if any(n not in STAGES for n in names):
+        _fail(f"--stage {stage!r}: use footprint, doors, furniture, calibrate or all")
+    budget = TrainBudget(width=width)
+    if quick:
+        budget = TrainBudget(
+            width=width,
+            pretrain_epochs=1,
+            footprint_epochs=1,
+            furniture_epochs=1,
+            door_epochs=1,
+            n_simple=64,
+            n_complex=64,
+            n_measured=32,
+            n_door_graphs=32,
+            n_val=32,
+            n_val_graphs=16,
+        )
+    with _user_errors("train"):
+        for name in names:
+            t0 = time.perf_counter()
+            STAGES[name](
+                data,
+                out or DEFAULT_MODEL_DIR,
+                budget,
+                lambda s, n=name: console.print(f"{n}: {s}", markup=False),
+            )
+            console.print(f"{name}: done in {time.perf_counter() - t0:.0f} s", markup=False)
+
+
 # ---------------------------------------------------------------- demo
 @app.command("demo")
 def demo_cmd(

@@ -182,3 +182,26 @@ def iter_split(root: Path, split: Split, limit: int | None = None) -> Iterator[S
                 return
             yield sample
             k += 1
+
+
+def load_arrays(root: Path, split: Split, limit: int | None = None, walk: int = 0) -> dict[str, np.ndarray]:
+    """One split as stacked arrays, for training.
+
+    Returns ``idm`` (N, n, n) float16 of walk number ``walk``, ``cells`` (N, n, n), ``seg_h``
+    (N, n+1, n), ``seg_v`` (N, n, n+1) uint8 and ``index`` (N,).
+    """
+    read_manifest(root)
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("idm", "cells", "seg_h", "seg_v", "index")}
+    total = 0
+    for shard in sorted((root / split).glob("shard-*.npz")):
+        with np.load(shard, allow_pickle=False) as z:
+            take = z["index"].shape[0] if limit is None else min(z["index"].shape[0], limit - total)
+            parts["idm"].append(z["idm"][:take, walk])
+            for k in ("cells", "seg_h", "seg_v", "index"):
+                parts[k].append(z[k][:take])
+        total += take
+        if limit is not None and total >= limit:
+            break
+    if total == 0:
+        raise DatasetNotFoundError(f"{root / split}: no samples; make the data set with `w2m data make`")
+    return {k: np.concatenate(v) for k, v in parts.items()}

@@ -82,7 +82,7 @@ def test_mask_removes_masked_cells_from_loss_and_gradient() -> None:
     z_sel = z.permute(0, 2, 3, 1)[mask]  # (n_sel, 2)
     expected = functional.cross_entropy(z_sel, y[mask])
     assert torch.allclose(loss, expected)
-    loss.backward()
+    loss.backward()  # type: ignore[no-untyped-call]
     assert z.grad is not None
     assert torch.all(z.grad.permute(0, 2, 3, 1)[~mask] == 0)
     assert torch.all(z.grad.permute(0, 2, 3, 1)[mask].abs().sum(-1) > 0)
@@ -103,7 +103,7 @@ def test_empty_mask_gives_zero_with_zero_gradient() -> None:
         z, torch.zeros(1, 3, 3, dtype=torch.long), mask=torch.zeros(1, 3, 3, dtype=torch.bool)
     )
     assert loss.item() == 0.0
-    loss.backward()
+    loss.backward()  # type: ignore[no-untyped-call]
     assert z.grad is not None
     assert torch.all(z.grad == 0)
 

@@ -47,7 +47,9 @@ def _all_labelings(shape: tuple[int, int]) -> np.ndarray:
 def _energies(labs: np.ndarray, pred: np.ndarray, params: FootprintRegParams) -> np.ndarray:
     cost_in, cost_out = footprint_unary_costs(pred, params)
     data = np.where(labs, cost_in, cost_out).sum(axis=(1, 2))
-    cuts = (labs[:, 1:] != labs[:, :-1]).sum(axis=(1, 2)) + (labs[:, :, 1:] != labs[:, :, :-1]).sum(axis=(1, 2))
+    cuts = (labs[:, 1:] != labs[:, :-1]).sum(axis=(1, 2)) + (labs[:, :, 1:] != labs[:, :, :-1]).sum(
+        axis=(1, 2)
+    )
     return np.asarray(data + params.gamma_border * cuts)
 
 
@@ -254,9 +256,9 @@ def test_empty_input_raises() -> None:
         regularise_footprint(np.zeros((8, 8), dtype=bool))
     with pytest.raises(EmptyGeometryError, match="no IN cell"):
         close_wall_loop(np.zeros((8, 8), dtype=bool))
+    p = np.zeros((8, 8))
+    p[3, 3] = 0.5  # keeping it costs 8, dropping it 2
     with pytest.raises(EmptyGeometryError, match="every cell OUT"):
-        p = np.zeros((8, 8))
-        p[3, 3] = 0.5  # keeping it costs 8, dropping it 2
         regularise_footprint(p)
 
 
@@ -269,3 +271,16 @@ def test_bad_input_raises() -> None:
         FootprintRegParams(gamma_border=-1.0)
     with pytest.raises(InvalidInputError, match="same"):
         graph_cut_labels(np.zeros((2, 2)), np.zeros((2, 3)), 1.0)
+
+
+def test_close_wall_loop_random_masks_give_one_loop_along_every_wall() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        m = rng.random((10, 10)) < rng.uniform(0.3, 0.7)
+        if not m.any():
+            continue
+        out = close_wall_loop(m)
+        assert (largest_component(out) == out).all()
+        wall_h, wall_v = wall_masks(out)
+        assert len(extract_boundary_loop(out)) == wall_h.sum() + wall_v.sum()
+        np.testing.assert_array_equal(close_wall_loop(out), out)  # idempotent

@@ -1,0 +1,86 @@
+"""Shipped cascade models: weights (PyTorch state dicts, loaded with ``weights_only=True``) and a card.
+
+A model folder holds ``footprint.pt``, ``doors.pt``, ``furniture.pt`` and ``card.json``; the card
+records data, seeds, widths, epochs, metrics, temperatures and the sha256 of every weight file, which
+is checked on load.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+import torch
+
+import w2m_core
+from w2m_core.cascade import CascadeModels
+from w2m_core.errors import ModelNotFoundError
+from w2m_core.nn import DoorGCN, UNet
+
+DEFAULT_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v1"
+FILES = {"footprint": "footprint.pt", "doors": "doors.pt", "furniture": "furniture.pt"}
+
+
+def sha256_of(path: Path) -> str:
+    """Hex sha256 of a file."""
+    h = hashlib.sha256()
+    with path.open("rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict[str, Any]:
+    """Write the three state dicts and the card (with their sha256) to ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    nets = {"footprint": models.footprint, "doors": models.doors, "furniture": models.furniture}
+    sums = {}
+    for name, net in nets.items():
+        path = out / FILES[name]
+        torch.save(net.state_dict(), path)
+        sums[FILES[name]] = sha256_of(path)
+    full = {**card, "version": models.version, "temperatures": models.temperatures, "sha256": sums}
+    (out / "card.json").write_text(json.dumps(full, indent=2, sort_keys=True) + "\n")
+    return full
+
+
+def read_card(model_dir: Path = DEFAULT_MODEL_DIR) -> dict[str, Any]:
+    """The model card of a model folder."""
+    path = model_dir / "card.json"
+    if not path.is_file():
+        raise ModelNotFoundError(
+            f"{path} not found; train the models with `make train` or point to a model folder"
+        )
+    card: dict[str, Any] = json.loads(path.read_text())
+    return card
+
+
+def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
+    """Load a model folder, checking every weight file against the sha256 in its card."""
+    card = read_card(model_dir)
+    arch = card["architecture"]
+    nets: dict[str, torch.nn.Module] = {
+        "footprint": UNet(1, 2, width=arch["footprint_width"], levels=arch["levels"]),
+        "doors": DoorGCN(),
+        "furniture": UNet(4, 2, width=arch["furniture_width"], levels=arch["levels"]),
+    }
+    for name, net in nets.items():
+        path = model_dir / FILES[name]
+        if not path.is_file():
+            raise ModelNotFoundError(f"{path} not found; the model folder {model_dir} is incomplete")
+        digest = sha256_of(path)
+        if digest != card["sha256"][FILES[name]]:
+            raise ModelNotFoundError(
+                f"{path}: sha256 {digest[:12]}... does not match its model card; the file is damaged or "
+                "was replaced without updating card.json"
+            )
+        net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+    return CascadeModels(
+        footprint=nets["footprint"],  # type: ignore[arg-type]
+        doors=nets["doors"],  # type: ignore[arg-type]
+        furniture=nets["furniture"],  # type: ignore[arg-type]
+        version=str(card["version"]),
+        temperatures={k: float(v) for k, v in card["temperatures"].items()},
+    ).eval()

@@ -1,0 +1,196 @@
+"""The Walk2Map cascade: footprint U-Net -> graph cut -> door GCN -> furniture U-Net (paper Sec. 4-6).
+
+Rooms run in batches: one U-Net forward pass for all footprints, one PyG batch for all door graphs,
+one U-Net pass for all furniture maps. Probabilities are calibrated by a temperature per stage
+(fitted on the validation split, see :mod:`w2m_core.training`), and returned per cell and per segment.
+
+References
+----------
+Mura, Pajarola, Schindler, Mitra. "Walk2Map: Extracting Floor Plans from Indoor Walk Trajectories."
+Computer Graphics Forum (Eurographics), 2021.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch_geometric.data import Batch  # type: ignore[import-untyped]
+
+from w2m_core.errors import InvalidInputError
+from w2m_core.grid import extract_boundary_loop, make_grid
+from w2m_core.nn import DoorGCN, UNet, build_door_graph, door_graph_to_pyg
+from w2m_core.params import GridParams
+from w2m_core.pipeline import Method, MethodResult, PreparedWalk
+from w2m_core.postprocess import (
+    FootprintRegParams,
+    clean_door_labels,
+    drop_isolated_furniture,
+    loop_labels_to_door_masks,
+    regularise_footprint,
+)
+from w2m_core.types import Cell, CellConfidence, FloorPlanGrid
+
+STAGES = ("interior", "doors", "furniture")
+
+
+@dataclass(frozen=True, slots=True)
+class CascadeParams:
+    """Decision thresholds and post-processing of the cascade.
+
+    Attributes
+    ----------
+    door_threshold : calibrated door probability above which a boundary segment is a door.
+    furniture_threshold : calibrated furniture probability above which an interior cell is furniture.
+    door_width_segments : doors are normalised to this many segments (4 = 1 m, paper Sec. 6).
+    footprint : the MRF of the footprint regularisation.
+    """
+
+    door_threshold: float = 0.5
+    furniture_threshold: float = 0.5
+    door_width_segments: int = 4
+    footprint: FootprintRegParams = FootprintRegParams()
+
+
+@dataclass(eq=False)
+class CascadeModels:
+    """The three trained networks, their calibration temperatures and a version string."""
+
+    footprint: UNet
+    doors: DoorGCN
+    furniture: UNet
+    version: str
+    temperatures: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 1.0))
+
+    def eval(self) -> CascadeModels:
+        """Put every network in inference mode."""
+        self.footprint.eval()
+        self.doors.eval()
+        self.furniture.eval()
+        return self
+
+
+def door_cell_maps(
+    door_h: NDArray[np.bool_], door_v: NDArray[np.bool_]
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Segment door masks as two (n, n) cell maps: a cell is 1 if a door segment bounds it.
+
+    Parameters
+    ----------
+    door_h : (n+1, n) bool.   door_v : (n, n+1) bool.
+
+    Returns
+    -------
+    h_map, v_map : (n, n) float32; under a quarter turn of the room the two maps swap.
+    """
+    h = np.asarray(door_h, dtype=bool)
+    v = np.asarray(door_v, dtype=bool)
+    return (h[:-1] | h[1:]).astype(np.float32), (v[:, :-1] | v[:, 1:]).astype(np.float32)
+
+
+def furniture_input(
+    idm: NDArray[np.floating],
+    interior: NDArray[np.bool_],
+    door_h: NDArray[np.bool_],
+    door_v: NDArray[np.bool_],
+) -> NDArray[np.float32]:
+    """The furniture stage's four input channels (paper Sec. 4.3).
+
+    Returns
+    -------
+    (4, n, n) float32: inverse distance, interior, horizontal-door cells, vertical-door cells.
+    """
+    h_map, v_map = door_cell_maps(door_h, door_v)
+    return np.stack([np.asarray(idm, np.float32), np.asarray(interior, np.float32), h_map, v_map])
+
+
+def _softmax1(logits: torch.Tensor, temperature: float) -> torch.Tensor:
+    """Probability of class 1 from (..., 2, ...) logits along dim 1, with a temperature."""
+    return torch.softmax(logits / temperature, dim=1)[:, 1]
+
+
+@torch.no_grad()
+def run_cascade(
+    models: CascadeModels,
+    idm: NDArray[np.floating],
+    params: CascadeParams = CascadeParams(),
+    grid: GridParams = GridParams(),
+) -> list[tuple[FloorPlanGrid, CellConfidence]]:
+    """Plan a batch of rooms from their inverse-distance maps.
+
+    Parameters
+    ----------
+    models : trained networks (put in eval mode here).
+    idm : (B, n, n) inverse-distance maps.
+
+    Returns
+    -------
+    One labelled grid and its calibrated per-cell / per-segment probabilities per room.
+    """
+    x = np.asarray(idm, dtype=np.float32)
+    if x.ndim != 3 or x.shape[1:] != (grid.n_cells, grid.n_cells):
+        raise InvalidInputError(f"idm has shape {x.shape}, expected (B, {grid.n_cells}, {grid.n_cells})")
+    models.eval()
+    n = grid.n_cells
+    t = models.temperatures
+    p_in = _softmax1(models.footprint(torch.from_numpy(x[:, None])), t["interior"]).numpy()
+    interiors = []
+    for b in range(x.shape[0]):
+        # The MRF regularises the predicted *labels* (paper Sec. 6); on raw probabilities the
+        # asymmetric data term would move the decision boundary to p = 0.2.
+        interiors.append(regularise_footprint(p_in[b] >= 0.5, params.footprint))
+
+    loops = [extract_boundary_loop(m, grid.cell_size_m) for m in interiors]
+    graphs = [door_graph_to_pyg(build_door_graph(lp, x[b])) for b, lp in enumerate(loops)]
+    logits = models.doors(Batch.from_data_list(graphs))
+    p_node = _softmax1(logits, t["doors"]).numpy()
+    offsets = np.cumsum([0] + [len(lp) for lp in loops])
+
+    door_masks = []
+    door_probs = []
+    for b, lp in enumerate(loops):
+        pn = p_node[offsets[b] : offsets[b + 1]]
+        is_door = clean_door_labels(pn, lp, params.door_width_segments, params.door_threshold)
+        door_masks.append(loop_labels_to_door_masks(is_door, lp, n))
+        ph = np.zeros((n + 1, n), np.float32)
+        pv = np.zeros((n, n + 1), np.float32)
+        horiz = lp.orientation == 0
+        ph[lp.index[horiz, 0], lp.index[horiz, 1]] = pn[horiz]
+        pv[lp.index[~horiz, 0], lp.index[~horiz, 1]] = pn[~horiz]
+        door_probs.append((ph, pv))
+
+    x3 = np.stack([furniture_input(x[b], interiors[b], *door_masks[b]) for b in range(x.shape[0])])
+    p_furn = _softmax1(models.furniture(torch.from_numpy(x3)), t["furniture"]).numpy()
+
+    out = []
+    for b in range(x.shape[0]):
+        interior = interiors[b]
+        furn = drop_isolated_furniture(p_furn[b] >= params.furniture_threshold, interior)
+        cells = np.where(furn, Cell.FURN, np.where(interior, Cell.IN, Cell.OUT)).astype(np.uint8)
+        plan_grid = make_grid(cells, *door_masks[b], cell_size_m=grid.cell_size_m)
+        conf = CellConfidence(
+            interior_prob=p_in[b].astype(np.float32),
+            furniture_prob=np.where(interior, p_furn[b], 0.0).astype(np.float32),
+            door_prob_h=door_probs[b][0],
+            door_prob_v=door_probs[b][1],
+        )
+        out.append((plan_grid, conf))
+    return out
+
+
+def cascade_method(
+    models: CascadeModels, params: CascadeParams = CascadeParams(), batch_size: int = 32
+) -> Method:
+    """The cascade as a :data:`w2m_core.pipeline.Method` (rooms processed ``batch_size`` at a time)."""
+
+    def method(prepared: Sequence[PreparedWalk], grid: GridParams) -> list[MethodResult]:
+        results: list[MethodResult] = []
+        for k in range(0, len(prepared), batch_size):
+            idm = np.stack([p.idm for p in prepared[k : k + batch_size]])
+            results.extend(run_cascade(models, idm, params, grid))
+        return results
+
+    return method

@@ -1,0 +1,263 @@
+"""Training loops, calibration and calibration error for the cascade's networks.
+
+Pure functions of arrays and modules: data loading and saving live in ``storage`` and ``flows``.
+Adam with beta1 = 0.5, beta2 = 0.999 and "keep the epoch with the best validation score", as in the
+paper's Sec. 6; random quarter turns and flips as augmentation.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch import Tensor, nn
+from torch_geometric.data import Batch, Data  # type: ignore[import-untyped]
+
+from w2m_core.errors import InvalidInputError
+from w2m_core.nn import DoorGCN, UNet, door_loss, make_optimiser, masked_cross_entropy
+
+Log = Callable[[str], None]
+
+
+@dataclass(frozen=True, slots=True)
+class TrainParams:
+    """One training run.
+
+    Attributes
+    ----------
+    epochs : passes over the training arrays.
+    lr : Adam learning rate.
+    batch_size : samples (rooms) per step.
+    seed : seeds torch and the augmentation generator.
+    augment : random quarter turns and mirror images of every batch.
+    max_steps_per_epoch : cap on steps per epoch (None: the whole array).
+    """
+
+    epochs: int = 3
+    lr: float = 1e-3
+    batch_size: int = 32
+    seed: int = 0
+    augment: bool = True
+    max_steps_per_epoch: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.epochs < 1 or self.batch_size < 1 or not self.lr > 0:
+            raise InvalidInputError(f"bad training parameters {self}")
+
+
+def augment_maps(
+    x: Tensor, y: Tensor, mask: Tensor | None, k: int, flip: bool, swap: tuple[int, int] | None
+) -> tuple[Tensor, Tensor, Tensor | None]:
+    """Rotate (k quarter turns) and optionally mirror a batch of maps and their targets.
+
+    Shape:
+        - x: (B, C, H, W); y, mask: (B, H, W).
+
+    ``swap`` names two channels of ``x`` that exchange meaning under a quarter turn (horizontal and
+    vertical door maps); they are swapped for odd ``k``.
+    """
+    x = torch.rot90(x, k, dims=(2, 3))
+    y = torch.rot90(y, k, dims=(1, 2))
+    mask = torch.rot90(mask, k, dims=(1, 2)) if mask is not None else None
+    if swap is not None and k % 2 == 1:
+        idx = list(range(x.shape[1]))
+        idx[swap[0]], idx[swap[1]] = idx[swap[1]], idx[swap[0]]
+        x = x[:, idx]
+    if flip:
+        x, y = torch.flip(x, dims=(3,)), torch.flip(y, dims=(2,))
+        mask = torch.flip(mask, dims=(2,)) if mask is not None else None
+    return x, y, mask
+
+
+def _binary_f1(pred: NDArray[np.bool_], truth: NDArray[np.bool_]) -> float:
+    tp = float(np.sum(pred & truth))
+    p = tp / max(float(pred.sum()), 1.0)
+    r = tp / max(float(truth.sum()), 1.0)
+    return 0.0 if p + r == 0 else 2 * p * r / (p + r)
+
+
+@torch.no_grad()
+def unet_logits(model: UNet, x: NDArray[np.floating], batch_size: int = 64) -> Tensor:
+    """Logits of a U-Net over an array of inputs, in batches. Shape: (N, C, H, W) -> (N, 2, H, W)."""
+    model.eval()
+    outs = [
+        model(torch.from_numpy(np.asarray(x[k : k + batch_size], np.float32)))
+        for k in range(0, len(x), batch_size)
+    ]
+    return torch.cat(outs)
+
+
+def train_unet(
+    model: UNet,
+    x: NDArray[np.floating],
+    y: NDArray[np.integer],
+    val_x: NDArray[np.floating],
+    val_y: NDArray[np.integer],
+    params: TrainParams,
+    mask: NDArray[np.bool_] | None = None,
+    val_mask: NDArray[np.bool_] | None = None,
+    swap: tuple[int, int] | None = None,
+    log: Log | None = None,
+) -> list[dict[str, float]]:
+    """Train a U-Net for per-cell binary labels; the model ends with its best validation epoch.
+
+    Parameters
+    ----------
+    x : (N, C, H, W) inputs.   y : (N, H, W) targets in {0, 1}.
+    val_x, val_y : validation arrays, same layout.
+    mask, val_mask : (N, H, W) cells that count in the loss and the score (None: all).
+    swap : input channels that swap under quarter turns (see :func:`augment_maps`).
+
+    Returns
+    -------
+    Per-epoch history: train loss, validation F1 of class 1 (on the masked cells).
+    """
+    torch.manual_seed(params.seed)
+    rng = np.random.default_rng(params.seed)
+    opt = make_optimiser(model, params.lr)
+    best, best_state, history = -1.0, None, []
+    n = len(x)
+    for epoch in range(params.epochs):
+        model.train()
+        order = rng.permutation(n)
+        steps = math.ceil(n / params.batch_size)
+        if params.max_steps_per_epoch is not None:
+            steps = min(steps, params.max_steps_per_epoch)
+        losses = []
+        for s in range(steps):
+            idx = np.sort(order[s * params.batch_size : (s + 1) * params.batch_size])
+            xb = torch.from_numpy(np.asarray(x[idx], np.float32))
+            yb = torch.from_numpy(np.asarray(y[idx], np.int64))
+            mb = torch.from_numpy(np.asarray(mask[idx], bool)) if mask is not None else None
+            if params.augment:
+                xb, yb, mb = augment_maps(xb, yb, mb, int(rng.integers(4)), bool(rng.integers(2)), swap)
+            opt.zero_grad()
+            loss = masked_cross_entropy(model(xb), yb, mb)
+            loss.backward()  # type: ignore[no-untyped-call]
+            opt.step()
+            losses.append(loss.item())
+        pred = unet_logits(model, val_x).argmax(dim=1).numpy().astype(bool)
+        truth = np.asarray(val_y, bool)
+        m = np.asarray(val_mask, bool) if val_mask is not None else np.ones_like(truth)
+        f1 = _binary_f1(pred & m, truth & m)
+        history.append({"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_f1": f1})
+        if log:
+            log(f"epoch {epoch + 1}/{params.epochs}: loss {np.mean(losses):.4f}, val F1 {f1:.4f}")
+        if f1 > best:
+            best = f1
+            best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+    if best_state is not None:
+        model.load_state_dict(best_state)
+    model.eval()
+    return history
+
+
+@torch.no_grad()
+def gcn_logits(model: DoorGCN, graphs: Sequence[Data], batch_size: int = 64) -> Tensor:
+    """Node logits over many graphs, concatenated in order. Shape: (sum of nodes, 2)."""
+    model.eval()
+    return torch.cat(
+        [
+            model(Batch.from_data_list(list(graphs[k : k + batch_size])))
+            for k in range(0, len(graphs), batch_size)
+        ]
+    )
+
+
+def train_door_gcn(
+    model: DoorGCN,
+    graphs: Sequence[Data],
+    val_graphs: Sequence[Data],
+    params: TrainParams,
+    door_weight: float,
+    log: Log | None = None,
+) -> list[dict[str, float]]:
+    """Train the door network on labelled boundary graphs; keeps the best validation epoch.
+
+    ``door_weight`` multiplies the loss of door nodes (they are about 5 % of all nodes).
+    """
+    torch.manual_seed(params.seed)
+    rng = np.random.default_rng(params.seed)
+    opt = make_optimiser(model, params.lr)
+    best, best_state, history = -1.0, None, []
+    val_y = torch.cat([g.y for g in val_graphs]).numpy().astype(bool)
+    for epoch in range(params.epochs):
+        model.train()
+        order = rng.permutation(len(graphs))
+        steps = math.ceil(len(graphs) / params.batch_size)
+        if params.max_steps_per_epoch is not None:
+            steps = min(steps, params.max_steps_per_epoch)
+        losses = []
+        for s in range(steps):
+            idx = order[s * params.batch_size : (s + 1) * params.batch_size]
+            batch = Batch.from_data_list([graphs[i] for i in idx])
+            opt.zero_grad()
+            loss = door_loss(model(batch), batch.y, door_weight)
+            loss.backward()  # type: ignore[no-untyped-call]
+            opt.step()
+            losses.append(loss.item())
+        pred = gcn_logits(model, val_graphs).argmax(dim=1).numpy().astype(bool)
+        f1 = _binary_f1(pred, val_y)
+        history.append({"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_f1": f1})
+        if log:
+            log(f"epoch {epoch + 1}/{params.epochs}: loss {np.mean(losses):.4f}, val node F1 {f1:.4f}")
+        if f1 > best:
+            best = f1
+            best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+    if best_state is not None:
+        model.load_state_dict(best_state)
+    model.eval()
+    return history
+
+
+def fit_temperature(logits: Tensor, y: Tensor, max_iter: int = 100) -> float:
+    """Temperature scaling (Guo et al., ICML 2017): the T > 0 minimising the NLL of softmax(logits / T).
+
+    Shape:
+        - logits: (N, 2); y: (N,) in {0, 1}.
+    """
+    if logits.ndim != 2 or logits.shape[0] != y.shape[0] or logits.shape[0] == 0:
+        raise InvalidInputError(f"logits {tuple(logits.shape)} and y {tuple(y.shape)} do not match")
+    log_t = torch.zeros(1, requires_grad=True)
+    opt = torch.optim.LBFGS([log_t], lr=0.1, max_iter=max_iter)
+    lg, yy = logits.detach().double(), y.long()
+
+    def closure() -> Tensor:
+        opt.zero_grad()
+        loss = nn.functional.cross_entropy(lg / torch.exp(log_t.double()), yy)
+        loss.backward()  # type: ignore[no-untyped-call]
+        return loss
+
+    opt.step(closure)  # type: ignore[no-untyped-call]
+    return float(torch.exp(log_t).item())
+
+
+def expected_calibration_error(p: NDArray[np.floating], y: NDArray[np.integer], n_bins: int = 15) -> float:
+    """Expected calibration error of binary probabilities (equal-width bins on the predicted class).
+
+    ECE = sum over bins of (bin weight) * |accuracy - mean confidence|, with the confidence of the
+    predicted class, max(p, 1 - p).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(expected_calibration_error(np.array([0.9, 0.9, 0.9, 0.9]), np.array([1, 1, 1, 0])), 3)
+    0.15
+    """
+    pp = np.asarray(p, dtype=np.float64).ravel()
+    yy = np.asarray(y).ravel().astype(bool)
+    if pp.size == 0 or pp.size != yy.size:
+        raise InvalidInputError(f"p has {pp.size} values and y {yy.size}; give one label per probability")
+    conf = np.maximum(pp, 1 - pp)
+    correct = (pp >= 0.5) == yy
+    bins = np.minimum(((conf - 0.5) / 0.5 * n_bins).astype(int), n_bins - 1)
+    ece = 0.0
+    for b in range(n_bins):
+        sel = bins == b
+        if sel.any():
+            ece += sel.mean() * abs(correct[sel].mean() - conf[sel].mean())
+    return float(ece)
