@@ -123,10 +123,31 @@ def _write_outputs(plan: Any, out: Path, png: Path | None, title: str) -> None:
         )
 
 
-def _plan(walks: Sequence[Any]) -> Any:
+METHODS = ("auto", "cascade", "heuristic")
+
+
+def _method(name: str, models: Path | None = None) -> tuple[Any, str]:
+    """The pipeline method and its version string for a ``--method`` choice.
+
+    ``auto`` is the learned cascade when its shipped models are present, else the heuristic.
+    """
+    from storage.models import DEFAULT_MODEL_DIR, load_cascade
+    from w2m_core.cascade import cascade_method
+    from w2m_core.pipeline import BASELINE_VERSION, heuristic_method
+
+    if name not in METHODS:
+        _fail(f"--method {name!r}: use {', '.join(METHODS)}")
+    model_dir = models or DEFAULT_MODEL_DIR
+    if name == "heuristic" or (name == "auto" and not (model_dir / "card.json").is_file()):
+        return heuristic_method, BASELINE_VERSION
+    loaded = load_cascade(model_dir)
+    return cascade_method(loaded), loaded.version
+
+
+def _plan(walks: Sequence[Any], method: tuple[Any, str]) -> Any:
     from w2m_core.pipeline import plan_walks
 
-    return plan_walks(walks)
+    return plan_walks(walks, method[0], method[1])
 
 
 @app.command("plan")
@@ -134,6 +155,8 @@ def plan_cmd(
     walks: Annotated[list[Path], typer.Argument(help="walk files of one room (CSV or Parquet)")],
     out: Annotated[Path, typer.Option(help="plan GeoJSON to write")],
     png: Annotated[Path | None, typer.Option(help="also draw the plan to this PNG")] = None,
+    method: Annotated[str, typer.Option(help="cascade, heuristic, or auto (the cascade when its models ship)")] = "auto",
+    models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
 ) -> None:
     """One room's floor plan from its walk(s)."""
     for p in walks:
@@ -141,7 +164,7 @@ def plan_cmd(
             _fail(f"{p}: no such file")
     loaded = _read_walks(walks)
     with _user_errors(str(walks[0])):
-        plan = _plan(loaded)
+        plan = _plan(loaded, _method(method, models))
     _write_outputs(plan, out, png, title=walks[0].name)
     console.print(
         f"{out}: footprint {plan.footprint.area:.1f} m², {len(plan.doors)} door(s), "
@@ -170,8 +193,11 @@ def plan_many_cmd(
     rooms_dir: Annotated[Path, typer.Argument(help="ROOMS_DIR/<room>/ walk files, or ROOMS_DIR/<room>.csv")],
     out: Annotated[Path, typer.Option(help="output folder: <room>.geojson per room")],
     png: Annotated[bool, typer.Option(help="also write <room>.png")] = False,
+    method: Annotated[str, typer.Option(help="cascade, heuristic, or auto (the cascade when its models ship)")] = "auto",
+    models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
+    batch: Annotated[int, typer.Option(help="rooms per batch of the cascade")] = 32,
 ) -> None:
-    """Plans of many rooms; one bad room is reported and skipped, the others still come out."""
+    """Plans of many rooms in batches; one bad room is reported and skipped, the others still come out."""
     if not rooms_dir.is_dir():
         _fail(f"{rooms_dir}: not a folder")
     rooms = _room_inputs(rooms_dir)
@@ -179,19 +205,35 @@ def plan_many_cmd(
         _fail(f"{rooms_dir}: no room folders or walk files (.csv, .csv.gz, .parquet) inside")
     out.mkdir(parents=True, exist_ok=True)
     failed: list[tuple[str, str]] = []
+    with _user_errors():
+        chosen = _method(method, models)
+    from w2m_core.pipeline import plan_prepared, prepare_walk
+    from w2m_core.recordings import read_walk
+
     with _progress() as bar:
         task = bar.add_task("rooms", total=len(rooms))
-        for name, files in rooms:
-            try:
-                if not files:
-                    raise W2MError(f"{rooms_dir / name}: no walk files inside")
-                from w2m_core.recordings import read_walk
-
-                plan = _plan([read_walk(p) for p in files])
-                _write_outputs(plan, out / f"{name}.geojson", out / f"{name}.png" if png else None, name)
-            except W2MError as exc:
-                failed.append((name, str(exc)))
-            bar.advance(task)
+        for k in range(0, len(rooms), batch):
+            ready: list[tuple[str, Any]] = []
+            for name, files in rooms[k : k + batch]:
+                try:
+                    if not files:
+                        raise W2MError(f"{rooms_dir / name}: no walk files inside")
+                    walks = [read_walk(p) for p in files]
+                    if len(walks) > 1:
+                        raise W2MError(f"{rooms_dir / name}: {len(walks)} walks; fusing walks is not supported yet")
+                    ready.append((name, prepare_walk(walks[0])))
+                except W2MError as exc:
+                    failed.append((name, str(exc)))
+                    bar.advance(task)
+            if not ready:
+                continue
+            plans = plan_prepared([p for _, p in ready], chosen[0], chosen[1])
+            for (name, _), plan in zip(ready, plans, strict=True):
+                try:
+                    _write_outputs(plan, out / f"{name}.geojson", out / f"{name}.png" if png else None, name)
+                except W2MError as exc:
+                    failed.append((name, str(exc)))
+                bar.advance(task)
     ok = len(rooms) - len(failed)
     console.print(f"planned {ok} of {len(rooms)} rooms into {out}")
     for name, why in failed:
@@ -223,8 +265,10 @@ def _score_table(title: str, tables: Sequence[Any]) -> Table:
     return t
 
 
-def evaluate_split(root: Path, split: str, n: int | None, align: str) -> tuple[Any, float]:
-    """Score the heuristic baseline end to end on a stored split."""
+def evaluate_split(
+    root: Path, split: str, n: int | None, align: str, method: tuple[Any, str], label: str
+) -> tuple[Any, float]:
+    """Score a method end to end (walk in, plan in the walk's frame out) on a stored split."""
     from storage.datasets import iter_split
     from w2m_core.grid import door_segments, footprint_polygon, mask_to_polygons
     from w2m_core.metrics import aggregate_scores, score_plan_features
@@ -237,10 +281,10 @@ def evaluate_split(root: Path, split: str, n: int | None, align: str) -> tuple[A
     t0 = time.perf_counter()
     batch = 64
     with _progress() as bar:
-        task = bar.add_task(f"baseline on {split}", total=len(samples))
+        task = bar.add_task(f"{label} on {split}", total=len(samples))
         for k in range(0, len(samples), batch):
             chunk = samples[k : k + batch]
-            plans = plan_many([[s.walks[0]] for s in chunk])
+            plans = plan_many([[s.walks[0]] for s in chunk], method[0], method[1])
             for s, p in zip(chunk, plans, strict=True):
                 truth = s.grid
                 scores.append(
@@ -257,7 +301,7 @@ def evaluate_split(root: Path, split: str, n: int | None, align: str) -> tuple[A
                 )
             bar.advance(task, len(chunk))
     dt = time.perf_counter() - t0
-    return aggregate_scores(scores, "heuristic"), dt
+    return aggregate_scores(scores, label), dt
 
 
 @app.command("eval")
@@ -273,6 +317,8 @@ def eval_cmd(
         Path | None, typer.Option(help="folder of ground-truth plan GeoJSON files (same names)")
     ] = None,
     markdown: Annotated[Path | None, typer.Option(help="also write the table as Markdown")] = None,
+    method: Annotated[str, typer.Option(help="with --data: cascade, heuristic, or all")] = "all",
+    models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
 ) -> None:
     """The paper-style precision / recall / F1 table (Sec. 7.1), plus footprint IoU."""
     from w2m_core.metrics import aggregate_scores, score_plan_features
@@ -286,8 +332,13 @@ def eval_cmd(
             manifest = read_manifest(data)
             if align == "auto":
                 align = "bbox_centre" if manifest["spec"].get("noise") == "measured" else "none"
-            table, dt = evaluate_split(data, split, n, align)
-            title = f"{data} [{split}], {table.n_rooms} rooms, align {align} ({dt:.1f} s)"
+            names = ["cascade", "heuristic"] if method == "all" else [method]
+            tables, times = [], []
+            for name in names:
+                table, dt = evaluate_split(data, split, n, align, _method(name, models), name)
+                tables.append(table)
+                times.append(f"{name} {dt:.1f} s")
+            title = f"{data} [{split}], {tables[0].n_rooms} rooms, align {align} ({', '.join(times)})"
         else:
             from w2m_core.planfile import read_plan_geojson
 
@@ -314,11 +365,11 @@ def eval_cmd(
                 )
             if not scores:
                 _fail(f"{pred}: no plan with a matching ground truth in {truth}")
-            table = aggregate_scores(scores, "plans")
-            title = f"{pred} vs {truth}, {table.n_rooms} rooms"
-    console.print(_score_table(title, [table]))
+            tables = [aggregate_scores(scores, "plans")]
+            title = f"{pred} vs {truth}, {tables[0].n_rooms} rooms"
+    console.print(_score_table(title, tables))
     if markdown is not None:
-        markdown.write_text(table.to_markdown() + "\n")
+        markdown.write_text("\n\n".join(t.to_markdown() for t in tables) + "\n")
 
 
 # ---------------------------------------------------------------- train

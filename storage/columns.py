@@ -113,7 +113,7 @@ class _PostGISGeometry(UserDefinedType[Any]):
 
     def column_expression(self, colexpr: Any) -> ColumnElement[Any]:
         """See :class:`sqlalchemy.types.UserDefinedType`."""
-        return func.ST_AsBinary(colexpr, type_=LargeBinary())
+        return func.ST_AsBinary(colexpr, type_=colexpr.type)
 
 
 class ReflectedGeometry(UserDefinedType[Any]):

@@ -596,9 +596,12 @@ class Repository:
         with self._read() as s:
             room = self._room(s, room_key)
             georef = _georef(room)
-            rows = dict(
-                s.execute(select(WalkRow.id, WalkRow.room_id).where(WalkRow.id.in_(ids))).tuples().all()
-            )
+            rows = {
+                wid: rid
+                for wid, rid in s.execute(
+                    select(WalkRow.id, WalkRow.room_id).where(WalkRow.id.in_(ids))
+                ).all()
+            }
             first = s.get(WalkRow, ids[0])
             missing = [w for w in ids if rows.get(w) != room.id]
             if missing or first is None:
@@ -837,7 +840,7 @@ class Repository:
             return [_summary(r, room_key) for r in rows]
 
     @staticmethod
-    def _current() -> Select[tuple[FloorPlanRow, str]]:
+    def _current() -> Select[FloorPlanRow, str]:
         newer = aliased(FloorPlanRow)
         return (
             select(FloorPlanRow, RoomRow.room_key)
@@ -869,12 +872,12 @@ class Repository:
             )
         q = q.order_by(RoomRow.room_key)
         with self._read() as s:
-            return [_summary(r, k) for r, k in s.execute(q).tuples()]
+            return [_summary(r, k) for r, k in s.execute(q).all()]
 
     def current_plans(self) -> list[PlanSummary]:
         """The current version of every room's plan, by room key."""
         with self._read() as s:
-            return [_summary(r, k) for r, k in s.execute(self._current().order_by(RoomRow.room_key)).tuples()]
+            return [_summary(r, k) for r, k in s.execute(self._current().order_by(RoomRow.room_key)).all()]
 
     # ------------------------------------------------------------------ erasure
     def forget_contributor(self, contributor: str, *, pseudonymous: bool = False) -> ForgetReport:

@@ -141,7 +141,11 @@ def run_cascade(
     for b in range(x.shape[0]):
         # The MRF regularises the predicted *labels* (paper Sec. 6); on raw probabilities the
         # asymmetric data term would move the decision boundary to p = 0.2.
-        interiors.append(regularise_footprint(p_in[b] >= 0.5, params.footprint))
+        predicted = p_in[b] >= 0.5
+        if not predicted.any():
+            # Nothing predicted inside: the walk's own cells are the only safe interior.
+            predicted = x[b] > 0
+        interiors.append(regularise_footprint(predicted, params.footprint))
 
     loops = [extract_boundary_loop(m, grid.cell_size_m) for m in interiors]
     graphs = [door_graph_to_pyg(build_door_graph(lp, x[b])) for b, lp in enumerate(loops)]

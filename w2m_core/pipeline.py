@@ -216,6 +216,20 @@ def plan_walks(
     return plan_many([walks], method, model_version, params)[0]
 
 
+def plan_prepared(
+    prepared: Sequence[PreparedWalk],
+    method: Method = heuristic_method,
+    model_version: str = BASELINE_VERSION,
+    params: GridParams = GridParams(),
+) -> list[Plan]:
+    """Plans of already prepared walks (one room each), the method called once on the batch."""
+    results = method(prepared, params)
+    return [
+        grid_to_plan(grid, p.transform, p.idm, model_version, conf, n_walks=1, walks_grid=(p.walk_grid,))
+        for p, (grid, conf) in zip(prepared, results, strict=True)
+    ]
+
+
 def plan_many(
     rooms: Sequence[Sequence[Walk]],
     method: Method = heuristic_method,
@@ -228,8 +242,4 @@ def plan_many(
         if len(walks) != 1:
             raise InvalidInputError(f"room {k}: expected exactly one walk, got {len(walks)}")
         prepared.append(prepare_walk(walks[0], params))
-    results = method(prepared, params)
-    return [
-        grid_to_plan(grid, p.transform, p.idm, model_version, conf, n_walks=1, walks_grid=(p.walk_grid,))
-        for p, (grid, conf) in zip(prepared, results, strict=True)
-    ]
+    return plan_prepared(prepared, method, model_version, params)

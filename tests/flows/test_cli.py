@@ -108,7 +108,7 @@ def test_data_make_then_eval(tmp_path: Path) -> None:
     assert r.exit_code == 0, r.output
     assert json.loads((data / "manifest.json").read_text())["splits"]["test"]["n_samples"] == 3
     md = tmp_path / "table.md"
-    r = runner.invoke(app, ["eval", "--data", str(data), "--split", "test", "--markdown", str(md)])
+    r = runner.invoke(app, ["eval", "--data", str(data), "--split", "test", "--method", "heuristic", "--markdown", str(md)])
     assert r.exit_code == 0, r.output
     assert "interior" in r.output and "| Doors |" in md.read_text()
 

@@ -1,0 +1,48 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from storage.models import load_cascade, read_card, save_cascade
+from w2m_core.cascade import CascadeModels, run_cascade
+from w2m_core.errors import ModelNotFoundError
+from w2m_core.nn import DoorGCN, UNet
+
+CARD = {"architecture": {"footprint_width": 4, "furniture_width": 4, "levels": 3}}
+
+
+def _models() -> CascadeModels:
+    torch.manual_seed(1)
+    return CascadeModels(
+        UNet(1, 2, width=4),
+        DoorGCN(),
+        UNet(4, 2, width=4),
+        "t-1",
+        {"interior": 1.5, "doors": 1.0, "furniture": 0.8},
+    )
+
+
+def test_round_trip_gives_identical_predictions(tmp_path: Path) -> None:
+    m = _models().eval()
+    card = save_cascade(m, tmp_path, CARD)
+    assert set(card["sha256"]) == {"footprint.pt", "doors.pt", "furniture.pt"}
+    loaded = load_cascade(tmp_path)
+    assert loaded.version == "t-1" and loaded.temperatures["interior"] == 1.5
+    idm = np.zeros((1, 64, 64), np.float32)
+    idm[0, 30:34, 20:40] = 1.0
+    (a,), (b,) = run_cascade(m, idm), run_cascade(loaded, idm)
+    assert np.array_equal(a[1].interior_prob, b[1].interior_prob)
+
+
+def test_tampered_weights_are_refused(tmp_path: Path) -> None:
+    save_cascade(_models(), tmp_path, CARD)
+    with (tmp_path / "doors.pt").open("ab") as f:
+        f.write(b"x")
+    with pytest.raises(ModelNotFoundError, match="does not match its model card"):
+        load_cascade(tmp_path)
+
+
+def test_missing_model_folder_says_what_to_do(tmp_path: Path) -> None:
+    with pytest.raises(ModelNotFoundError, match="make train"):
+        read_card(tmp_path)
