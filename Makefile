@@ -49,7 +49,8 @@ data: $(DATASETS)
 # temperatures are fitted on the validation split and the model card is written.
 train: $(DATASETS)
 	mkdir -p logs
-	$(BIN)/w2m train --stage doors --threads 1 > logs/train-doors.log 2>&1 & pid=$$!; \
+	( $(BIN)/w2m train --stage doors --threads 1 > logs/train-doors.log 2>&1 && \
+	  $(BIN)/w2m train --stage pix2pix --threads 1 > logs/train-pix2pix.log 2>&1 ) & pid=$$!; \
 	$(BIN)/w2m train --stage footprint --threads 1 > logs/train-footprint.log 2>&1 && \
 	$(BIN)/w2m train --stage furniture --threads 1 > logs/train-furniture.log 2>&1; s=$$?; \
 	wait $$pid || exit 1; exit $$s

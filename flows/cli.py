@@ -123,7 +123,7 @@ def _write_outputs(plan: Any, out: Path, png: Path | None, title: str) -> None:
         )
 
 
-METHODS = ("auto", "cascade", "heuristic")
+METHODS = ("auto", "cascade", "heuristic", "pix2pix")
 
 
 def _method(name: str, models: Path | None = None) -> tuple[Any, str]:
@@ -140,6 +140,11 @@ def _method(name: str, models: Path | None = None) -> tuple[Any, str]:
     model_dir = models or DEFAULT_MODEL_DIR
     if name == "heuristic" or (name == "auto" and not (model_dir / "card.json").is_file()):
         return heuristic_method, BASELINE_VERSION
+    if name == "pix2pix":
+        from storage.models import load_pix2pix, read_card
+        from w2m_core.baseline.pix2pix import pix2pix_method
+
+        return pix2pix_method(load_pix2pix(model_dir)), f"pix2pix-{read_card(model_dir)['version']}"
     loaded = load_cascade(model_dir)
     return cascade_method(loaded), loaded.version
 
@@ -317,7 +322,7 @@ def eval_cmd(
         Path | None, typer.Option(help="folder of ground-truth plan GeoJSON files (same names)")
     ] = None,
     markdown: Annotated[Path | None, typer.Option(help="also write the table as Markdown")] = None,
-    method: Annotated[str, typer.Option(help="with --data: cascade, heuristic, or all")] = "all",
+    method: Annotated[str, typer.Option(help="with --data: cascade, pix2pix, heuristic, or all")] = "all",
     models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
 ) -> None:
     """The paper-style precision / recall / F1 table (Sec. 7.1), plus footprint IoU."""
@@ -332,7 +337,7 @@ def eval_cmd(
             manifest = read_manifest(data)
             if align == "auto":
                 align = "bbox_centre" if manifest["spec"].get("noise") == "measured" else "none"
-            names = ["cascade", "heuristic"] if method == "all" else [method]
+            names = ["cascade", "pix2pix", "heuristic"] if method == "all" else [method]
             tables, times = [], []
             for name in names:
                 table, dt = evaluate_split(data, split, n, align, _method(name, models), name)

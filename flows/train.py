@@ -48,6 +48,7 @@ class TrainBudget:
     footprint_epochs: int = 2
     furniture_epochs: int = 2
     door_epochs: int = 4
+    pix2pix_epochs: int = 2
     n_simple: int = 8000
     n_complex: int = 16000
     n_measured: int = 8000
@@ -185,6 +186,30 @@ def train_furniture(data_root: Path, out: Path, budget: TrainBudget, log: Callab
     _save_stage(out, "furniture", furn, {"main": h, "seconds": time.perf_counter() - t0})
 
 
+def train_pix2pix(data_root: Path, out: Path, budget: TrainBudget, log: Callable[[str], None]) -> None:
+    """The pix2pix-like baseline: one U-Net from the walk to five labels (paper Sec. 7.3)."""
+    from w2m_core.baseline.pix2pix import pix2pix_targets
+    from w2m_core.types import FloorPlanGrid
+
+    torch.manual_seed(budget.seed + 4)
+    main, val = _load(data_root, budget)
+    t0 = time.perf_counter()
+
+    def targets(d: dict[str, np.ndarray]) -> np.ndarray:
+        return np.stack(
+            [pix2pix_targets(FloorPlanGrid(d["cells"][k], d["seg_h"][k], d["seg_v"][k])) for k in range(len(d["cells"]))]
+        )
+
+    net = UNet(1, 5, width=budget.width, levels=budget.levels)
+    h = train_unet(
+        net, main["idm"][:, None], targets(main), val["idm"][:, None].astype(np.float32), targets(val),
+        TrainParams(epochs=budget.pix2pix_epochs, lr=1e-3, seed=budget.seed + 4), log=log,
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    torch.save(net.state_dict(), out / "pix2pix.pt")
+    (out / "pix2pix.history.json").write_text(json.dumps({"main": h, "seconds": time.perf_counter() - t0}, indent=2) + "\n")
+
+
 def calibrate_and_ship(
     data_root: Path, out: Path, budget: TrainBudget, log: Callable[[str], None]
 ) -> dict[str, Any]:
@@ -219,7 +244,11 @@ def calibrate_and_ship(
         temps[name] = t
         ece[name] = {"before": before, "after": after, "n": int(yy.numel())}
         log(f"{name}: T = {t:.3f}, ECE {before:.4f} -> {after:.4f} on {yy.numel()} validation items")
-    history = {name: json.loads((out / f"{name}.history.json").read_text()) for name in STAGE_FILES}
+    history = {
+        name: json.loads((out / f"{name}.history.json").read_text())
+        for name in (*STAGE_FILES, "pix2pix")
+        if (out / f"{name}.history.json").is_file()
+    }
     card = {
         "architecture": {
             "footprint_width": budget.width,
@@ -250,5 +279,6 @@ STAGES: dict[str, Callable[[Path, Path, TrainBudget, Callable[[str], None]], Any
     "footprint": train_footprint,
     "doors": train_doors,
     "furniture": train_furniture,
+    "pix2pix": train_pix2pix,
     "calibrate": calibrate_and_ship,
 }

@@ -38,8 +38,7 @@ def normalise_url(url: str | URL) -> URL:
     except ArgumentError as exc:
         raise StorageError(f"W2M_DATABASE_URL {url!r} is not a database URL ({exc})") from exc
     if u.get_backend_name() == "postgresql":
-        if u.get_driver_name() not in ("psycopg",):
-            u = u.set(drivername="postgresql+psycopg")
+        u = u.set(drivername="postgresql+psycopg")  # psycopg 3, whatever the URL named
     elif u.get_backend_name() != "sqlite":
         raise StorageError(
             f"database backend {u.get_backend_name()!r} is not supported; use sqlite:///PATH or "

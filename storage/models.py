@@ -21,6 +21,7 @@ from w2m_core.nn import DoorGCN, UNet
 
 DEFAULT_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v1"
 FILES = {"footprint": "footprint.pt", "doors": "doors.pt", "furniture": "furniture.pt"}
+EXTRA_FILES = ("pix2pix.pt",)  # the pix2pix-like baseline, shipped beside the cascade
 
 
 def sha256_of(path: Path) -> str:
@@ -41,6 +42,9 @@ def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict
         path = out / FILES[name]
         torch.save(net.state_dict(), path)
         sums[FILES[name]] = sha256_of(path)
+    for extra in EXTRA_FILES:
+        if (out / extra).is_file():
+            sums[extra] = sha256_of(out / extra)
     full = {**card, "version": models.version, "temperatures": models.temperatures, "sha256": sums}
     (out / "card.json").write_text(json.dumps(full, indent=2, sort_keys=True) + "\n")
     return full
@@ -67,16 +71,7 @@ def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
         "furniture": UNet(4, 2, width=arch["furniture_width"], levels=arch["levels"]),
     }
     for name, net in nets.items():
-        path = model_dir / FILES[name]
-        if not path.is_file():
-            raise ModelNotFoundError(f"{path} not found; the model folder {model_dir} is incomplete")
-        digest = sha256_of(path)
-        if digest != card["sha256"][FILES[name]]:
-            raise ModelNotFoundError(
-                f"{path}: sha256 {digest[:12]}... does not match its model card; the file is damaged or "
-                "was replaced without updating card.json"
-            )
-        net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+        _load_checked(net, model_dir / FILES[name], card)
     return CascadeModels(
         footprint=nets["footprint"],  # type: ignore[arg-type]
         doors=nets["doors"],  # type: ignore[arg-type]
@@ -84,3 +79,24 @@ def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
         version=str(card["version"]),
         temperatures={k: float(v) for k, v in card["temperatures"].items()},
     ).eval()
+
+
+def _load_checked(net: torch.nn.Module, path: Path, card: dict[str, Any]) -> None:
+    if not path.is_file():
+        raise ModelNotFoundError(f"{path} not found; the model folder {path.parent} is incomplete")
+    digest = sha256_of(path)
+    if digest != card["sha256"].get(path.name):
+        raise ModelNotFoundError(
+            f"{path}: sha256 {digest[:12]}... does not match its model card; the file is damaged or "
+            "was replaced without updating card.json"
+        )
+    net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+
+
+def load_pix2pix(model_dir: Path = DEFAULT_MODEL_DIR) -> UNet:
+    """The shipped pix2pix-like baseline network (five classes), checked against the card."""
+    card = read_card(model_dir)
+    arch = card["architecture"]
+    net = UNet(1, 5, width=arch["footprint_width"], levels=arch["levels"])
+    _load_checked(net, model_dir / "pix2pix.pt", card)
+    return net.eval()

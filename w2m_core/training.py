@@ -103,18 +103,19 @@ def train_unet(
     swap: tuple[int, int] | None = None,
     log: Log | None = None,
 ) -> list[dict[str, float]]:
-    """Train a U-Net for per-cell binary labels; the model ends with its best validation epoch.
+    """Train a U-Net for per-cell labels; the model ends with its best validation epoch.
 
     Parameters
     ----------
-    x : (N, C, H, W) inputs.   y : (N, H, W) targets in {0, 1}.
+    x : (N, C, H, W) inputs.   y : (N, H, W) integer class targets (0 = background).
     val_x, val_y : validation arrays, same layout.
     mask, val_mask : (N, H, W) cells that count in the loss and the score (None: all).
     swap : input channels that swap under quarter turns (see :func:`augment_maps`).
 
     Returns
     -------
-    Per-epoch history: train loss, validation F1 of class 1 (on the masked cells).
+    Per-epoch history: train loss, validation F1 of class 1 (on the masked cells); with more than two
+    classes, the mean F1 over classes 1 .. C-1 (class 0 is the background).
     """
     torch.manual_seed(params.seed)
     rng = np.random.default_rng(params.seed)
@@ -140,10 +141,11 @@ def train_unet(
             loss.backward()  # type: ignore[no-untyped-call]
             opt.step()
             losses.append(loss.item())
-        pred = unet_logits(model, val_x).argmax(dim=1).numpy().astype(bool)
-        truth = np.asarray(val_y, bool)
-        m = np.asarray(val_mask, bool) if val_mask is not None else np.ones_like(truth)
-        f1 = _binary_f1(pred & m, truth & m)
+        pred_c = unet_logits(model, val_x).argmax(dim=1).numpy()
+        truth_c = np.asarray(val_y)
+        m = np.asarray(val_mask, bool) if val_mask is not None else np.ones(truth_c.shape, bool)
+        classes = range(1, max(int(truth_c.max()) + 1, 2))  # binary: class 1; several: macro over 1..C-1
+        f1 = float(np.mean([_binary_f1((pred_c == c) & m, (truth_c == c) & m) for c in classes]))
         history.append({"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_f1": f1})
         if log:
             log(f"epoch {epoch + 1}/{params.epochs}: loss {np.mean(losses):.4f}, val F1 {f1:.4f}")
