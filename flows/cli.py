@@ -436,12 +436,13 @@ def demo_cmd(
     out: Annotated[Path, typer.Option(help="where the demo writes its files")] = Path("demo-out"),
     rooms: Annotated[int, typer.Option(help="rooms to generate")] = 6,
     seed: Annotated[int, typer.Option(help="seed")] = 7,
+    method: Annotated[str, typer.Option(help="cascade, heuristic, pix2pix, or auto")] = "auto",
 ) -> None:
     """Generate rooms and walks, plan them, score them and draw them."""
     from flows.demo import run_demo
 
     with _user_errors("demo"):
-        run_demo(out, rooms, seed, console, _progress)
+        run_demo(out, rooms, seed, console, _progress, _method(method))
 
 
 def main(argv: Sequence[str] | None = None) -> None:  # pragma: no cover - console entry

@@ -20,7 +20,7 @@ from w2m_core.errors import W2MError
 from w2m_core.grid import door_segments, features_to_grid, footprint_polygon, mask_to_polygons, walk_idm
 from w2m_core.metrics import aggregate_scores, score_plan_features
 from w2m_core.params import GridParams
-from w2m_core.pipeline import grid_to_plan, plan_walks
+from w2m_core.pipeline import BASELINE_VERSION, Method, grid_to_plan, heuristic_method, plan_walks
 from w2m_core.planfile import write_plan_geojson
 from w2m_core.recordings import read_walk, write_walk_csv
 from w2m_core.render import render_plan_png
@@ -30,9 +30,14 @@ from w2m_core.types import GridTransform
 
 
 def run_demo(
-    out: Path, n_rooms: int, seed: int, console: Console, progress: Callable[[], Progress]
+    out: Path,
+    n_rooms: int,
+    seed: int,
+    console: Console,
+    progress: Callable[[], Progress],
+    method: tuple[Method, str] = (heuristic_method, BASELINE_VERSION),
 ) -> dict[str, Any]:
-    """Run the demo into ``out``; returns a summary (rooms planned, failures, scores)."""
+    """Run the demo into ``out`` with ``method`` (and its version); returns a summary."""
     rooms_dir, plans_dir, truth_dir = out / "rooms", out / "plans", out / "truth"
     for d in (rooms_dir, plans_dir, truth_dir):
         d.mkdir(parents=True, exist_ok=True)
@@ -66,7 +71,7 @@ def run_demo(
         for room in entries:
             try:
                 walks = [read_walk(p) for p in sorted(room.glob("*.csv"))]
-                plan = plan_walks(walks)
+                plan = plan_walks(walks, method[0], method[1])
                 write_plan_geojson(plan, plans_dir / f"{room.name}.geojson")
                 truth = truths[room.name].grid
                 true_fp, true_doors = footprint_polygon(truth), door_segments(truth)
@@ -81,7 +86,8 @@ def run_demo(
                     plan_grid=plan.grid,
                     truth_grid=features_to_grid(true_fp, true_doors, true_furn, plan.transform),
                     walk_xy_grid_m=plan.walks_grid[0].xy_m,
-                    title=room.name,
+                    title=f"{room.name} ({method[1]})",
+                    confidence=plan.confidence,
                     scores_text=(
                         f"interior P {score.interior_p:.2f} R {score.interior_r:.2f}   "
                         f"doors P {score.door_p:.2f} R {score.door_r:.2f}   IoU {score.footprint_iou:.2f}"
@@ -90,7 +96,7 @@ def run_demo(
             except W2MError as exc:
                 failed[room.name] = str(exc)
             bar.advance(task)
-    table = aggregate_scores(scores, "heuristic")
+    table = aggregate_scores(scores, method[1])
     console.print(f"planned {len(scores)} rooms into {plans_dir} (GeoJSON + PNG)")
     for name, why in failed.items():
         console.print(f"[yellow]skipped {name}[/]: {why}")
