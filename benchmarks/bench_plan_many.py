@@ -57,13 +57,25 @@ def main() -> None:
         return
     res = {}
     for batch in (1, a.batch):
-        cmd = [sys.executable, __file__, "--child", str(a.rooms), str(batch), "--repeats", str(a.repeats), "--models", a.models]
+        cmd = [
+            sys.executable,
+            __file__,
+            "--child",
+            str(a.rooms),
+            str(batch),
+            "--repeats",
+            str(a.repeats),
+            "--models",
+            a.models,
+        ]
         out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.strip().splitlines()[-1]
         r = json.loads(out)
         rate = a.rooms / statistics.median(r["times"])
         res[batch] = rate
-        print(f"batch {batch:>3}: median {rate:.1f} rooms/s over {a.repeats} runs of {a.rooms} rooms "
-              f"(runs {', '.join(f'{t:.2f}' for t in r['times'])} s), peak RSS {r['rss_mb']:.0f} MB")
+        print(
+            f"batch {batch:>3}: median {rate:.1f} rooms/s over {a.repeats} runs of {a.rooms} rooms "
+            f"(runs {', '.join(f'{t:.2f}' for t in r['times'])} s), peak RSS {r['rss_mb']:.0f} MB"
+        )
     print(f"batched / one-by-one: {res[a.batch] / res[1]:.2f}x")
 
 

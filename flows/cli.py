@@ -27,7 +27,15 @@ app.add_typer(data_app, name="data")
 console = Console(width=None if sys.stdout.isatty() else 120)
 err_console = Console(stderr=True)
 
-WALK_SUFFIXES = (".csv", ".csv.gz", ".parquet")
+WALK_SUFFIXES = (
+    ".csv",
+    ".csv.gz",
+    ".parquet",
+    ".txt",
+    ".txt.gz",
+    ".log",
+    ".log.gz",
+)  # walks and Android logs
 T = TypeVar("T")
 
 
@@ -92,12 +100,12 @@ def data_make(
 
 # ---------------------------------------------------------------- plan
 def _read_walks(paths: Sequence[Path]) -> list[Any]:
-    from w2m_core.recordings import read_walk
+    from w2m_core.odometry import recording_to_walk
 
     walks = []
     for p in paths:
         with _user_errors(str(p)):
-            walks.append(read_walk(p))
+            walks.append(recording_to_walk(p))
     return walks
 
 
@@ -157,10 +165,14 @@ def _plan(walks: Sequence[Any], method: tuple[Any, str]) -> Any:
 
 @app.command("plan")
 def plan_cmd(
-    walks: Annotated[list[Path], typer.Argument(help="walk files of one room (CSV or Parquet)")],
+    walks: Annotated[
+        list[Path], typer.Argument(help="recordings of one room: walk CSV/Parquet or Android logs")
+    ],
     out: Annotated[Path, typer.Option(help="plan GeoJSON to write")],
     png: Annotated[Path | None, typer.Option(help="also draw the plan to this PNG")] = None,
-    method: Annotated[str, typer.Option(help="cascade, heuristic, or auto (the cascade when its models ship)")] = "auto",
+    method: Annotated[
+        str, typer.Option(help="cascade, heuristic, or auto (the cascade when its models ship)")
+    ] = "auto",
     models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
 ) -> None:
     """One room's floor plan from its walk(s)."""
@@ -198,7 +210,9 @@ def plan_many_cmd(
     rooms_dir: Annotated[Path, typer.Argument(help="ROOMS_DIR/<room>/ walk files, or ROOMS_DIR/<room>.csv")],
     out: Annotated[Path, typer.Option(help="output folder: <room>.geojson per room")],
     png: Annotated[bool, typer.Option(help="also write <room>.png")] = False,
-    method: Annotated[str, typer.Option(help="cascade, heuristic, or auto (the cascade when its models ship)")] = "auto",
+    method: Annotated[
+        str, typer.Option(help="cascade, heuristic, or auto (the cascade when its models ship)")
+    ] = "auto",
     models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
     batch: Annotated[int, typer.Option(help="rooms per batch of the cascade")] = 32,
 ) -> None:
@@ -212,8 +226,8 @@ def plan_many_cmd(
     failed: list[tuple[str, str]] = []
     with _user_errors():
         chosen = _method(method, models)
+    from w2m_core.odometry import recording_to_walk
     from w2m_core.pipeline import plan_prepared, prepare_walk
-    from w2m_core.recordings import read_walk
 
     with _progress() as bar:
         task = bar.add_task("rooms", total=len(rooms))
@@ -223,9 +237,11 @@ def plan_many_cmd(
                 try:
                     if not files:
                         raise W2MError(f"{rooms_dir / name}: no walk files inside")
-                    walks = [read_walk(p) for p in files]
+                    walks = [recording_to_walk(p) for p in files]
                     if len(walks) > 1:
-                        raise W2MError(f"{rooms_dir / name}: {len(walks)} walks; fusing walks is not supported yet")
+                        raise W2MError(
+                            f"{rooms_dir / name}: {len(walks)} walks; fusing walks is not supported yet"
+                        )
                     ready.append((name, prepare_walk(walks[0])))
                 except W2MError as exc:
                     failed.append((name, str(exc)))
@@ -247,6 +263,29 @@ def plan_many_cmd(
         (out / "failed.json").write_text(json.dumps(dict(failed), indent=2))
         if ok == 0:
             raise typer.Exit(2)
+
+
+@app.command("odometry")
+def odometry_cmd(
+    recording: Annotated[
+        Path, typer.Argument(help="phone IMU recording (Android sensor log, .txt or .txt.gz)")
+    ],
+    out: Annotated[Path, typer.Option(help="walk CSV to write (t_s on the recording's clock)")],
+    manhattan: Annotated[
+        bool, typer.Option(help="pull step headings towards the walk's dominant axes")
+    ] = True,
+) -> None:
+    """Phone IMU recording to a walk CSV by pedestrian dead reckoning."""
+    from w2m_core.odometry import PdrParams, pdr_walk
+    from w2m_core.recordings import read_android_log, write_walk_csv
+
+    if not recording.exists():
+        _fail(f"{recording}: no such file")
+    with _user_errors(str(recording)):
+        walk = pdr_walk(read_android_log(recording), PdrParams(manhattan=manhattan))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_walk_csv(walk, out)
+    console.print(f"{out}: {walk.n_samples} steps, {walk.length_m:.1f} m in {walk.duration_s:.1f} s")
 
 
 # ---------------------------------------------------------------- eval

@@ -197,17 +197,27 @@ def train_pix2pix(data_root: Path, out: Path, budget: TrainBudget, log: Callable
 
     def targets(d: dict[str, np.ndarray]) -> np.ndarray:
         return np.stack(
-            [pix2pix_targets(FloorPlanGrid(d["cells"][k], d["seg_h"][k], d["seg_v"][k])) for k in range(len(d["cells"]))]
+            [
+                pix2pix_targets(FloorPlanGrid(d["cells"][k], d["seg_h"][k], d["seg_v"][k]))
+                for k in range(len(d["cells"]))
+            ]
         )
 
     net = UNet(1, 5, width=budget.width, levels=budget.levels)
     h = train_unet(
-        net, main["idm"][:, None], targets(main), val["idm"][:, None].astype(np.float32), targets(val),
-        TrainParams(epochs=budget.pix2pix_epochs, lr=1e-3, seed=budget.seed + 4), log=log,
+        net,
+        main["idm"][:, None],
+        targets(main),
+        val["idm"][:, None].astype(np.float32),
+        targets(val),
+        TrainParams(epochs=budget.pix2pix_epochs, lr=1e-3, seed=budget.seed + 4),
+        log=log,
     )
     out.mkdir(parents=True, exist_ok=True)
     torch.save(net.state_dict(), out / "pix2pix.pt")
-    (out / "pix2pix.history.json").write_text(json.dumps({"main": h, "seconds": time.perf_counter() - t0}, indent=2) + "\n")
+    (out / "pix2pix.history.json").write_text(
+        json.dumps({"main": h, "seconds": time.perf_counter() - t0}, indent=2) + "\n"
+    )
 
 
 def calibrate_and_ship(

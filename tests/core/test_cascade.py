@@ -47,7 +47,9 @@ def test_batch_equals_one_by_one(models: CascadeModels) -> None:
 
 
 def test_cascade_as_pipeline_method(models: CascadeModels) -> None:
-    plans = plan_many([[rectangle_loop(4, 3)], [rectangle_loop(6, 2)]], cascade_method(models, batch_size=1), "test")
+    plans = plan_many(
+        [[rectangle_loop(4, 3)], [rectangle_loop(6, 2)]], cascade_method(models, batch_size=1), "test"
+    )
     assert [p.model_version for p in plans] == ["test", "test"]
     assert all(p.confidence is not None for p in plans)
 
@@ -62,7 +64,9 @@ def test_door_cell_maps_mark_cells_beside_doors() -> None:
     h_map, v_map = door_cell_maps(g.door_h, g.door_v)
     assert v_map.sum() == 0
     # the door h[24, 26:30] bounds cells (23, 26:30) below and (24, 26:30) above
-    assert np.array_equal(np.argwhere(h_map), [[23, j] for j in range(26, 30)] + [[24, j] for j in range(26, 30)])
+    assert np.array_equal(
+        np.argwhere(h_map), [[23, j] for j in range(26, 30)] + [[24, j] for j in range(26, 30)]
+    )
 
 
 @pytest.mark.parametrize("k", [1, 2, 3])

@@ -4,7 +4,13 @@ import torch
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.nn import UNet
-from w2m_core.training import TrainParams, expected_calibration_error, fit_temperature, train_unet, unet_logits
+from w2m_core.training import (
+    TrainParams,
+    expected_calibration_error,
+    fit_temperature,
+    train_unet,
+    unet_logits,
+)
 
 
 def test_fit_temperature_recovers_a_known_temperature() -> None:

@@ -108,7 +108,9 @@ def test_data_make_then_eval(tmp_path: Path) -> None:
     assert r.exit_code == 0, r.output
     assert json.loads((data / "manifest.json").read_text())["splits"]["test"]["n_samples"] == 3
     md = tmp_path / "table.md"
-    r = runner.invoke(app, ["eval", "--data", str(data), "--split", "test", "--method", "heuristic", "--markdown", str(md)])
+    r = runner.invoke(
+        app, ["eval", "--data", str(data), "--split", "test", "--method", "heuristic", "--markdown", str(md)]
+    )
     assert r.exit_code == 0, r.output
     assert "interior" in r.output and "| Doors |" in md.read_text()
 
@@ -133,3 +135,27 @@ def test_eval_plan_files_against_themselves_scores_one(tmp_path: Path) -> None:
 def test_data_make_rejects_unknown_family(tmp_path: Path) -> None:
     r = runner.invoke(app, ["data", "make", "--family", "castle", "--out", str(tmp_path)])
     assert r.exit_code == 2 and "castle" in r.output
+
+
+ILC = Path(__file__).resolve().parents[3] / "shared" / "data" / "ilc-site1"
+
+
+@pytest.mark.skipif(not ILC.is_dir(), reason=f"real recordings not found at {ILC}")
+def test_odometry_of_a_real_android_log(tmp_path: Path) -> None:
+    rec = sorted((ILC / "F2" / "path_data_files").glob("*.txt.gz"))[0]
+    out = tmp_path / "walk.csv"
+    r = runner.invoke(app, ["odometry", str(rec), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    header, *rows = out.read_text().splitlines()
+    assert header == "t_s,x_m,y_m"
+    assert len(rows) > 10
+    t0 = float(rows[0].split(",")[0])
+    assert 1.5e9 < t0 < 1.6e9  # the recording's own clock (Unix seconds, November 2019)
+
+
+def test_odometry_of_a_broken_log_names_file_and_line(tmp_path: Path) -> None:
+    bad = tmp_path / "broken.txt"
+    bad.write_text("#\tstartTime:1574568595000\n1574568595017\tTYPE_ACCELEROMETER\t0.1\t9.8\n")
+    r = runner.invoke(app, ["odometry", str(bad), "--out", str(tmp_path / "w.csv")])
+    assert r.exit_code == 2
+    assert "broken.txt" in r.output and "line 2" in r.output

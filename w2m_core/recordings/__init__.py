@@ -1,10 +1,18 @@
-"""Readers and writers of recordings: walk (trajectory) files.
+"""Readers and writers of recordings: walk (trajectory) files and Android sensor logs.
 
-See ``docs/contracts.md`` ("Walk (trajectory) CSV") for the file format.
+See the contracts ("Walk (trajectory) CSV", "Android sensor log") for the file formats.
 """
 
 from __future__ import annotations
 
+from w2m_core.recordings._android import (
+    AndroidLogReport,
+    ImuLog,
+    SensorSeries,
+    Waypoints,
+    is_android_log_path,
+    read_android_log,
+)
 from w2m_core.recordings._walk_files import (
     WALK_COLUMNS,
     RecordingNotFoundError,
@@ -19,8 +27,14 @@ from w2m_core.recordings._walk_files import (
 
 __all__ = [
     "WALK_COLUMNS",
+    "AndroidLogReport",
+    "ImuLog",
     "RecordingNotFoundError",
+    "SensorSeries",
     "WalkReadReport",
+    "Waypoints",
+    "is_android_log_path",
+    "read_android_log",
     "read_walk",
     "read_walk_csv",
     "read_walk_parquet",

@@ -1,7 +1,7 @@
 import numpy as np
 import torch
 
-from tests.common import furnished_room, l_room
+from tests.common import furnished_room, l_room, rectangle_loop
 from w2m_core.baseline.pix2pix import (
     P2P_DOOR,
     P2P_FURN,
@@ -13,14 +13,15 @@ from w2m_core.baseline.pix2pix import (
 from w2m_core.nn import UNet
 from w2m_core.params import GridParams
 from w2m_core.pipeline import prepare_walk
-from tests.common import rectangle_loop
 
 
 def test_targets_of_furnished_room() -> None:
     g = furnished_room()  # 12 x 16 cells, a 4-segment door in the bottom wall, a 4 x 4 block inside
     t = pix2pix_targets(g)
     assert (t == P2P_DOOR).sum() == 4
-    assert (t == P2P_WALL).sum() == 2 * 12 + 2 * 16 - 4 - 4  # the boundary ring less corners counted once, less door
+    assert (
+        t == P2P_WALL
+    ).sum() == 2 * 12 + 2 * 16 - 4 - 4  # the boundary ring less corners counted once, less door
     assert (t == P2P_FURN).sum() == 16
 
 

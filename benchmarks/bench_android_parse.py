@@ -1,0 +1,93 @@
+"""Android sensor log parsing speed: the vectorised reader against a plain line-by-line parser.
+
+Usage::
+
+    python benchmarks/bench_android_parse.py [--file LOG] [--repeat 9]
+
+By default LOG is the ~1 MB ILC recording F1/5dd9e7c59191710006b57063 (decompressed into a temporary
+file first, so both parsers read the same plain text and gzip time is not measured). Both parsers
+return the same arrays (checked); the median of ``--repeat`` runs of each, interleaved, is reported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from w2m_core.recordings._android import read_android_log
+
+DEFAULT = (
+    Path(__file__).resolve().parents[2]
+    / "shared/data/ilc-site1/F1/path_data_files/5dd9e7c59191710006b57063.txt.gz"
+)
+NEEDED = {
+    "TYPE_ACCELEROMETER": 3,
+    "TYPE_GYROSCOPE": 3,
+    "TYPE_MAGNETIC_FIELD": 3,
+    "TYPE_ROTATION_VECTOR": 3,
+    "TYPE_ACCELEROMETER_UNCALIBRATED": 6,
+    "TYPE_GYROSCOPE_UNCALIBRATED": 6,
+    "TYPE_MAGNETIC_FIELD_UNCALIBRATED": 6,
+    "TYPE_WAYPOINT": 2,
+}
+
+
+def naive_parse(path: Path) -> dict[str, np.ndarray]:
+    """The plain parser: one ``split`` and ``float()`` per field, per line."""
+    rows: dict[str, list[list[float]]] = {k: [] for k in NEEDED}
+    skipped: dict[str, int] = {}
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            line = line.rstrip("\r\n")
+            if not line or line.startswith("#"):
+                continue
+            fields = line.split("\t")
+            n = NEEDED.get(fields[1])
+            if n is None:
+                skipped[fields[1]] = skipped.get(fields[1], 0) + 1
+                continue
+            rows[fields[1]].append([float(fields[0]) / 1000.0] + [float(v) for v in fields[2 : 2 + n]])
+    return {k: np.asarray(v) for k, v in rows.items() if v}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--file", type=Path, default=DEFAULT)
+    ap.add_argument("--repeat", type=int, default=9)
+    args = ap.parse_args()
+    raw = args.file.read_bytes()
+    text = gzip.decompress(raw) if raw[:2] == b"\x1f\x8b" else raw
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "log.txt"
+        p.write_bytes(text)
+        log, ref = read_android_log(p), naive_parse(p)  # warm up, and check both agree
+        np.testing.assert_allclose(log.accelerometer.values, ref["TYPE_ACCELEROMETER"][:, 1:])
+        np.testing.assert_allclose(log.accelerometer.t_s, ref["TYPE_ACCELEROMETER"][:, 0])
+        np.testing.assert_allclose(log.waypoints.xy_m, ref["TYPE_WAYPOINT"][:, 1:])
+        fast, slow = [], []
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            read_android_log(p)
+            t1 = time.perf_counter()
+            naive_parse(p)
+            t2 = time.perf_counter()
+            fast.append(t1 - t0)
+            slow.append(t2 - t1)
+    mf, ms = statistics.median(fast), statistics.median(slow)
+    print(f"file: {args.file.name} ({len(text) / 1e6:.2f} MB plain, {log.report.n_lines} lines)")
+    print(f"read_android_log : {mf * 1e3:8.2f} ms (median of {args.repeat})")
+    print(f"line-by-line     : {ms * 1e3:8.2f} ms (median of {args.repeat})")
+    print(f"speed-up         : {ms / mf:8.1f}x")
+
+
+if __name__ == "__main__":
+    main()

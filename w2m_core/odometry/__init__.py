@@ -1,0 +1,35 @@
+"""Odometry: phone IMU recordings to walks (pedestrian dead reckoning).
+
+See ``docs/contracts.md`` (``w2m odometry RECORDING --out WALK.csv``) and :mod:`w2m_core.odometry._pdr`
+for the method, its parameters and how the step-length constant was calibrated.
+"""
+
+from __future__ import annotations
+
+from w2m_core.odometry._pdr import (
+    PdrParams,
+    Steps,
+    detect_steps,
+    dominant_axis_rad,
+    fixed_stride_walk,
+    pdr_steps,
+    pdr_walk,
+    regularize_headings,
+    steps_to_walk,
+    weinberg_step_length,
+)
+from w2m_core.odometry._recording import recording_to_walk
+
+__all__ = [
+    "PdrParams",
+    "Steps",
+    "detect_steps",
+    "dominant_axis_rad",
+    "fixed_stride_walk",
+    "pdr_steps",
+    "pdr_walk",
+    "recording_to_walk",
+    "regularize_headings",
+    "steps_to_walk",
+    "weinberg_step_length",
+]

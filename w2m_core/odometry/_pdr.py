@@ -1,0 +1,488 @@
+"""Pedestrian dead reckoning (PDR) from a phone's IMU: steps, step lengths, headings, a walk.
+
+The pipeline of :func:`pdr_walk`:
+
+1. **Orientation.** The Android rotation vector (a unit quaternion rotating device-frame vectors into
+   the world frame, x east, y north, z up) interpolated at the accelerometer times. Without rotation
+   vector events the fallback is a tilt-compensated gyroscope: the up direction in the device frame
+   is the low-passed accelerometer (gravity), the heading rate is the gyroscope's component along it,
+   integrated from heading 0 (so the walk's rotation is arbitrary; drift is not corrected).
+2. **Vertical acceleration** ``a_up = (R a)_z - g`` on a uniform time grid at the accelerometer's
+   median rate, low-passed (zero-phase Butterworth, :func:`scipy.signal.sosfiltfilt`).
+3. **Steps** (:func:`detect_steps`): peaks of the filtered ``a_up`` above ``step_min_peak_mps2``, at
+   least ``min_step_interval_s`` apart (:func:`scipy.signal.find_peaks`).
+4. **Step length** (:func:`weinberg_step_length`): ``L = K (a_max - a_min)^(1/4)`` with ``a_max``,
+   ``a_min`` the extremes of the filtered ``a_up`` over the step (Weinberg 2002).
+5. **Heading per step**: the circular mean, over the step, of the direction of the device's y axis
+   (the phone's top) projected on the horizontal plane; the phone is assumed held in front of the
+   body, top pointing forward.
+6. **Manhattan regularisation** (:func:`regularize_headings`, optional): each step heading within
+   ``manhattan_threshold_deg`` of one of the walk's dominant axes (estimated from the walk itself,
+   modulo 90 degrees) is pulled toward it by ``manhattan_strength`` (1 snaps), a heuristic drift
+   elimination in the spirit of Borenstein et al. (2009).
+7. Steps are integrated into a :class:`~w2m_core.types.Walk`: the start at the origin at the first
+   accelerometer time, one sample per step at its peak time, and the end of the recording.
+
+Calibration of ``K`` (``PdrParams.weinberg_k``): fitted on the 13 F1 recordings of the Indoor
+Location Competition site-1 sample only (``benchmarks/eval_ilc_odometry.py --fit-k``): for each
+recording, the length of the ground-truth waypoint polyline divided by the sum of the Weinberg
+factors ``(a_max - a_min)^(1/4)`` of the steps between its first and last waypoint; ``K`` is the
+median of those ratios (0.4325). The 11 F2 recordings are held out and reported separately. The
+step-detection defaults (2.5 Hz low-pass, 1.0 m/s^2 peak and prominence, 10 degree Manhattan
+threshold) were also chosen by the F1 median RMSE only. Waypoints are never an input of the
+odometry itself.
+
+References
+----------
+Weinberg, H. "Using the ADXL202 in Pedometer and Personal Navigation Applications." Analog Devices
+application note AN-602, 2002.
+
+Borenstein, J., Ojeda, L., Kwanmuang, S. "Heuristic Reduction of Gyro Drift in IMU-based Personnel
+Tracking Systems." Journal of Navigation 62(1), 2009.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import signal
+
+from w2m_core.errors import InvalidInputError
+from w2m_core.recordings._android import ImuLog, SensorSeries
+from w2m_core.types import Walk
+
+__all__ = [
+    "PdrParams",
+    "Steps",
+    "detect_steps",
+    "dominant_axis_rad",
+    "fixed_stride_walk",
+    "pdr_steps",
+    "pdr_walk",
+    "regularize_headings",
+    "steps_to_walk",
+    "weinberg_step_length",
+]
+
+GRAVITY_MPS2 = 9.80665
+
+
+@dataclass(frozen=True, slots=True)
+class PdrParams:
+    """Parameters of :func:`pdr_walk`.
+
+    Attributes
+    ----------
+    lowpass_hz : cut-off of the zero-phase Butterworth low-pass on the vertical acceleration.
+    lowpass_order : order of that filter.
+    min_step_interval_s : the shortest time between two steps (a cadence cap of 1 / this).
+    step_min_peak_mps2 : a peak of the filtered vertical acceleration must exceed this to be a step.
+    step_min_prominence_mps2 : and stand out by this much from its neighbourhood.
+    weinberg_k : ``K`` of the Weinberg model, metres per (m/s^2)^(1/4); calibrated on the ILC F1
+        recordings (see the module docstring).
+    manhattan : pull step headings toward the walk's dominant axes.
+    manhattan_threshold_deg : only headings within this of an axis are pulled.
+    manhattan_strength : fraction of the deviation removed, in [0, 1]; 1 snaps to the axis.
+    use_rotation_vector : use the Android rotation vector when present; ``False`` forces the
+        gyroscope fallback.
+    gravity_lowpass_hz : cut-off of the low-pass that estimates gravity in the gyroscope fallback.
+    """
+
+    lowpass_hz: float = 2.5
+    lowpass_order: int = 2
+    min_step_interval_s: float = 0.3
+    step_min_peak_mps2: float = 1.0
+    step_min_prominence_mps2: float = 1.0
+    weinberg_k: float = 0.4325
+    manhattan: bool = True
+    manhattan_threshold_deg: float = 10.0
+    manhattan_strength: float = 1.0
+    use_rotation_vector: bool = True
+    gravity_lowpass_hz: float = 0.3
+
+    def __post_init__(self) -> None:
+        if not self.lowpass_hz > 0 or self.lowpass_order < 1:
+            raise InvalidInputError("lowpass_hz must be positive and lowpass_order at least 1")
+        if not self.min_step_interval_s > 0:
+            raise InvalidInputError(f"min_step_interval_s={self.min_step_interval_s}; it must be positive")
+        if not self.weinberg_k > 0:
+            raise InvalidInputError(f"weinberg_k={self.weinberg_k}; it must be positive")
+        if not 0.0 <= self.manhattan_strength <= 1.0:
+            raise InvalidInputError(f"manhattan_strength={self.manhattan_strength}; use a value in [0, 1]")
+        if not 0.0 <= self.manhattan_threshold_deg <= 45.0:
+            raise InvalidInputError(f"manhattan_threshold_deg={self.manhattan_threshold_deg}; use 0..45")
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Steps:
+    """Detected steps of a recording.
+
+    Attributes
+    ----------
+    t_s : (m,) float64, seconds, the time of each step (its vertical-acceleration peak).
+    length_m : (m,) float64, metres, the length of each step.
+    heading_rad : (m,) float64, radians counter-clockwise from the world x axis (east with the
+        rotation vector), the direction of each step.
+    t_start_s, t_end_s : the span of the recording, seconds.
+    """
+
+    t_s: NDArray[np.float64]
+    length_m: NDArray[np.float64]
+    heading_rad: NDArray[np.float64]
+    t_start_s: float
+    t_end_s: float
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps."""
+        return int(self.t_s.shape[0])
+
+
+# --------------------------------------------------------------------------------------------------
+# building blocks (pure array functions)
+
+
+def quat_to_matrix(q_xyzw: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation matrices of unit quaternions.
+
+    Parameters
+    ----------
+    q_xyzw : (n, 4) quaternions ``(x, y, z, w)`` (normalised here).
+
+    Returns
+    -------
+    (n, 3, 3) matrices ``R`` with ``v_world = R @ v_device``.
+    """
+    q = np.asarray(q_xyzw, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    x, y, z, w = q.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
+        ],
+        axis=1,
+    )
+
+
+def _interp_quat(t_s: NDArray[np.float64], rv: SensorSeries) -> NDArray[np.float64]:
+    """Quaternions of ``rv`` at times ``t_s`` (sign-continuous linear interpolation, renormalised)."""
+    q = np.array(rv.values, dtype=np.float64)
+    flip = np.cumsum(np.r_[0, np.sum(q[1:] * q[:-1], axis=1) < 0]) % 2 == 1
+    q[flip] *= -1.0
+    out = np.stack([np.interp(t_s, rv.t_s, q[:, k]) for k in range(4)], axis=1)
+    return np.asarray(out / np.linalg.norm(out, axis=1, keepdims=True), dtype=np.float64)
+
+
+def _circular_mean(angle_rad: NDArray[np.float64], weight: NDArray[np.float64] | None = None) -> float:
+    w = np.ones_like(angle_rad) if weight is None else weight
+    return float(np.arctan2(np.sum(w * np.sin(angle_rad)), np.sum(w * np.cos(angle_rad))))
+
+
+def lowpass(x: NDArray[np.float64], rate_hz: float, cutoff_hz: float, order: int = 2) -> NDArray[np.float64]:
+    """Zero-phase Butterworth low-pass (``scipy.signal.sosfiltfilt``) of a uniformly sampled signal.
+
+    Parameters
+    ----------
+    x : (n,) samples at ``rate_hz``.
+    rate_hz : sampling rate, Hz.
+    cutoff_hz : -3 dB cut-off, Hz (clipped below Nyquist).
+    order : filter order.
+
+    Returns
+    -------
+    (n,) filtered samples; signals shorter than the filter's default padding are filtered with the
+    longest padding they allow.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    wn = min(cutoff_hz / (0.5 * rate_hz), 0.99)
+    sos = signal.butter(order, wn, output="sos")
+    padlen = min(3 * (2 * sos.shape[0] + 1), max(x.shape[0] - 1, 0))
+    return np.asarray(signal.sosfiltfilt(sos, x, padlen=padlen), dtype=np.float64)
+
+
+def detect_steps(
+    acc_up_mps2: NDArray[np.float64],
+    rate_hz: float,
+    params: PdrParams = PdrParams(),
+) -> NDArray[np.int64]:
+    """Step indices: peaks of the low-passed vertical acceleration.
+
+    Parameters
+    ----------
+    acc_up_mps2 : (n,) vertical acceleration without gravity, m/s^2, uniformly sampled.
+    rate_hz : sampling rate, Hz.
+    params : ``lowpass_hz``, ``lowpass_order``, ``min_step_interval_s``, ``step_min_peak_mps2`` and
+        ``step_min_prominence_mps2`` are used.
+
+    Returns
+    -------
+    (m,) int64 sample indices of the steps, increasing.
+
+    Examples
+    --------
+    >>> t = np.arange(0, 10, 0.02)
+    >>> len(detect_steps(2.0 * np.sin(2 * np.pi * 2.0 * t), 50.0))
+    20
+    >>> len(detect_steps(np.zeros(500), 50.0))
+    0
+    """
+    a = np.asarray(acc_up_mps2, dtype=np.float64)
+    if a.shape[0] < 3:
+        return np.zeros(0, dtype=np.int64)
+    f = lowpass(a, rate_hz, params.lowpass_hz, params.lowpass_order)
+    distance = max(1, round(params.min_step_interval_s * rate_hz))
+    peaks, _ = signal.find_peaks(
+        f, height=params.step_min_peak_mps2, distance=distance, prominence=params.step_min_prominence_mps2
+    )
+    return np.asarray(peaks, dtype=np.int64)
+
+
+def weinberg_step_length(
+    a_max_mps2: NDArray[np.float64] | float, a_min_mps2: NDArray[np.float64] | float, k: float
+) -> NDArray[np.float64]:
+    """Weinberg's step length ``L = K (a_max - a_min)^(1/4)``.
+
+    Parameters
+    ----------
+    a_max_mps2, a_min_mps2 : (m,) the largest and smallest vertical acceleration over each step, m/s^2.
+    k : the model constant ``K``, metres per (m/s^2)^(1/4).
+
+    Returns
+    -------
+    (m,) step lengths, metres.
+
+    Examples
+    --------
+    >>> float(weinberg_step_length(8.0, -8.0, 0.5)[()])
+    1.0
+    """
+    span = np.clip(
+        np.asarray(a_max_mps2, dtype=np.float64) - np.asarray(a_min_mps2, dtype=np.float64), 0, None
+    )
+    return np.asarray(k * span**0.25, dtype=np.float64)
+
+
+def dominant_axis_rad(heading_rad: NDArray[np.float64], weight: NDArray[np.float64] | None = None) -> float:
+    """The dominant axis of a set of headings, modulo 90 degrees.
+
+    The argument of ``sum w exp(4 i theta)``, divided by 4, in ``[-pi/4, pi/4)``.
+
+    Parameters
+    ----------
+    heading_rad : (m,) headings, radians.
+    weight : (m,) non-negative weights (e.g. step lengths); uniform by default.
+
+    Returns
+    -------
+    The axis angle, radians; the four axes are it plus multiples of ``pi/2``.
+    """
+    h = np.asarray(heading_rad, dtype=np.float64)
+    w = np.ones_like(h) if weight is None else np.asarray(weight, dtype=np.float64)
+    return float(np.arctan2(np.sum(w * np.sin(4 * h)), np.sum(w * np.cos(4 * h))) / 4.0)
+
+
+def regularize_headings(
+    heading_rad: NDArray[np.float64],
+    axis_rad: float | None = None,
+    threshold_deg: float = 15.0,
+    strength: float = 1.0,
+    weight: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
+    """Manhattan heading regularisation: pull headings near a dominant axis onto it.
+
+    With ``d`` the signed deviation of a heading from its nearest axis (``axis_rad + k pi/2``),
+    headings with ``|d| <= threshold`` become ``heading - strength * d``; the others are unchanged.
+
+    Parameters
+    ----------
+    heading_rad : (m,) headings, radians.
+    axis_rad : the axis, radians; estimated with :func:`dominant_axis_rad` when ``None``.
+    threshold_deg : largest deviation that is pulled, degrees.
+    strength : fraction of the deviation removed, in [0, 1] (1 snaps).
+    weight : (m,) weights for estimating the axis (e.g. step lengths).
+
+    Returns
+    -------
+    (m,) regularised headings, radians.
+
+    Examples
+    --------
+    >>> h = np.deg2rad([3.0, 30.0, 92.0])
+    >>> np.round(np.rad2deg(regularize_headings(h, axis_rad=0.0)), 6).tolist()
+    [0.0, 30.0, 90.0]
+    """
+    h = np.asarray(heading_rad, dtype=np.float64)
+    if h.size == 0:
+        return h.copy()
+    axis = dominant_axis_rad(h, weight) if axis_rad is None else float(axis_rad)
+    quarter = np.pi / 2
+    d = np.mod(h - axis + quarter / 2, quarter) - quarter / 2
+    near = np.abs(d) <= np.deg2rad(threshold_deg)
+    return np.asarray(np.where(near, h - strength * d, h), dtype=np.float64)
+
+
+# --------------------------------------------------------------------------------------------------
+# from a log to steps
+
+
+def _uniform_grid(acc: SensorSeries) -> tuple[NDArray[np.float64], float]:
+    dt = np.diff(acc.t_s)
+    dt = dt[dt > 0]
+    if dt.size == 0:
+        raise InvalidInputError("the accelerometer has fewer than two distinct times; cannot detect steps")
+    rate_hz = float(1.0 / np.median(dt))
+    n = int(np.floor((acc.t_s[-1] - acc.t_s[0]) * rate_hz)) + 1
+    return acc.t_s[0] + np.arange(n) / rate_hz, rate_hz
+
+
+def _resample(t_s: NDArray[np.float64], series: SensorSeries) -> NDArray[np.float64]:
+    return np.stack([np.interp(t_s, series.t_s, series.values[:, k]) for k in range(3)], axis=1)
+
+
+def _orientation(
+    log: ImuLog, t_s: NDArray[np.float64], acc_dev: NDArray[np.float64], rate_hz: float, params: PdrParams
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(n,) vertical acceleration without gravity and (n,) heading of the device y axis, radians."""
+    rv = log.rotation_vector
+    if params.use_rotation_vector and rv.n_samples >= 2:
+        r = quat_to_matrix(_interp_quat(t_s, rv))
+        acc_up = np.einsum("nj,nj->n", r[:, 2, :], acc_dev) - GRAVITY_MPS2
+        heading = np.arctan2(r[:, 1, 1], r[:, 0, 1])
+        return acc_up, heading
+    gyro = log.gyroscope
+    if gyro.n_samples < 2:
+        raise InvalidInputError(
+            f"{log.path}: neither rotation-vector nor gyroscope events; PDR needs one of them for headings"
+        )
+    g_dev = np.stack(
+        [lowpass(acc_dev[:, k], rate_hz, params.gravity_lowpass_hz, 2) for k in range(3)], axis=1
+    )
+    up = g_dev / np.maximum(np.linalg.norm(g_dev, axis=1, keepdims=True), 1e-9)
+    acc_up = np.einsum("nj,nj->n", up, acc_dev) - np.linalg.norm(g_dev, axis=1)
+    yaw_rate = np.einsum("nj,nj->n", up, _resample(t_s, gyro))
+    heading = np.pi / 2 + np.r_[0.0, np.cumsum(0.5 * (yaw_rate[1:] + yaw_rate[:-1]) * np.diff(t_s))]
+    return acc_up, heading
+
+
+def pdr_steps(log: ImuLog, params: PdrParams = PdrParams()) -> Steps:
+    """Steps (time, Weinberg length, heading) of a recording, without Manhattan regularisation.
+
+    Parameters
+    ----------
+    log : the recording; uses the accelerometer and the rotation vector (or the gyroscope).
+    params : see :class:`PdrParams`.
+
+    Returns
+    -------
+    :class:`Steps`.
+
+    Raises
+    ------
+    InvalidInputError
+        Fewer than two accelerometer events, or neither rotation vector nor gyroscope.
+    """
+    acc = log.accelerometer
+    if acc.n_samples < 2:
+        raise InvalidInputError(f"{log.path}: {acc.n_samples} accelerometer event(s); PDR needs a recording")
+    t_s, rate_hz = _uniform_grid(acc)
+    acc_dev = _resample(t_s, acc)
+    acc_up, heading = _orientation(log, t_s, acc_dev, rate_hz, params)
+    peaks = detect_steps(acc_up, rate_hz, params)
+    t0, t1 = float(acc.t_s[0]), float(acc.t_s[-1])
+    if peaks.size == 0:
+        z = np.zeros(0)
+        return Steps(z, z, z, t0, t1)
+    f = lowpass(acc_up, rate_hz, params.lowpass_hz, params.lowpass_order)
+    mid = (peaks[1:] + peaks[:-1]) // 2
+    half = max(1, round(0.5 * params.min_step_interval_s * rate_hz))
+    lo = np.r_[max(0, peaks[0] - 2 * half), mid]  # step windows around each peak
+    hi = np.r_[mid, min(f.shape[0], peaks[-1] + 2 * half)]
+    a_max = np.maximum.reduceat(f, lo)
+    a_min = np.minimum.reduceat(f, lo)
+    # reduceat reduces lo[i]..lo[i+1]; the last window must stop at hi[-1]
+    a_max[-1], a_min[-1] = f[lo[-1] : hi[-1]].max(), f[lo[-1] : hi[-1]].min()
+    length = weinberg_step_length(a_max, a_min, params.weinberg_k)
+    # heading of step i: circular mean over the time since the previous step
+    h_lo = np.r_[max(0, peaks[0] - 2 * half), peaks[:-1]]
+    sin_c = np.r_[0.0, np.cumsum(np.sin(heading))]
+    cos_c = np.r_[0.0, np.cumsum(np.cos(heading))]
+    h_hi = peaks + 1
+    step_heading = np.arctan2(sin_c[h_hi] - sin_c[h_lo], cos_c[h_hi] - cos_c[h_lo])
+    return Steps(t_s[peaks], length, step_heading, t0, t1)
+
+
+def steps_to_walk(steps: Steps, heading_rad: NDArray[np.float64] | None = None) -> Walk:
+    """Integrate steps into a walk.
+
+    Parameters
+    ----------
+    steps : the steps.
+    heading_rad : (m,) headings to use instead of ``steps.heading_rad``.
+
+    Returns
+    -------
+    :class:`~w2m_core.types.Walk`: the origin at ``steps.t_start_s``, one sample per step at its time,
+    and the last position again at ``steps.t_end_s`` (when later than the last step).
+    """
+    h = steps.heading_rad if heading_rad is None else np.asarray(heading_rad, dtype=np.float64)
+    d = steps.length_m[:, None] * np.c_[np.cos(h), np.sin(h)]
+    xy = np.vstack([np.zeros((1, 2)), np.cumsum(d, axis=0)])
+    t = np.r_[steps.t_start_s, steps.t_s]
+    keep = np.r_[True, np.diff(t) > 0]
+    t, xy = t[keep], xy[keep]
+    if steps.t_end_s > t[-1] or t.shape[0] < 2:
+        t = np.r_[t, max(steps.t_end_s, t[-1] + 1e-3)]
+        xy = np.vstack([xy, xy[-1:]])
+    return Walk(t, xy)
+
+
+def pdr_walk(log: ImuLog, params: PdrParams = PdrParams()) -> Walk:
+    """Pedestrian dead reckoning: a recording to a walk (Weinberg step length, rotation-vector heading).
+
+    Parameters
+    ----------
+    log : the recording (waypoints are not used).
+    params : see :class:`PdrParams`; ``manhattan=False`` keeps the raw headings.
+
+    Returns
+    -------
+    :class:`~w2m_core.types.Walk` with ``t_s`` on the recording's clock (Unix seconds) and ``xy_m`` in
+    metres, x east and y north with the rotation vector (an arbitrary rotation with the gyroscope
+    fallback), starting at the origin.
+    """
+    steps = pdr_steps(log, params)
+    heading = steps.heading_rad
+    if params.manhattan and steps.n_steps:
+        heading = regularize_headings(
+            heading,
+            threshold_deg=params.manhattan_threshold_deg,
+            strength=params.manhattan_strength,
+            weight=steps.length_m,
+        )
+    return steps_to_walk(steps, heading)
+
+
+def fixed_stride_walk(log: ImuLog, stride_m: float = 0.7, params: PdrParams = PdrParams()) -> Walk:
+    """The fixed-stride baseline: the same steps and raw headings, every step ``stride_m`` long.
+
+    Parameters
+    ----------
+    log : the recording.
+    stride_m : the length of every step, metres.
+    params : step detection and orientation parameters (Manhattan regularisation is not applied).
+
+    Returns
+    -------
+    :class:`~w2m_core.types.Walk`, as :func:`pdr_walk`.
+    """
+    if not stride_m > 0:
+        raise InvalidInputError(f"stride_m={stride_m}; it must be positive")
+    steps = pdr_steps(log, params)
+    fixed = Steps(
+        steps.t_s, np.full(steps.n_steps, float(stride_m)), steps.heading_rad, steps.t_start_s, steps.t_end_s
+    )
+    return steps_to_walk(fixed)
