@@ -28,8 +28,11 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy --strict w2m_core storage
 
+# The storage tests run on SQLite always and on a local PostgreSQL + PostGIS server that
+# deploy/dev-postgres.sh prepares (installing PostGIS when it can); without one they are skipped.
 pytest: $(STAMP)
-	$(BIN)/python -m pytest -n $(JOBS) tests w2m_core
+	url=$$(bash deploy/dev-postgres.sh); \
+	W2M_TEST_POSTGRES_URL="$$url" $(BIN)/python -m pytest -n $(JOBS) tests w2m_core
 
 test: lint typecheck pytest
 
@@ -45,14 +48,16 @@ data/measured/manifest.json: | $(STAMP)
 
 data: $(DATASETS)
 
-# The shipped models: the U-Nets and the door GCN train in parallel, one thread each, then the
-# temperatures are fitted on the validation split and the model card is written.
+# The shipped models, one thread per process: the pix2pix-like baseline beside the footprint U-Net;
+# then the door GCN (it learns on the footprint U-Net's predicted loops) beside the furniture U-Net;
+# then one temperature per stage is fitted on the validation split and the model card is written.
 train: $(DATASETS)
 	mkdir -p logs
-	( $(BIN)/w2m train --stage doors --threads 1 > logs/train-doors.log 2>&1 && \
-	  $(BIN)/w2m train --stage pix2pix --threads 1 > logs/train-pix2pix.log 2>&1 ) & pid=$$!; \
+	$(BIN)/w2m train --stage pix2pix --threads 1 > logs/train-pix2pix.log 2>&1 & pid=$$!; \
 	$(BIN)/w2m train --stage footprint --threads 1 > logs/train-footprint.log 2>&1 && \
-	$(BIN)/w2m train --stage furniture --threads 1 > logs/train-furniture.log 2>&1; s=$$?; \
+	{ $(BIN)/w2m train --stage doors --threads 1 > logs/train-doors.log 2>&1 & dpid=$$!; \
+	  $(BIN)/w2m train --stage furniture --threads 1 > logs/train-furniture.log 2>&1; f=$$?; \
+	  wait $$dpid && [ $$f = 0 ]; }; s=$$?; \
 	wait $$pid || exit 1; exit $$s
 	$(BIN)/w2m train --stage calibrate --threads 2 | tee logs/train-calibrate.log
 

@@ -24,6 +24,16 @@ from w2m_core.errors import W2MError
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="walk2map: floor plans from indoor walks.")
 data_app = typer.Typer(no_args_is_help=True, help="Synthetic data sets.")
 app.add_typer(data_app, name="data")
+
+
+def _register_db_commands() -> None:
+    from flows.cli_db import db_app, forget_cmd
+
+    app.add_typer(db_app, name="db")
+    app.command("forget")(forget_cmd)
+
+
+_register_db_commands()
 console = Console(width=None if sys.stdout.isatty() else 120)
 err_console = Console(stderr=True)
 

@@ -31,6 +31,7 @@ from w2m_core.training import (
     gcn_logits,
     train_door_gcn,
     train_unet,
+    transfer_door_labels,
     unet_logits,
 )
 from w2m_core.types import Cell
@@ -69,6 +70,26 @@ def _graphs(d: dict[str, np.ndarray], limit: int) -> list[Any]:
         loop = extract_boundary_loop(interior)
         g = build_door_graph(loop, d["idm"][k].astype(np.float32))
         out.append(door_graph_to_pyg(g, door_labels(loop, d["seg_h"][k], d["seg_v"][k])))
+    return out
+
+
+def _predicted_graphs(d: dict[str, np.ndarray], fp: UNet, limit: int) -> list[Any]:
+    """Door graphs on the loops of *predicted* (regularised) footprints, labels moved from the truth."""
+    from w2m_core.grid import door_segments
+    from w2m_core.postprocess import regularise_footprint
+    from w2m_core.types import FloorPlanGrid
+
+    k = min(limit, len(d["cells"]))
+    idm = d["idm"][:k].astype(np.float32)
+    p_in = torch.softmax(unet_logits(fp, idm[:, None]), dim=1)[:, 1].numpy()
+    out = []
+    for b in range(k):
+        pred = p_in[b] >= 0.5
+        interior = regularise_footprint(pred if pred.any() else idm[b] > 0)
+        loop = extract_boundary_loop(interior)
+        truth = FloorPlanGrid(d["cells"][b], d["seg_h"][b], d["seg_v"][b])
+        y = transfer_door_labels(loop, door_segments(truth))
+        out.append(door_graph_to_pyg(build_door_graph(loop, idm[b]), y))
     return out
 
 
@@ -139,14 +160,22 @@ def train_footprint(data_root: Path, out: Path, budget: TrainBudget, log: Callab
 
 
 def train_doors(data_root: Path, out: Path, budget: TrainBudget, log: Callable[[str], None]) -> None:
-    """Stage 2: the door GCN on ground-truth boundary loops, door nodes up-weighted."""
+    """Stage 2: the door GCN on the boundary loops of stage 1's predicted footprints.
+
+    Stage 1 must have run. Door labels are moved from the true doors to the predicted loop (see
+    :func:`w2m_core.training.transfer_door_labels`); door nodes are up-weighted.
+    """
     torch.manual_seed(budget.seed + 2)
     main, val = _load(data_root, budget)
+    fp = UNet(1, 2, width=budget.width, levels=budget.levels)
+    fp.load_state_dict(torch.load(out / STAGE_FILES["footprint"], map_location="cpu", weights_only=True))
+    fp.eval()
     t0 = time.perf_counter()
     rng = np.random.default_rng(budget.seed + 2)
     pick = np.sort(rng.permutation(len(main["cells"]))[: budget.n_door_graphs])
-    graphs = _graphs({k: v[pick] for k, v in main.items()}, budget.n_door_graphs)
-    val_graphs = _graphs(val, budget.n_val_graphs)
+    graphs = _predicted_graphs({k: v[pick] for k, v in main.items()}, fp, budget.n_door_graphs)
+    val_graphs = _predicted_graphs(val, fp, budget.n_val_graphs)
+    log(f"{len(graphs)} training graphs on predicted footprints ({time.perf_counter() - t0:.0f} s)")
     y_all = torch.cat([g.y for g in graphs])
     door_weight = float((y_all == 0).sum() / max(int((y_all == 1).sum()), 1))
     gcn = DoorGCN()
@@ -239,7 +268,7 @@ def calibrate_and_ship(
     vx3, vy3, vm3 = _furniture_arrays(val)
     m3 = torch.from_numpy(vm3)
     logits_furn = unet_logits(furn, vx3).permute(0, 2, 3, 1)[m3]
-    val_graphs = _graphs(val, budget.n_val_graphs)
+    val_graphs = _predicted_graphs(val, fp, budget.n_val_graphs)
     temps: dict[str, float] = {}
     ece: dict[str, Any] = {}
     sets = {

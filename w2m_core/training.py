@@ -12,12 +12,15 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 import torch
 from numpy.typing import NDArray
+from shapely.geometry import LineString
 from torch import Tensor, nn
 from torch_geometric.data import Batch, Data  # type: ignore[import-untyped]
 
 from w2m_core.errors import InvalidInputError
+from w2m_core.grid import BoundaryLoop
 from w2m_core.nn import DoorGCN, UNet, door_loss, make_optimiser, masked_cross_entropy
 
 Log = Callable[[str], None]
@@ -263,3 +266,31 @@ def expected_calibration_error(p: NDArray[np.floating], y: NDArray[np.integer], 
         if sel.any():
             ece += sel.mean() * abs(correct[sel].mean() - conf[sel].mean())
     return float(ece)
+
+
+def transfer_door_labels(
+    loop: BoundaryLoop, true_doors: Sequence[LineString], max_dist_m: float = 0.5
+) -> NDArray[np.int64]:
+    """Door targets for a *predicted* boundary loop from the true doors.
+
+    The door network runs on the loops of predicted footprints, whose walls can sit a cell or two
+    away from the true ones; a loop segment is labelled door when it is parallel to a true door and
+    its midpoint lies within ``max_dist_m`` of it.
+
+    Returns
+    -------
+    (m,) int64, 1 = door, 0 = wall.
+    """
+    m = len(loop)
+    out = np.zeros(m, dtype=np.int64)
+    if not true_doors or m == 0:
+        return out
+    mid = (loop.start_m + loop.end_m) / 2
+    pts = shapely.points(mid[:, 0], mid[:, 1])
+    horizontal = loop.orientation == 0
+    for door in true_doors:
+        (x0, y0), (x1, y1) = door.coords[0], door.coords[-1]
+        door_is_h = abs(x1 - x0) >= abs(y1 - y0)
+        near = shapely.distance(pts, door) <= max_dist_m + 1e-9
+        out[near & (horizontal == door_is_h)] = 1
+    return out

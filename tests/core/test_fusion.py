@@ -18,9 +18,7 @@ def _move(w: Walk, deg: float, t: tuple[float, float]) -> Walk:
 def _l_walk() -> Walk:
     """An asymmetric L-shaped loop, so registration has one answer."""
     corners = np.array([[0, 0], [5, 0], [5, 2], [2, 2], [2, 4], [0, 4], [0, 0]], float)
-    pts = np.concatenate(
-        [np.linspace(a, b, 40, endpoint=False) for a, b in itertools.pairwise(corners)]
-    )
+    pts = np.concatenate([np.linspace(a, b, 40, endpoint=False) for a, b in itertools.pairwise(corners)])
     return Walk(np.arange(len(pts)) * 0.1, pts)
 
 

@@ -1,0 +1,93 @@
+"""``w2m db ...`` and ``w2m forget``: the database from the command line.
+
+The lead registers them on the main app::
+
+    from flows.cli_db import db_app, forget_cmd
+    app.add_typer(db_app, name="db")
+    app.command("forget")(forget_cmd)
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from w2m_core.errors import W2MError
+
+db_app = typer.Typer(no_args_is_help=True, help="The plan database (W2M_DATABASE_URL).")
+_err = Console(stderr=True)
+_out = Console(width=None if sys.stdout.isatty() else 120)
+
+
+def _fail(message: str) -> None:
+    _err.print(f"w2m: error: {message}", markup=False, highlight=False, soft_wrap=True)
+    raise typer.Exit(2)
+
+
+@db_app.command("upgrade")
+def db_upgrade(
+    revision: Annotated[str, typer.Option(help="target schema revision")] = "head",
+) -> None:
+    """Migrate the database (W2M_DATABASE_URL, default: a SQLite file in the data directory)."""
+    from storage.engine import make_engine
+    from storage.migrate import current_revision, upgrade
+    from storage.settings import get_settings
+
+    url = "the database"
+    try:
+        url = get_settings().resolved_database_url()
+        engine = make_engine(url)
+        try:
+            before = current_revision(engine)
+            upgrade(engine, revision)
+            after = current_revision(engine)
+        finally:
+            engine.dispose()
+    except W2MError as exc:
+        _fail(str(exc))
+    except Exception as exc:  # alembic and driver errors: one line, status 2
+        _fail(f"cannot upgrade {url}: {exc}")
+    _out.print(f"database at schema {after} (was {before or 'empty'})", markup=False, highlight=False)
+
+
+@db_app.command("current")
+def db_current() -> None:
+    """Print the database's schema revision."""
+    from storage.engine import make_engine
+    from storage.migrate import current_revision
+    from storage.settings import get_settings
+
+    engine = make_engine(get_settings().resolved_database_url())
+    try:
+        _out.print(current_revision(engine) or "empty", markup=False, highlight=False)
+    finally:
+        engine.dispose()
+
+
+def forget_cmd(
+    contributor: Annotated[str, typer.Option(help="the contributor's device id or name, as uploaded")],
+    pseudonymous: Annotated[
+        bool, typer.Option(help="CONTRIBUTOR is already the pseudonymous contributor id (64 hex digits)")
+    ] = False,
+    yes: Annotated[bool, typer.Option("--yes", help="do not ask for confirmation")] = False,
+) -> None:
+    """Erase a contributor: their recordings and walks; their rooms are marked for re-planning."""
+    from storage.repository import Repository
+
+    if not yes:
+        typer.confirm(f"erase every recording and walk of contributor {contributor!r}?", abort=True)
+    try:
+        with Repository.open() as repo:
+            report = repo.forget_contributor(contributor, pseudonymous=pseudonymous)
+    except W2MError as exc:
+        _fail(str(exc))
+    rooms = ", ".join(report.rooms) if report.rooms else "none"
+    _out.print(
+        f"erased {report.n_recordings} recording(s), {report.n_walks} walk(s), {report.n_blobs} blob(s); "
+        f"rooms to re-plan: {rooms}",
+        markup=False,
+        highlight=False,
+    )

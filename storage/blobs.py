@@ -1,0 +1,95 @@
+"""The blob store: raw uploads kept content-addressed, by default in a folder (``W2M_BLOB_ROOT``).
+
+A blob is named by the sha256 of its bytes and lives at ``ROOT/ab/cd/abcd...``. Writes go to a
+temporary file that is renamed into place, so a crash never leaves a half blob under a real name;
+putting the same bytes twice stores them once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+from pathlib import Path
+
+from w2m_core.errors import StorageError
+
+__all__ = ["LocalBlobStore", "sha256_hex"]
+
+_HEX64 = re.compile(r"^[0-9a-f]{64}$")
+
+
+def sha256_hex(data: bytes) -> str:
+    """The sha256 of ``data``, lowercase hex."""
+    return hashlib.sha256(data).hexdigest()
+
+
+class LocalBlobStore:
+    """A content-addressed folder.
+
+    Parameters
+    ----------
+    root : the folder; created on the first write.
+    """
+
+    def __init__(self, root: str | os.PathLike[str]) -> None:
+        self.root = Path(root).expanduser()
+
+    def path_of(self, sha256: str) -> Path:
+        """Where the blob ``sha256`` lives (it may not exist)."""
+        if not _HEX64.match(sha256):
+            raise StorageError(f"{sha256!r} is not a sha256 hex digest")
+        return self.root / sha256[:2] / sha256[2:4] / sha256
+
+    def put(self, data: bytes) -> str:
+        """Store ``data``; returns its sha256. Idempotent."""
+        sha = sha256_hex(data)
+        path = self.path_of(sha)
+        if path.exists():
+            return sha
+        tmp = path.with_name(f".{sha}.tmp-{os.getpid()}")
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with open(tmp, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise StorageError(
+                f"cannot write blob {sha} under {self.root} ({exc}); check W2M_BLOB_ROOT"
+            ) from exc
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return sha
+
+    def get(self, sha256: str) -> bytes:
+        """The bytes of blob ``sha256``.
+
+        Raises
+        ------
+        StorageError
+            There is no such blob, or it does not match its name.
+        """
+        path = self.path_of(sha256)
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError as exc:
+            raise StorageError(f"blob {sha256} is missing from {self.root}") from exc
+        if sha256_hex(data) != sha256:
+            raise StorageError(f"blob {sha256} in {self.root} is damaged (its sha256 differs)")
+        return data
+
+    def exists(self, sha256: str) -> bool:
+        """Whether blob ``sha256`` is stored."""
+        return self.path_of(sha256).exists()
+
+    def delete(self, sha256: str) -> bool:
+        """Remove blob ``sha256``; returns whether it existed."""
+        path = self.path_of(sha256)
+        try:
+            path.unlink()
+        except FileNotFoundError:
+            return False
+        return True

@@ -1,0 +1,83 @@
+"""Engines for the two backends.
+
+SQLite (the embedded default): WAL journal, a 30 s busy timeout, foreign keys on, and write
+transactions opened with ``BEGIN IMMEDIATE`` so two writers queue instead of failing. PostgreSQL:
+``postgresql+psycopg`` (psycopg 3) with pre-ping.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import Engine, create_engine, event
+from sqlalchemy.engine import URL, Connection, make_url
+from sqlalchemy.exc import ArgumentError
+
+from w2m_core.errors import StorageError
+
+__all__ = ["WRITE", "make_engine", "normalise_url"]
+
+WRITE = {"w2m_write": True}
+"""Execution options of a connection that writes (``BEGIN IMMEDIATE`` on SQLite)."""
+
+SQLITE_BUSY_TIMEOUT_MS = 30_000
+
+
+def normalise_url(url: str | URL) -> URL:
+    """The URL with the psycopg 3 driver for PostgreSQL; rejects backends other than the two.
+
+    Raises
+    ------
+    StorageError
+        The URL cannot be parsed or names an unsupported backend.
+    """
+    try:
+        u = make_url(url)
+    except ArgumentError as exc:
+        raise StorageError(f"W2M_DATABASE_URL {url!r} is not a database URL ({exc})") from exc
+    if u.get_backend_name() == "postgresql":
+        u = u.set(drivername="postgresql+psycopg")  # psycopg 3, whatever the URL named
+    elif u.get_backend_name() != "sqlite":
+        raise StorageError(
+            f"database backend {u.get_backend_name()!r} is not supported; use sqlite:///PATH or "
+            "postgresql+psycopg://USER@HOST/DB"
+        )
+    return u
+
+
+def _sqlite_connect(dbapi_conn: sqlite3.Connection, _record: Any) -> None:
+    dbapi_conn.isolation_level = None  # we emit BEGIN ourselves
+    cur = dbapi_conn.cursor()
+    cur.execute("PRAGMA journal_mode=WAL")
+    cur.execute(f"PRAGMA busy_timeout={SQLITE_BUSY_TIMEOUT_MS}")
+    cur.execute("PRAGMA foreign_keys=ON")
+    cur.execute("PRAGMA synchronous=NORMAL")
+    cur.close()
+
+
+def _sqlite_begin(conn: Connection) -> None:
+    write = conn.get_execution_options().get("w2m_write", False)
+    conn.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
+
+
+def make_engine(url: str | URL, **kwargs: Any) -> Engine:
+    """An engine for ``url`` with the backend's settings (see the module docstring).
+
+    A SQLite file's folder is created when missing. Extra keyword arguments go to
+    :func:`sqlalchemy.create_engine`.
+    """
+    u = normalise_url(url)
+    if u.get_backend_name() == "sqlite":
+        if u.database and u.database != ":memory:":
+            Path(u.database).expanduser().parent.mkdir(parents=True, exist_ok=True)
+        kwargs.setdefault(
+            "connect_args", {"check_same_thread": False, "timeout": SQLITE_BUSY_TIMEOUT_MS / 1000}
+        )
+        engine = create_engine(u, **kwargs)
+        event.listen(engine, "connect", _sqlite_connect)
+        event.listen(engine, "begin", _sqlite_begin)
+        return engine
+    kwargs.setdefault("pool_pre_ping", True)
+    return create_engine(u, **kwargs)

@@ -1,0 +1,147 @@
+"""What the repository returns: small frozen records around the core's types (never ORM rows)."""
+
+from __future__ import annotations
+
+import datetime as dt
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from w2m_core.types import GridTransform, Plan, Walk
+
+__all__ = [
+    "ForgetReport",
+    "PlanSummary",
+    "RecordingInfo",
+    "RecordingStatus",
+    "RoomInfo",
+    "SavedPlan",
+    "StoredPlan",
+    "StoredWalk",
+]
+
+RecordingStatus = Literal["accepted", "quarantined"]
+
+
+@dataclass(frozen=True, slots=True)
+class RoomInfo:
+    """A room. ``heading_deg`` is the bearing of the room frame's +y axis, clockwise from north."""
+
+    room_key: str
+    anchor_lon_deg: float | None = None
+    anchor_lat_deg: float | None = None
+    heading_deg: float | None = None
+    needs_replan: bool = False
+    site: str | None = None
+    building: str | None = None
+
+    @property
+    def is_georeferenced(self) -> bool:
+        """Whether the room has an anchor (and so WGS84 geometry)."""
+        return self.anchor_lon_deg is not None and self.anchor_lat_deg is not None
+
+
+@dataclass(frozen=True, slots=True)
+class RecordingInfo:
+    """A raw upload. ``contributor_id`` is the pseudonym (keyed hash), never the raw device id.
+
+    ``created`` is False when the same bytes had been uploaded before (the earlier record is returned).
+    """
+
+    recording_id: int
+    room_key: str
+    sha256: str
+    format: str
+    size_bytes: int
+    uploaded_at: dt.datetime
+    contributor_id: str
+    status: RecordingStatus
+    error: str | None = None
+    created: bool = True
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class StoredWalk:
+    """A processed walk of a recording.
+
+    Attributes
+    ----------
+    walk_id, recording_id, room_key, walk_index : identity.
+    walk : the trajectory in its own (walk) frame.
+    to_room : walk frame to room frame (``pivot_grid_m`` is the pivot in the room frame).
+    trim_start_s, trim_end_s : the part of the recording kept, seconds on its clock.
+    odometry : free-form details of the odometry (JSON).
+    """
+
+    walk_id: int
+    recording_id: int
+    room_key: str
+    walk_index: int
+    walk: Walk
+    to_room: GridTransform = GridTransform()
+    trim_start_s: float | None = None
+    trim_end_s: float | None = None
+    odometry: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
+class SavedPlan:
+    """The outcome of :meth:`storage.repository.Repository.save_plan`.
+
+    ``created`` is False when the current version already had the same inputs (nothing written).
+    """
+
+    room_key: str
+    plan_id: int
+    version: int
+    created: bool
+
+
+@dataclass(frozen=True, slots=True)
+class PlanSummary:
+    """The plain columns of one floor-plan version (what the analyst views show)."""
+
+    room_key: str
+    plan_id: int
+    version: int
+    created_at: dt.datetime
+    model_version: str
+    param_hash: str
+    n_walks: int
+    area_m2: float
+    n_doors: int
+    furniture_area_m2: float
+    mean_confidence: float
+    has_erased_inputs: bool
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class StoredPlan:
+    """A floor-plan version with its plan in the room frame (``plan.transform``: room to grid).
+
+    ``walk_ids`` are in input order; an erased walk shows as ``None``. ``plan.walks_grid`` is empty.
+    """
+
+    summary: PlanSummary
+    plan: Plan
+    walk_ids: tuple[int | None, ...]
+
+    @property
+    def version(self) -> int:
+        """The version number (1, 2, 3 ...)."""
+        return self.summary.version
+
+
+@dataclass(frozen=True, slots=True)
+class ForgetReport:
+    """What :meth:`storage.repository.Repository.forget_contributor` removed.
+
+    ``rooms`` are the room keys marked for re-planning; ``superseded_plan_ids`` are the plan versions
+    that used the erased walks (kept until a re-plan supersedes them, flagged ``has_erased_inputs``).
+    """
+
+    contributor_id: str
+    n_recordings: int
+    n_walks: int
+    n_blobs: int
+    rooms: tuple[str, ...]
+    superseded_plan_ids: tuple[int, ...]

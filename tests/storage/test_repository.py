@@ -1,0 +1,251 @@
+"""The repository on both backends: round trips, versioning, duplicates, crashes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from shapely import affinity
+from sqlalchemy import Engine, func, select
+
+import storage.repository as repository_module
+from storage.geo import Georeference
+from storage.repository import Repository, hash_params
+from storage.schema import (
+    ConfidenceGridRow,
+    FloorPlanRow,
+    PlanDoorRow,
+    PlanFurnitureRow,
+    PlanWalkRow,
+    RecordingRow,
+)
+from tests.common import rectangle_loop
+from tests.storage.helpers import KEY, add_walk, box_plan
+from w2m_core.errors import InvalidInputError, StorageError
+from w2m_core.params import GridParams
+from w2m_core.pipeline import plan_walks
+from w2m_core.types import GridTransform
+
+P = hash_params(GridParams())
+
+
+def _count(engine: Engine, table: type) -> int:
+    with engine.connect() as c:
+        return int(c.scalar(select(func.count()).select_from(table)) or 0)
+
+
+def test_a_core_plan_round_trips(repo: Repository) -> None:
+    plan = plan_walks([rectangle_loop()])
+    w = add_walk(repo, "r1")
+    saved = repo.save_plan("r1", plan, walk_ids=[w], param_hash=P)
+    assert (saved.version, saved.created) == (1, True)
+    stored = repo.current_plan("r1")
+    assert stored is not None
+    got = stored.plan
+    assert got.footprint.equals_exact(plan.footprint, 1e-12)
+    assert len(got.doors) == len(plan.doors)
+    assert (
+        got.furniture.equals_exact(plan.furniture, 1e-12) or got.furniture.is_empty == plan.furniture.is_empty
+    )
+    assert np.array_equal(got.grid.cells, plan.grid.cells)
+    assert np.array_equal(got.grid.seg_h, plan.grid.seg_h) and np.array_equal(got.grid.seg_v, plan.grid.seg_v)
+    assert got.transform == plan.transform
+    assert got.model_version == plan.model_version
+    assert stored.walk_ids == (w,)
+    assert stored.summary.area_m2 == pytest.approx(plan.footprint.area)
+
+
+def test_confidence_arrays_round_trip_bit_exactly(repo: Repository) -> None:
+    plan = box_plan(seed=7)
+    w = add_walk(repo, "r1")
+    repo.save_plan("r1", plan, walk_ids=[w], param_hash=P)
+    stored = repo.current_plan("r1")
+    assert stored is not None and stored.plan.confidence is not None and plan.confidence is not None
+    for name in ("interior_prob", "furniture_prob", "door_prob_h", "door_prob_v"):
+        a, b = getattr(plan.confidence, name), getattr(stored.plan.confidence, name)
+        assert b.dtype == np.float32 and b.shape == a.shape
+        assert np.array_equal(a.view(np.uint32), b.view(np.uint32)), name
+    assert stored.plan.door_confidences == plan.door_confidences
+    assert stored.plan.extra == {"note": "hand-made"}
+
+
+def test_same_inputs_again_create_nothing(repo: Repository, engine: Engine) -> None:
+    w = add_walk(repo, "r1")
+    first = repo.save_plan("r1", box_plan(), walk_ids=[w], param_hash=P)
+    again = repo.save_plan("r1", box_plan(confidence=0.1), walk_ids=[w], param_hash=P)
+    assert again.created is False and again.version == first.version == 1 and again.plan_id == first.plan_id
+    assert _count(engine, FloorPlanRow) == 1
+
+
+def test_new_version_when_model_parameters_or_walks_change(repo: Repository) -> None:
+    w1 = add_walk(repo, "r1", salt="1")
+    w2 = add_walk(repo, "r1", salt="2")
+    versions = [
+        repo.save_plan("r1", box_plan(), walk_ids=[w1], param_hash=P).version,
+        repo.save_plan("r1", box_plan(model_version="test-2"), walk_ids=[w1], param_hash=P).version,
+        repo.save_plan("r1", box_plan(model_version="test-2"), walk_ids=[w1], param_hash="other").version,
+        repo.save_plan(
+            "r1", box_plan(model_version="test-2", n_walks=2), walk_ids=[w1, w2], param_hash="other"
+        ).version,
+        repo.save_plan(
+            "r1", box_plan(model_version="test-2", n_walks=2), walk_ids=[w2, w1], param_hash="other"
+        ).version,
+    ]
+    assert versions == [1, 2, 3, 4, 4]
+    hist = repo.plan_history("r1")
+    assert [h.version for h in hist] == [1, 2, 3, 4]
+    current = repo.current_plan("r1")
+    assert current is not None and current.version == 4
+    assert repo.plan_version("r1", 1).plan.model_version == "test-1"
+
+
+def test_save_plan_rejects_foreign_walks_and_wrong_counts(repo: Repository) -> None:
+    w_other = add_walk(repo, "other")
+    w = add_walk(repo, "r1")
+    with pytest.raises(InvalidInputError, match="not stored walks of room"):
+        repo.save_plan("r1", box_plan(), walk_ids=[w_other], param_hash=P)
+    with pytest.raises(InvalidInputError, match="walks"):
+        repo.save_plan("r1", box_plan(), walk_ids=[w, w_other], param_hash=P)
+    with pytest.raises(InvalidInputError, match="no room"):
+        repo.save_plan("nope", box_plan(), walk_ids=[w], param_hash=P)
+
+
+def test_duplicate_uploads_give_one_recording(repo: Repository, engine: Engine) -> None:
+    repo.ensure_room("r1")
+    a = repo.add_recording("r1", b"same bytes", format="csv", contributor="device-A")
+    b = repo.add_recording("r1", b"same bytes", format="csv", contributor="device-A")
+    assert a.created and not b.created and a.recording_id == b.recording_id
+    assert _count(engine, RecordingRow) == 1
+    assert repo.recording_bytes(a.recording_id) == b"same bytes"
+    assert a.contributor_id != "device-A" and len(a.contributor_id) == 64
+    assert a.sha256 == repository_module.hashlib.sha256(b"same bytes").hexdigest()
+
+
+def test_quarantined_recordings_keep_their_error_and_give_no_walks(repo: Repository) -> None:
+    repo.ensure_room("r1")
+    rec = repo.add_recording(
+        "r1", b"t_s,x_m\n1,oops", format="csv", contributor="d", status="quarantined", error="line 2: x"
+    )
+    assert rec.status == "quarantined" and rec.error == "line 2: x"
+    with pytest.raises(InvalidInputError, match="quarantined"):
+        repo.add_walk(rec.recording_id, rectangle_loop())
+    ok = repo.add_recording("r1", b"good", format="csv", contributor="d")
+    repo.quarantine_recording(ok.recording_id, "odometry diverged")
+    assert repo.get_recording(ok.recording_id).status == "quarantined"
+
+
+def test_walks_round_trip_with_their_room_transform(repo: Repository) -> None:
+    repo.ensure_room("r1")
+    rec = repo.add_recording("r1", b"x", format="android-log", contributor="d")
+    t = GridTransform(0.3, (1.0, 2.0), (5.0, -1.0))
+    walk = rectangle_loop()
+    a = repo.add_walk(
+        rec.recording_id, walk, to_room=t, trim_start_s=0.5, trim_end_s=9.0, odometry={"n_steps": 3}
+    )
+    b = repo.add_walk(rec.recording_id, walk, to_room=t)
+    assert a.walk_id == b.walk_id
+    (got,) = repo.walks_of_room("r1")
+    assert np.array_equal(got.walk.t_s, walk.t_s) and np.array_equal(got.walk.xy_m, walk.xy_m)
+    assert got.to_room == t and got.trim_start_s == 0.5 and got.odometry == {"n_steps": 3}
+
+
+def test_plans_are_stored_in_the_room_frame(repo: Repository) -> None:
+    t = GridTransform(np.pi / 2, (0.0, 0.0), (10.0, 0.0))
+    w = add_walk(repo, "r1", to_room=t)
+    plan = box_plan()
+    repo.save_plan("r1", plan, walk_ids=[w], param_hash=P)
+    stored = repo.current_plan("r1")
+    assert stored is not None
+    expected = affinity.affine_transform(plan.footprint, t.shapely_walk_to_grid())
+    assert stored.plan.footprint.equals_exact(expected, 1e-9)
+    # the stored transform maps room-frame geometry onto the same grid the walk-frame plan used
+    p_walk = np.array([[1.0, 1.0]])
+    p_room = t.walk_to_grid(p_walk)
+    assert np.allclose(stored.plan.transform.walk_to_grid(p_room), plan.transform.walk_to_grid(p_walk))
+
+
+def test_georeferenced_rooms_get_wgs84_geometry_and_bbox_queries(repo: Repository) -> None:
+    repo.ensure_room("zurich", Georeference(8.5417, 47.3769, heading_deg=30.0), site="ETH", building="HG")
+    repo.ensure_room("bern", Georeference(7.4474, 46.9480))
+    for key in ("zurich", "bern"):
+        repo.save_plan(key, box_plan(), walk_ids=[add_walk(repo, key)], param_hash=P)
+    repo.ensure_room("local")
+    repo.save_plan("local", box_plan(), walk_ids=[add_walk(repo, "local")], param_hash=P)
+    hits = repo.current_plans_in_bbox(8.54, 47.37, 8.55, 47.38)
+    assert [h.room_key for h in hits] == ["zurich"]
+    assert [h.room_key for h in repo.current_plans_in_bbox(7.0, 46.0, 9.0, 48.0)] == ["bern", "zurich"]
+    assert repo.current_plans_in_bbox(0.0, 0.0, 1.0, 1.0) == []
+    assert len(repo.current_plans()) == 3
+
+
+def test_a_failure_in_the_middle_of_a_plan_leaves_nothing(
+    repo: Repository, engine: Engine, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    w = add_walk(repo, "r1")
+    repo.save_plan("r1", box_plan(), walk_ids=[w], param_hash=P)
+
+    def boom(*args: object) -> None:
+        raise RuntimeError("power cut")
+
+    monkeypatch.setattr(repository_module, "_grid_row", boom)  # after the plan, door and walk rows
+    with pytest.raises(RuntimeError, match="power cut"):
+        repo.save_plan("r1", box_plan(model_version="test-2"), walk_ids=[w], param_hash=P)
+    for table, n in (
+        (FloorPlanRow, 1),
+        (PlanDoorRow, 1),
+        (PlanFurnitureRow, 1),
+        (PlanWalkRow, 1),
+        (ConfidenceGridRow, 1),
+    ):
+        assert _count(engine, table) == n, table
+    monkeypatch.undo()
+    assert repo.save_plan("r1", box_plan(model_version="test-2"), walk_ids=[w], param_hash=P).version == 2
+
+
+def test_a_killed_writer_leaves_no_half_plan(
+    repo: Repository, engine: Engine, db_url: str, tmp_path: Path
+) -> None:
+    w = add_walk(repo, "r1")
+    script = textwrap.dedent(
+        f"""
+        import os
+        import storage.repository as rm
+        from storage.blobs import LocalBlobStore
+        from storage.engine import make_engine
+        from tests.storage.helpers import box_plan
+
+        def die(*args):
+            os._exit(3)  # no rollback, no cleanup: as if the machine lost power
+
+        rm._grid_row = die
+        repo = rm.Repository(make_engine({db_url!r}), LocalBlobStore({str(tmp_path / "blobs")!r}), {KEY!r})
+        repo.save_plan("r1", box_plan(), walk_ids=[{w}], param_hash="p")
+        """
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", script], cwd=Path(__file__).resolve().parents[2], timeout=120
+    )
+    assert proc.returncode == 3
+    assert (
+        _count(engine, FloorPlanRow) == 0
+        and _count(engine, PlanDoorRow) == 0
+        and _count(engine, PlanWalkRow) == 0
+    )
+    assert repo.save_plan("r1", box_plan(), walk_ids=[w], param_hash="p").version == 1
+
+
+def test_damaged_arrays_raise_storage_error() -> None:
+    from storage.columns import decode_array, encode_array
+
+    blob = encode_array(np.arange(6, dtype=np.int16).reshape(2, 3))
+    assert np.array_equal(decode_array(blob), np.arange(6).reshape(2, 3))
+    with pytest.raises(StorageError):
+        decode_array(b"nope" + blob[4:])
+    with pytest.raises(StorageError):
+        decode_array(blob[:-3])
+    with pytest.raises(StorageError, match="dtype"):
+        encode_array(np.array([object()]))
