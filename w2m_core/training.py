@@ -123,8 +123,40 @@ def train_unet(
     torch.manual_seed(params.seed)
     rng = np.random.default_rng(params.seed)
     opt = make_optimiser(model, params.lr)
+
+    def step(idx: NDArray[np.intp]) -> Tensor:
+        idx = np.sort(idx)
+        xb = torch.from_numpy(np.asarray(x[idx], np.float32))
+        yb = torch.from_numpy(np.asarray(y[idx], np.int64))
+        mb = torch.from_numpy(np.asarray(mask[idx], bool)) if mask is not None else None
+        if params.augment:
+            xb, yb, mb = augment_maps(xb, yb, mb, int(rng.integers(4)), bool(rng.integers(2)), swap)
+        return masked_cross_entropy(model(xb), yb, mb)
+
+    truth_c = np.asarray(val_y)
+    m = np.asarray(val_mask, bool) if val_mask is not None else np.ones(truth_c.shape, bool)
+    classes = range(1, max(int(truth_c.max()) + 1, 2))  # binary: class 1; several: macro over 1..C-1
+
+    def score() -> float:
+        pred_c = unet_logits(model, val_x).argmax(dim=1).numpy()
+        return float(np.mean([_binary_f1((pred_c == c) & m, (truth_c == c) & m) for c in classes]))
+
+    return _fit(model, opt, rng, len(x), params, step, score, "val F1", log)
+
+
+def _fit(
+    model: nn.Module,
+    opt: torch.optim.Optimizer,
+    rng: np.random.Generator,
+    n: int,
+    params: TrainParams,
+    step: Callable[[NDArray[np.intp]], Tensor],
+    score: Callable[[], float],
+    score_name: str,
+    log: Log | None,
+) -> list[dict[str, float]]:
+    """The shared epoch loop: shuffled batches, a validation score per epoch, the best epoch kept."""
     best, best_state, history = -1.0, None, []
-    n = len(x)
     for epoch in range(params.epochs):
         model.train()
         order = rng.permutation(n)
@@ -133,25 +165,15 @@ def train_unet(
             steps = min(steps, params.max_steps_per_epoch)
         losses = []
         for s in range(steps):
-            idx = np.sort(order[s * params.batch_size : (s + 1) * params.batch_size])
-            xb = torch.from_numpy(np.asarray(x[idx], np.float32))
-            yb = torch.from_numpy(np.asarray(y[idx], np.int64))
-            mb = torch.from_numpy(np.asarray(mask[idx], bool)) if mask is not None else None
-            if params.augment:
-                xb, yb, mb = augment_maps(xb, yb, mb, int(rng.integers(4)), bool(rng.integers(2)), swap)
             opt.zero_grad()
-            loss = masked_cross_entropy(model(xb), yb, mb)
+            loss = step(order[s * params.batch_size : (s + 1) * params.batch_size])
             loss.backward()  # type: ignore[no-untyped-call]
             opt.step()
             losses.append(loss.item())
-        pred_c = unet_logits(model, val_x).argmax(dim=1).numpy()
-        truth_c = np.asarray(val_y)
-        m = np.asarray(val_mask, bool) if val_mask is not None else np.ones(truth_c.shape, bool)
-        classes = range(1, max(int(truth_c.max()) + 1, 2))  # binary: class 1; several: macro over 1..C-1
-        f1 = float(np.mean([_binary_f1((pred_c == c) & m, (truth_c == c) & m) for c in classes]))
+        f1 = score()
         history.append({"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_f1": f1})
         if log:
-            log(f"epoch {epoch + 1}/{params.epochs}: loss {np.mean(losses):.4f}, val F1 {f1:.4f}")
+            log(f"epoch {epoch + 1}/{params.epochs}: loss {np.mean(losses):.4f}, {score_name} {f1:.4f}")
         if f1 > best:
             best = f1
             best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
@@ -188,35 +210,16 @@ def train_door_gcn(
     torch.manual_seed(params.seed)
     rng = np.random.default_rng(params.seed)
     opt = make_optimiser(model, params.lr)
-    best, best_state, history = -1.0, None, []
     val_y = torch.cat([g.y for g in val_graphs]).numpy().astype(bool)
-    for epoch in range(params.epochs):
-        model.train()
-        order = rng.permutation(len(graphs))
-        steps = math.ceil(len(graphs) / params.batch_size)
-        if params.max_steps_per_epoch is not None:
-            steps = min(steps, params.max_steps_per_epoch)
-        losses = []
-        for s in range(steps):
-            idx = order[s * params.batch_size : (s + 1) * params.batch_size]
-            batch = Batch.from_data_list([graphs[i] for i in idx])
-            opt.zero_grad()
-            loss = door_loss(model(batch), batch.y, door_weight)
-            loss.backward()  # type: ignore[no-untyped-call]
-            opt.step()
-            losses.append(loss.item())
-        pred = gcn_logits(model, val_graphs).argmax(dim=1).numpy().astype(bool)
-        f1 = _binary_f1(pred, val_y)
-        history.append({"epoch": epoch + 1, "train_loss": float(np.mean(losses)), "val_f1": f1})
-        if log:
-            log(f"epoch {epoch + 1}/{params.epochs}: loss {np.mean(losses):.4f}, val node F1 {f1:.4f}")
-        if f1 > best:
-            best = f1
-            best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
-    if best_state is not None:
-        model.load_state_dict(best_state)
-    model.eval()
-    return history
+
+    def step(idx: NDArray[np.intp]) -> Tensor:
+        batch = Batch.from_data_list([graphs[i] for i in idx])
+        return door_loss(model(batch), batch.y, door_weight)
+
+    def score() -> float:
+        return _binary_f1(gcn_logits(model, val_graphs).argmax(dim=1).numpy().astype(bool), val_y)
+
+    return _fit(model, opt, rng, len(graphs), params, step, score, "val node F1", log)
 
 
 def fit_temperature(logits: Tensor, y: Tensor, max_iter: int = 100) -> float:
