@@ -41,8 +41,12 @@ def main() -> None:
     graphs = _predicted_graphs(d, m.footprint, a.n)
     lgd = gcn_logits(m.doors, graphs)
     yd = torch.cat([g.y for g in graphs])
-    print(f"| stage | items | ECE raw | ECE calibrated (T) |\n|---|---:|---:|---:|")
-    for name, logit, yy in (("interior", lg, y_in), ("furniture", lg3, torch.from_numpy(y3)[mm]), ("doors", lgd, yd)):
+    print("| stage | items | ECE raw | ECE calibrated (T) |\n|---|---:|---:|---:|")
+    for name, logit, yy in (
+        ("interior", lg, y_in),
+        ("furniture", lg3, torch.from_numpy(y3)[mm]),
+        ("doors", lgd, yd),
+    ):
         raw = expected_calibration_error(torch.softmax(logit, 1)[:, 1].numpy(), yy.numpy())
         cal = expected_calibration_error(torch.softmax(logit / t[name], 1)[:, 1].numpy(), yy.numpy())
         print(f"| {name} | {yy.numel()} | {raw:.4f} | {cal:.4f} (T = {t[name]:.3f}) |")
