@@ -47,12 +47,16 @@ class CascadeParams:
     furniture_threshold : calibrated furniture probability above which an interior cell is furniture.
     door_width_segments : doors are normalised to this many segments (4 = 1 m, paper Sec. 6).
     footprint : the MRF of the footprint regularisation.
+    endpoint_door_radius_m : if > 0, the boundary segment nearest to each end of the walk, when
+        within this distance, is also a door (people enter and leave through doors, paper Sec. 7.2);
+        0 keeps the paper's cascade.
     """
 
     door_threshold: float = 0.5
     furniture_threshold: float = 0.5
     door_width_segments: int = 4
     footprint: FootprintRegParams = FootprintRegParams()
+    endpoint_door_radius_m: float = 0.0
 
 
 @dataclass(eq=False)
@@ -118,6 +122,7 @@ def run_cascade(
     idm: NDArray[np.floating],
     params: CascadeParams = CascadeParams(),
     grid: GridParams = GridParams(),
+    endpoints_m: NDArray[np.floating] | None = None,
 ) -> list[tuple[FloorPlanGrid, CellConfidence]]:
     """Plan a batch of rooms from their inverse-distance maps.
 
@@ -125,6 +130,8 @@ def run_cascade(
     ----------
     models : trained networks (put in eval mode here).
     idm : (B, n, n) inverse-distance maps.
+    endpoints_m : (B, 2, 2) first and last walk point of each room, grid frame (for
+        ``params.endpoint_door_radius_m``).
 
     Returns
     -------
@@ -157,7 +164,16 @@ def run_cascade(
     door_probs = []
     for b, lp in enumerate(loops):
         pn = p_node[offsets[b] : offsets[b + 1]]
-        is_door = clean_door_labels(pn, lp, params.door_width_segments, params.door_threshold)
+        is_door = pn >= params.door_threshold
+        if params.endpoint_door_radius_m > 0 and endpoints_m is not None:
+            mid = (lp.start_m + lp.end_m) / 2
+            for pt in np.asarray(endpoints_m[b], np.float64):
+                d = np.linalg.norm(mid - pt, axis=1)
+                k = int(np.argmin(d))
+                if d[k] <= params.endpoint_door_radius_m:
+                    is_door[k] = True
+                    is_door[(k + 1) % len(lp)] = True  # two nodes, so the door is not dropped as isolated
+        is_door = clean_door_labels(is_door, lp, params.door_width_segments)
         door_masks.append(loop_labels_to_door_masks(is_door, lp, n))
         ph = np.zeros((n + 1, n), np.float32)
         pv = np.zeros((n, n + 1), np.float32)
@@ -193,8 +209,10 @@ def cascade_method(
     def method(prepared: Sequence[PreparedWalk], grid: GridParams) -> list[MethodResult]:
         results: list[MethodResult] = []
         for k in range(0, len(prepared), batch_size):
-            idm = np.stack([p.idm for p in prepared[k : k + batch_size]])
-            results.extend(run_cascade(models, idm, params, grid))
+            chunk = prepared[k : k + batch_size]
+            idm = np.stack([p.idm for p in chunk])
+            ends = np.stack([p.walk_grid.xy_m[[0, -1]] for p in chunk])
+            results.extend(run_cascade(models, idm, params, grid, ends))
         return results
 
     return method

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import torch
+from shapely.geometry import Point
 
 from tests.common import furnished_room, rectangle_loop
 from w2m_core.cascade import CascadeModels, cascade_method, door_cell_maps, furniture_input, run_cascade
@@ -85,3 +86,18 @@ def test_augmentation_keeps_door_channels_consistent(k: int, flip: bool) -> None
         if np.array_equal(ref, xa[0].numpy()) and np.array_equal(t.cells == Cell.FURN, ya[0].numpy() == 1):
             matches.append(kk)
     assert len(matches) == 1
+
+
+def test_endpoint_doors_put_a_door_where_the_walk_starts(models: CascadeModels) -> None:
+    from w2m_core.cascade import CascadeParams
+    from w2m_core.grid import door_segments
+
+    prep = prepare_walk(rectangle_loop(4, 3))
+    start = prep.walk_grid.xy_m[[0, -1]][None]
+    (plain,) = run_cascade(models, prep.idm[None], CascadeParams(), endpoints_m=start)
+    (with_ends,) = run_cascade(
+        models, prep.idm[None], CascadeParams(endpoint_door_radius_m=1.0), endpoints_m=start
+    )
+    near = [d for d in door_segments(with_ends[0]) if d.distance(Point(start[0, 0])) <= 1.0]
+    assert near, "a door near the walk's start"
+    assert len(door_segments(with_ends[0])) >= len(door_segments(plain[0]))
