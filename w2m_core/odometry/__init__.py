@@ -18,16 +18,18 @@ from w2m_core.odometry._pdr import (
     steps_to_walk,
     weinberg_step_length,
 )
-from w2m_core.odometry._recording import recording_to_walk
+from w2m_core.odometry._recording import RecordingWalk, read_recording, recording_to_walk
 
 __all__ = [
     "PdrParams",
+    "RecordingWalk",
     "Steps",
     "detect_steps",
     "dominant_axis_rad",
     "fixed_stride_walk",
     "pdr_steps",
     "pdr_walk",
+    "read_recording",
     "recording_to_walk",
     "regularize_headings",
     "steps_to_walk",

@@ -1,26 +1,83 @@
-"""Any supported recording to a walk: trajectory files as they are, IMU logs through PDR."""
+"""Any supported recording to a walk: read, validate, trim, and (for IMU logs) dead reckoning."""
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 
 from w2m_core.odometry._pdr import PdrParams, pdr_walk
-from w2m_core.recordings import is_android_log_path, read_android_log, read_walk
+from w2m_core.recordings import (
+    TrimParams,
+    TrimReport,
+    ValidationReport,
+    is_android_log_path,
+    read_android_log,
+    read_walk,
+    trim_imu,
+    trim_walk,
+    validate_imu,
+    validate_walk,
+)
 from w2m_core.types import Walk
 
 
-def recording_to_walk(path: str | os.PathLike[str], params: PdrParams = PdrParams()) -> Walk:
-    """The walk of one recording.
+@dataclass(frozen=True, slots=True, eq=False)
+class RecordingWalk:
+    """The walk of one recording and what was found and done on the way.
 
-    A walk CSV / Parquet file is read as it is (see :func:`w2m_core.recordings.read_walk`); an Android
-    sensor log (``.txt`` or ``.txt.gz``) goes through pedestrian dead reckoning (:func:`pdr_walk`);
-    its ``TYPE_WAYPOINT`` rows are ground truth and never feed the odometry.
+    Attributes
+    ----------
+    walk : the trimmed walk, ``t_s`` on the recording's clock.
+    kind : ``"imu"`` (an Android log, through PDR) or ``"trajectory"`` (a walk file).
+    validation : warnings and rates of the raw recording.
+    trim : how much standing still was cut at each end (None when trimming was off).
+    """
+
+    walk: Walk
+    kind: str
+    validation: ValidationReport
+    trim: TrimReport | None
+
+
+def read_recording(
+    path: str | os.PathLike[str],
+    pdr: PdrParams = PdrParams(),
+    trim: TrimParams | None = None,
+) -> RecordingWalk:
+    """Read a recording, validate it, trim the standing-still start and end, and make it a walk.
+
+    A walk CSV / Parquet file is read as it is (:func:`w2m_core.recordings.read_walk`); an Android
+    sensor log (``.txt`` or ``.txt.gz``) is validated and trimmed on its accelerometer activity, then
+    goes through pedestrian dead reckoning (:func:`pdr_walk`); its ``TYPE_WAYPOINT`` rows are ground
+    truth and never feed the odometry. With ``trim`` (a :class:`~w2m_core.recordings.TrimParams`), the
+    standing-still start and end are cut; by default (None) the whole recording is kept, because on
+    our measured-like test walks trimming cost door F1 (docs/benchmarks.md): walkers slow down at the
+    door, so a speed threshold also cuts the approach to it.
 
     Raises
     ------
     RecordingError
         Naming the file (and the line) when it cannot be read.
+    InvalidInputError
+        When the recording is too short or too still to be a walk.
     """
     if is_android_log_path(path):
-        return pdr_walk(read_android_log(path), params)
-    return read_walk(path)
+        log = read_android_log(path)
+        report = validate_imu(log)
+        cut = None
+        if trim is not None:
+            log, cut = trim_imu(log, trim)
+        return RecordingWalk(pdr_walk(log, pdr), "imu", report, cut)
+    walk = read_walk(path)
+    report = validate_walk(walk)
+    cut = None
+    if trim is not None:
+        walk, cut = trim_walk(walk, trim)
+    return RecordingWalk(walk, "trajectory", report, cut)
+
+
+def recording_to_walk(
+    path: str | os.PathLike[str], params: PdrParams = PdrParams(), trim: TrimParams | None = None
+) -> Walk:
+    """The validated (and, with ``trim``, trimmed) walk of one recording (see :func:`read_recording`)."""
+    return read_recording(path, params, trim).walk

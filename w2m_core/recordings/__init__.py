@@ -13,6 +13,8 @@ from w2m_core.recordings._android import (
     is_android_log_path,
     read_android_log,
 )
+from w2m_core.recordings._trim import TrimParams, TrimReport, trim_imu, trim_walk
+from w2m_core.recordings._validate import ValidationParams, ValidationReport, validate_imu, validate_walk
 from w2m_core.recordings._walk_files import (
     WALK_COLUMNS,
     RecordingNotFoundError,
@@ -31,6 +33,10 @@ __all__ = [
     "ImuLog",
     "RecordingNotFoundError",
     "SensorSeries",
+    "TrimParams",
+    "TrimReport",
+    "ValidationParams",
+    "ValidationReport",
     "WalkReadReport",
     "Waypoints",
     "is_android_log_path",
@@ -38,6 +44,10 @@ __all__ = [
     "read_walk",
     "read_walk_csv",
     "read_walk_parquet",
+    "trim_imu",
+    "trim_walk",
+    "validate_imu",
+    "validate_walk",
     "write_walk",
     "write_walk_csv",
     "write_walk_parquet",
