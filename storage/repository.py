@@ -913,17 +913,11 @@ class Repository:
         pid = contributor if pseudonymous else self.pseudonymise(contributor)
         with self._write() as s:
             recs = s.execute(
-                select(RecordingRow.id, RecordingRow.sha256, RecordingRow.room_id).where(
-                    RecordingRow.contributor_id == pid
-                )
+                select(RecordingRow.id, RecordingRow.sha256).where(RecordingRow.contributor_id == pid)
             ).all()
             rec_ids = [r[0] for r in recs]
             shas = [r[1] for r in recs]
-            walks = s.execute(
-                select(WalkRow.id, WalkRow.room_id).where(WalkRow.recording_id.in_(rec_ids))
-            ).all()
-            walk_ids = [w[0] for w in walks]
-            room_ids = sorted({r[2] for r in recs} | {w[1] for w in walks})
+            walk_ids = list(s.scalars(select(WalkRow.id).where(WalkRow.recording_id.in_(rec_ids))).all())
             plan_ids = sorted(
                 set(s.scalars(select(PlanWalkRow.plan_id).where(PlanWalkRow.walk_id.in_(walk_ids))).all())
             )
@@ -951,5 +945,4 @@ class Repository:
             len(walk_ids),
             len(keys),
         )
-        del room_ids
         return ForgetReport(pid, len(rec_ids), len(walk_ids), n_blobs, keys, tuple(plan_ids))
