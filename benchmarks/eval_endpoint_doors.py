@@ -15,8 +15,7 @@ import torch
 from storage.datasets import iter_split
 from storage.models import load_cascade
 from w2m_core.cascade import CascadeParams, cascade_method
-from w2m_core.grid import door_segments, footprint_polygon, mask_to_polygons
-from w2m_core.metrics import aggregate_scores, score_plan_features
+from w2m_core.metrics import aggregate_scores, score_plan
 from w2m_core.pipeline import plan_many
 
 
@@ -30,15 +29,7 @@ def main() -> None:
         method = cascade_method(models, CascadeParams(endpoint_door_radius_m=r))
         plans = plan_many([[s.walks[0]] for s in samples], method, models.version)
         scores = [
-            score_plan_features(
-                p.footprint,
-                p.doors,
-                p.furniture,
-                footprint_polygon(s.grid),
-                door_segments(s.grid),
-                mask_to_polygons(s.grid.furniture),
-                align=align,  # type: ignore[arg-type]
-            )
+            score_plan(p, s.grid, align=align)  # type: ignore[arg-type]
             for s, p in zip(samples, plans, strict=True)
         ]
         t = aggregate_scores(scores, f"radius {r}")

@@ -21,8 +21,8 @@ import torch
 from storage.models import load_cascade
 from w2m_core.cascade import run_cascade
 from w2m_core.fusion import fuse_walks
-from w2m_core.grid import align_walk, door_segments, footprint_polygon, mask_to_polygons, walk_idm
-from w2m_core.metrics import aggregate_scores, score_plan_features
+from w2m_core.grid import align_walk, walk_idm
+from w2m_core.metrics import aggregate_scores, score_plan
 from w2m_core.pipeline import grid_to_plan
 from w2m_core.synth.dataset import SampleSpec, make_sample
 from w2m_core.types import Walk
@@ -58,16 +58,7 @@ def main() -> None:
                 ((grid, conf),) = run_cascade(models, idm[None])
                 plan = grid_to_plan(grid, tf, idm, models.version, conf, n_walks=n)
                 t = s.grid
-                scores.append(
-                    score_plan_features(
-                        plan.footprint,
-                        plan.doors,
-                        plan.furniture,
-                        footprint_polygon(t),
-                        door_segments(t),
-                        mask_to_polygons(t.furniture),
-                    )
-                )
+                scores.append(score_plan(plan, t))
             tab = aggregate_scores(scores, f"{setting} {n}")
             print(
                 f"{setting:>10}, {n} walk(s): interior F1 {tab.interior.f1:.3f}, doors F1 {tab.doors.f1:.3f}, "

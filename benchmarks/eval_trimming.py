@@ -14,8 +14,7 @@ from storage.datasets import iter_split
 from storage.models import load_cascade
 from w2m_core.cascade import cascade_method
 from w2m_core.errors import InvalidInputError
-from w2m_core.grid import door_segments, footprint_polygon, mask_to_polygons
-from w2m_core.metrics import aggregate_scores, score_plan_features
+from w2m_core.metrics import aggregate_scores, score_plan
 from w2m_core.pipeline import heuristic_method, plan_many
 from w2m_core.recordings import trim_walk
 from w2m_core.types import Walk
@@ -40,18 +39,7 @@ def main() -> None:
         for trim in (False, True):
             walks = [[_trimmed(s.walks[0]) if trim else s.walks[0]] for s in samples]
             plans = plan_many(walks, method, version)
-            scores = [
-                score_plan_features(
-                    p.footprint,
-                    p.doors,
-                    p.furniture,
-                    footprint_polygon(s.grid),
-                    door_segments(s.grid),
-                    mask_to_polygons(s.grid.furniture),
-                    align="bbox_centre",
-                )
-                for s, p in zip(samples, plans, strict=True)
-            ]
+            scores = [score_plan(p, s.grid, align="bbox_centre") for s, p in zip(samples, plans, strict=True)]
             t = aggregate_scores(scores, name)
             print(
                 f"{name} {'trimmed' if trim else 'raw'}: interior F1 {t.interior.f1:.3f}, doors F1 "

@@ -324,8 +324,7 @@ def evaluate_split(
 ) -> tuple[Any, float]:
     """Score a method end to end (walk in, plan in the walk's frame out) on a stored split."""
     from storage.datasets import iter_split
-    from w2m_core.grid import door_segments, footprint_polygon, mask_to_polygons
-    from w2m_core.metrics import aggregate_scores, score_plan_features
+    from w2m_core.metrics import aggregate_scores, score_plan
     from w2m_core.pipeline import plan_many
 
     samples = list(iter_split(root, split, n))  # type: ignore[arg-type]
@@ -340,19 +339,7 @@ def evaluate_split(
             chunk = samples[k : k + batch]
             plans = plan_many([[s.walks[0]] for s in chunk], method[0], method[1])
             for s, p in zip(chunk, plans, strict=True):
-                truth = s.grid
-                scores.append(
-                    score_plan_features(
-                        p.footprint,
-                        p.doors,
-                        p.furniture,
-                        footprint_polygon(truth),
-                        door_segments(truth),
-                        mask_to_polygons(truth.furniture, truth.cell_size_m),
-                        cell_size_m=truth.cell_size_m,
-                        align=align,  # type: ignore[arg-type]
-                    )
-                )
+                scores.append(score_plan(p, s.grid, align=align))  # type: ignore[arg-type]
             bar.advance(task, len(chunk))
     dt = time.perf_counter() - t0
     return aggregate_scores(scores, label), dt

@@ -18,7 +18,7 @@ from rich.progress import Progress
 
 from w2m_core.errors import W2MError
 from w2m_core.grid import door_segments, features_to_grid, footprint_polygon, mask_to_polygons, walk_idm
-from w2m_core.metrics import aggregate_scores, score_plan_features
+from w2m_core.metrics import aggregate_scores, score_plan
 from w2m_core.params import GridParams
 from w2m_core.pipeline import BASELINE_VERSION, Method, grid_to_plan, heuristic_method, plan_walks
 from w2m_core.planfile import write_plan_geojson
@@ -76,9 +76,7 @@ def run_demo(
                 truth = truths[room.name].grid
                 true_fp, true_doors = footprint_polygon(truth), door_segments(truth)
                 true_furn = mask_to_polygons(truth.furniture, truth.cell_size_m)
-                score = score_plan_features(
-                    plan.footprint, plan.doors, plan.furniture, true_fp, true_doors, true_furn
-                )
+                score = score_plan(plan, truth)
                 scores.append(score)
                 render_plan_png(
                     plans_dir / f"{room.name}.png",

@@ -23,7 +23,7 @@ from storage.datasets import load_arrays, read_manifest
 from storage.models import save_cascade
 from w2m_core.cascade import CascadeModels, furniture_input
 from w2m_core.grid import extract_boundary_loop
-from w2m_core.nn import DoorGCN, UNet, build_door_graph, door_graph_to_pyg, door_labels
+from w2m_core.nn import DoorGCN, UNet, build_door_graph, door_graph_to_pyg
 from w2m_core.training import (
     TrainParams,
     expected_calibration_error,
@@ -61,16 +61,6 @@ class TrainBudget:
 
 def _stack(*arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: np.concatenate([a[k] for a in arrays]) for k in arrays[0]}
-
-
-def _graphs(d: dict[str, np.ndarray], limit: int) -> list[Any]:
-    out = []
-    for k in range(min(limit, len(d["cells"]))):
-        interior = d["cells"][k] != Cell.OUT
-        loop = extract_boundary_loop(interior)
-        g = build_door_graph(loop, d["idm"][k].astype(np.float32))
-        out.append(door_graph_to_pyg(g, door_labels(loop, d["seg_h"][k], d["seg_v"][k])))
-    return out
 
 
 def _predicted_graphs(d: dict[str, np.ndarray], fp: UNet, limit: int) -> list[Any]:

@@ -42,7 +42,8 @@ class Seg(IntEnum):
     DOOR = 2
 
 
-def _readonly(a: NDArray[Any]) -> NDArray[Any]:
+def readonly_array(a: NDArray[Any]) -> NDArray[Any]:
+    """A read-only copy of an array (for the arrays of frozen containers)."""
     a = np.array(a, copy=True)
     a.setflags(write=False)
     return a
@@ -79,8 +80,8 @@ class Walk:
                 f"t_s is not strictly increasing at sample {k + 1} ({t[k + 1]:.3f} after {t[k]:.3f}); "
                 "sort the samples or merge duplicates"
             )
-        object.__setattr__(self, "t_s", _readonly(t))
-        object.__setattr__(self, "xy_m", _readonly(xy))
+        object.__setattr__(self, "t_s", readonly_array(t))
+        object.__setattr__(self, "xy_m", readonly_array(xy))
 
     @property
     def n_samples(self) -> int:
@@ -186,9 +187,9 @@ class FloorPlanGrid:
                 raise InvalidInputError(f"{name} holds labels outside 0..{hi}")
         if not self.cell_size_m > 0:
             raise InvalidInputError(f"cell_size_m={self.cell_size_m}; it must be positive")
-        object.__setattr__(self, "cells", _readonly(cells.astype(np.uint8)))
-        object.__setattr__(self, "seg_h", _readonly(seg_h.astype(np.uint8)))
-        object.__setattr__(self, "seg_v", _readonly(seg_v.astype(np.uint8)))
+        object.__setattr__(self, "cells", readonly_array(cells.astype(np.uint8)))
+        object.__setattr__(self, "seg_h", readonly_array(seg_h.astype(np.uint8)))
+        object.__setattr__(self, "seg_v", readonly_array(seg_v.astype(np.uint8)))
 
     @property
     def n_cells(self) -> int:
@@ -252,7 +253,7 @@ class CellConfidence:
                 raise InvalidInputError(f"{name} has shape {a.shape}, expected {shape}")
             if not np.all(np.isfinite(a)) or a.min(initial=0.0) < 0 or a.max(initial=0.0) > 1:
                 raise InvalidInputError(f"{name} must hold probabilities in [0, 1]")
-            object.__setattr__(self, name, _readonly(a))
+            object.__setattr__(self, name, readonly_array(a))
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -4,8 +4,7 @@ import numpy as np
 
 from storage.models import DEFAULT_MODEL_DIR, load_cascade, load_pix2pix, read_card
 from w2m_core.cascade import cascade_method
-from w2m_core.grid import door_segments, footprint_polygon, mask_to_polygons
-from w2m_core.metrics import score_plan_features
+from w2m_core.metrics import score_plan
 from w2m_core.pipeline import plan_many
 from w2m_core.synth.dataset import SampleSpec, make_sample
 
@@ -22,14 +21,7 @@ def _mean_iou(samples: list, plans: list) -> float:  # type: ignore[type-arg]
     ious = []
     for s, p in zip(samples, plans, strict=True):
         t = s.grid
-        sc = score_plan_features(
-            p.footprint,
-            p.doors,
-            p.furniture,
-            footprint_polygon(t),
-            door_segments(t),
-            mask_to_polygons(t.furniture),
-        )
+        sc = score_plan(p, t)
         ious.append(sc.footprint_iou)
     return float(np.mean(ious))
 

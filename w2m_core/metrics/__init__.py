@@ -11,6 +11,7 @@ from w2m_core.metrics._scores import (
     f1_from_averages,
     mask_iou,
     score_grids,
+    score_plan,
     score_plan_features,
 )
 
@@ -25,5 +26,6 @@ __all__ = [
     "f1_from_averages",
     "mask_iou",
     "score_grids",
+    "score_plan",
     "score_plan_features",
 ]

@@ -44,8 +44,8 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.grid import cell_centres_m, door_segments
-from w2m_core.types import Cell, FloorPlanGrid
+from w2m_core.grid import cell_centres_m, door_segments, footprint_polygon, mask_to_polygons
+from w2m_core.types import Cell, FloorPlanGrid, Plan
 
 #: Floating-point slack added to every distance tolerance, metres.
 EPS_M = 1e-9
@@ -501,3 +501,24 @@ def aggregate_scores(scores: Sequence[RoomScores], method: str) -> ScoreTable:
         rows.append(ElementScores(element, p, r, f1_from_averages(p, r), n_p, n_r))
     iou, n_iou = _mean_defined(a[:, 6])
     return ScoreTable(method, len(scores), rows[0], rows[1], rows[2], iou, n_iou)
+
+
+def score_plan(
+    plan: Plan, truth: FloorPlanGrid, align: Literal["none", "bbox_centre"] = "none", tol_m: float = 0.25
+) -> RoomScores:
+    """Score a plan against a ground-truth grid whose frame is the plan's walk frame.
+
+    The truth's footprint, doors and furniture are vectorised and compared with
+    :func:`score_plan_features` (use ``align="bbox_centre"`` for walks with odometry errors).
+    """
+    return score_plan_features(
+        plan.footprint,
+        plan.doors,
+        plan.furniture,
+        footprint_polygon(truth),
+        door_segments(truth),
+        mask_to_polygons(truth.furniture, truth.cell_size_m),
+        cell_size_m=truth.cell_size_m,
+        align=align,
+        tol_m=tol_m,
+    )

@@ -33,7 +33,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Literal, NoReturn
+from typing import Literal, NoReturn
 
 import numpy as np
 import pyarrow as pa
@@ -41,6 +41,7 @@ import pyarrow.compute as pc
 from numpy.typing import NDArray
 
 from w2m_core.errors import InvalidInputError, RecordingError, RecordingNotFoundError
+from w2m_core.types import readonly_array
 
 __all__ = [
     "AndroidLogReport",
@@ -51,12 +52,6 @@ __all__ = [
 ]
 
 PathLike = str | os.PathLike[str]
-
-
-def _readonly(a: NDArray[Any]) -> NDArray[Any]:
-    a = np.array(a, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -79,8 +74,8 @@ class SensorSeries:
             raise InvalidInputError(f"t_s {t.shape} and values {v.shape} must have shapes (n,) and (n, k)")
         if t.shape[0] > 1 and np.any(np.diff(t) < 0):
             raise InvalidInputError("sensor t_s goes backwards; sort the events first")
-        object.__setattr__(self, "t_s", _readonly(t))
-        object.__setattr__(self, "values", _readonly(v))
+        object.__setattr__(self, "t_s", readonly_array(t))
+        object.__setattr__(self, "values", readonly_array(v))
 
     @property
     def n_samples(self) -> int:
@@ -118,8 +113,8 @@ class Waypoints:
         xy = np.asarray(self.xy_m, dtype=np.float64).reshape(-1, 2)
         if t.shape != (xy.shape[0],):
             raise InvalidInputError(f"t_s {t.shape} and xy_m {xy.shape} must have shapes (n,) and (n, 2)")
-        object.__setattr__(self, "t_s", _readonly(t))
-        object.__setattr__(self, "xy_m", _readonly(xy))
+        object.__setattr__(self, "t_s", readonly_array(t))
+        object.__setattr__(self, "xy_m", readonly_array(xy))
 
     @property
     def n_points(self) -> int:

@@ -280,3 +280,32 @@ def test_non_grid_geometry_is_rasterised_by_cell_centres() -> None:
     # A 1 m x 1 m square offset by 0.1 m covers the same 16 cell centres as the unshifted one.
     s = score_plan_features(box(0.1, 0.1, 1.1, 1.1), [], Polygon(), box(0, 0, 1, 1), [], Polygon())
     assert s.footprint_iou == 1.0
+
+
+def test_score_plan_of_the_truth_itself_is_perfect_and_a_shift_is_not() -> None:
+    from shapely import affinity
+
+    from tests.common import furnished_room
+    from w2m_core.metrics import score_plan
+    from w2m_core.pipeline import grid_to_plan
+    from w2m_core.types import GridTransform
+
+    g = furnished_room()
+    plan = grid_to_plan(g, GridTransform(), np.zeros((64, 64), np.float32), "truth")
+    s = score_plan(plan, g)
+    assert (s.interior_p, s.interior_r, s.door_p, s.door_r, s.furniture_p, s.furniture_r) == (
+        1,
+        1,
+        1,
+        1,
+        1,
+        1,
+    )
+    assert s.footprint_iou == 1.0
+    shifted = grid_to_plan(
+        g, GridTransform(0.0, (0.0, 0.0), (0.0, -0.5)), np.zeros((64, 64), np.float32), "x"
+    )
+    assert shifted.footprint.equals(affinity.translate(plan.footprint, 0.0, 0.5))
+    moved = score_plan(shifted, g)
+    assert moved.footprint_iou < 1.0 and moved.door_p == 0.0  # the door is 0.5 m off its wall: beyond 0.25 m
+    assert score_plan(shifted, g, align="bbox_centre").footprint_iou == 1.0
