@@ -26,7 +26,7 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check w2m_core storage flows tests benchmarks
 
 typecheck: $(STAMP)
-	$(BIN)/mypy --strict w2m_core storage
+	$(BIN)/mypy --strict w2m_core storage flows
 
 # The storage tests run on SQLite always and on a local PostgreSQL + PostGIS server that
 # deploy/dev-postgres.sh prepares (installing PostGIS when it can); without one they are skipped.

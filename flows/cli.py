@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
+import numpy as np
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -31,6 +32,13 @@ def _register_db_commands() -> None:
 
     app.add_typer(db_app, name="db")
     app.command("forget")(forget_cmd)
+
+    from flows.cli_ops import ingest_cmd, nightly_cmd, plans_app, reconstruct_cmd
+
+    app.command("ingest")(ingest_cmd)
+    app.command("reconstruct")(reconstruct_cmd)
+    app.command("nightly")(nightly_cmd)
+    app.add_typer(plans_app, name="plans")
 
 
 _register_db_commands()
@@ -129,7 +137,8 @@ def _write_outputs(plan: Any, out: Path, png: Path | None, title: str) -> None:
         from w2m_core.render import render_plan_png
 
         walk_grid = plan.walks_grid[0] if plan.walks_grid else None
-        idm = walk_idm(walk_grid) if walk_grid is not None else None
+        n = plan.grid.cells.shape[0]
+        idm = walk_idm(walk_grid) if walk_grid is not None else np.zeros((n, n), np.float32)
         png.parent.mkdir(parents=True, exist_ok=True)
         render_plan_png(
             png,
@@ -457,12 +466,11 @@ def train_cmd(
     with _user_errors("train"):
         for name in names:
             t0 = time.perf_counter()
-            STAGES[name](
-                data,
-                out or DEFAULT_MODEL_DIR,
-                budget,
-                lambda s, n=name: console.print(f"{n}: {s}", markup=False),
-            )
+
+            def say(s: str, n: str = name) -> None:
+                console.print(f"{n}: {s}", markup=False)
+
+            STAGES[name](data, out or DEFAULT_MODEL_DIR, budget, say)
             console.print(f"{name}: done in {time.perf_counter() - t0:.0f} s", markup=False)
 
 

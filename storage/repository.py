@@ -35,7 +35,7 @@ import numpy as np
 from shapely import affinity
 from shapely.geometry import LineString, MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
-from sqlalchemy import Engine, Select, delete, exists, func, insert, select, update
+from sqlalchemy import Engine, Select, delete, exists, func, insert, or_, select, update
 from sqlalchemy.exc import DBAPIError, IntegrityError, OperationalError
 from sqlalchemy.orm import Session, aliased
 
@@ -384,6 +384,110 @@ class Repository:
             raise InvalidInputError(f"no room {room_key!r} in the database; add it with ensure_room first")
         return room
 
+    def rooms_to_replan(self, model_version: str, param_hash: str) -> list[str]:
+        """Rooms whose evidence changed since their current plan, sorted by key.
+
+        A room with at least one walk of an accepted recording is listed when it has no plan yet, or
+        its current (newest) plan was made by another model version or other parameters, or a walk
+        of the room is missing from that plan, or the plan used a walk that was erased since, or
+        the room is marked for re-planning (a new georeference). One SQL query; rooms that did not
+        change cost nothing downstream.
+        """
+        newer = aliased(FloorPlanRow)
+        cur = (
+            select(
+                FloorPlanRow.id,
+                FloorPlanRow.room_id,
+                FloorPlanRow.model_version,
+                FloorPlanRow.param_hash,
+                FloorPlanRow.has_erased_inputs,
+            )
+            .where(
+                ~exists().where(newer.room_id == FloorPlanRow.room_id, newer.version > FloorPlanRow.version)
+            )
+            .subquery("cur")
+        )
+        accepted_walk = (
+            select(WalkRow.id)
+            .join(RecordingRow, RecordingRow.id == WalkRow.recording_id)
+            .where(WalkRow.room_id == RoomRow.id, RecordingRow.status == "accepted")
+        )
+        new_walk = accepted_walk.where(
+            ~exists().where(PlanWalkRow.plan_id == cur.c.id, PlanWalkRow.walk_id == WalkRow.id)
+        )
+        erased = exists().where(PlanWalkRow.plan_id == cur.c.id, PlanWalkRow.walk_id.is_(None))
+        q = (
+            select(RoomRow.room_key)
+            .outerjoin(cur, cur.c.room_id == RoomRow.id)
+            .where(
+                accepted_walk.exists(),
+                or_(
+                    cur.c.id.is_(None),
+                    cur.c.model_version != model_version,
+                    cur.c.param_hash != param_hash,
+                    cur.c.has_erased_inputs,
+                    RoomRow.needs_replan,
+                    new_walk.exists(),
+                    erased,
+                ),
+            )
+            .order_by(RoomRow.room_key)
+        )
+        with self._read() as s:
+            return list(s.scalars(q))
+
+    def processed_recordings(self, sha256s: Sequence[str]) -> dict[str, RecordingStatus]:
+        """Of the given content hashes, those whose recording is fully processed, with its status.
+
+        Processed means quarantined, or accepted with at least one stored walk. A recording that was
+        stored but whose walk was not (a run killed between the two) is not processed, so a re-run
+        finishes it.
+        """
+        out: dict[str, RecordingStatus] = {}
+        has_walk = exists().where(WalkRow.recording_id == RecordingRow.id)
+        uniq = sorted(set(sha256s))
+        with self._read() as s:
+            for k in range(0, len(uniq), 500):
+                chunk = uniq[k : k + 500]
+                rows = s.execute(
+                    select(RecordingRow.sha256, RecordingRow.status).where(
+                        RecordingRow.sha256.in_(chunk),
+                        or_(RecordingRow.status == "quarantined", has_walk),
+                    )
+                ).all()
+                for sha, status in rows:
+                    out[sha] = "quarantined" if status == "quarantined" else "accepted"
+        return out
+
+    def quarantined_recordings(self) -> list[RecordingInfo]:
+        """Every quarantined recording with its error, oldest first."""
+        with self._read() as s:
+            rows = s.execute(
+                select(RecordingRow, RoomRow.room_key)
+                .join(RoomRow, RoomRow.id == RecordingRow.room_id)
+                .where(RecordingRow.status == "quarantined")
+                .order_by(RecordingRow.id)
+            ).all()
+            return [_recording_info(r, k) for r, k in rows]
+
+    def counts(self) -> dict[str, int]:
+        """Rows per kind: rooms, recordings (accepted, quarantined), walks, plan versions."""
+        with self._read() as s:
+            return {
+                "rooms": int(s.scalar(select(func.count()).select_from(RoomRow)) or 0),
+                "recordings": int(s.scalar(select(func.count()).select_from(RecordingRow)) or 0),
+                "quarantined": int(
+                    s.scalar(
+                        select(func.count())
+                        .select_from(RecordingRow)
+                        .where(RecordingRow.status == "quarantined")
+                    )
+                    or 0
+                ),
+                "walks": int(s.scalar(select(func.count()).select_from(WalkRow)) or 0),
+                "plan_versions": int(s.scalar(select(func.count()).select_from(FloorPlanRow)) or 0),
+            }
+
     def rooms_needing_replan(self) -> list[str]:
         """Room keys marked for re-planning (after an erasure or a new georeference), sorted."""
         with self._read() as s:
@@ -433,6 +537,78 @@ class Repository:
                     s.add(rec)
                     s.flush()
                     return _recording_info(rec, room_key)
+            except IntegrityError:
+                if attempt == self.max_retries - 1:
+                    raise
+        raise StorageError("could not store the recording")  # pragma: no cover
+
+    def ingest_recording(
+        self,
+        room_key: str,
+        data: bytes,
+        *,
+        format: str,
+        contributor: str,
+        walk: Walk | None = None,
+        error: str | None = None,
+        trim_start_s: float | None = None,
+        trim_end_s: float | None = None,
+        odometry: dict[str, Any] | None = None,
+    ) -> tuple[RecordingInfo, StoredWalk | None]:
+        """Keep an upload and its walk together, in one transaction: both or neither.
+
+        Give ``walk`` for a recording that was read, or ``error`` for one that could not be (it is
+        kept quarantined with the error; its bytes are kept too). Bytes seen before return the first
+        recording (``created=False``) and its walk; an accepted recording whose walk is missing (an
+        interrupted older run) gets ``walk`` now.
+        """
+        if (walk is None) == (error is None):
+            raise InvalidInputError("give either the walk of the recording or the error that stopped it")
+        pseudonym = self.pseudonymise(contributor)
+        sha = self.blobs.put(data)
+        odo = _jsonable_extra(odometry or {})
+        for attempt in range(self.max_retries):
+            try:
+                with self._write() as s:
+                    room = self._room(s, room_key)
+                    rec = s.scalars(select(RecordingRow).where(RecordingRow.sha256 == sha)).one_or_none()
+                    created = rec is None
+                    if rec is None:
+                        rec = RecordingRow(
+                            sha256=sha,
+                            room_id=room.id,
+                            format=format,
+                            size_bytes=len(data),
+                            contributor_id=pseudonym,
+                            status="accepted" if walk is not None else "quarantined",
+                            error=error,
+                        )
+                        s.add(rec)
+                        s.flush()
+                    key = s.scalar(select(RoomRow.room_key).where(RoomRow.id == rec.room_id)) or room_key
+                    info = _recording_info(rec, key, created=created)
+                    if rec.status != "accepted":
+                        return info, None
+                    row = s.scalars(
+                        select(WalkRow).where(WalkRow.recording_id == rec.id).order_by(WalkRow.walk_index)
+                    ).first()
+                    if row is None and walk is not None:
+                        row = WalkRow(
+                            recording_id=rec.id,
+                            room_id=rec.room_id,
+                            walk_index=0,
+                            t_s=walk.t_s,
+                            xy_m=walk.xy_m,
+                            n_samples=walk.n_samples,
+                            length_m=walk.length_m,
+                            duration_s=walk.duration_s,
+                            trim_start_s=trim_start_s,
+                            trim_end_s=trim_end_s,
+                            odometry=odo,
+                        )
+                        s.add(row)
+                        s.flush()
+                    return info, None if row is None else self._stored_walk(row, key)
             except IntegrityError:
                 if attempt == self.max_retries - 1:
                     raise

@@ -4,6 +4,23 @@ Rooms run in batches: one U-Net forward pass for all footprints, one PyG batch f
 one U-Net pass for all furniture maps. Probabilities are calibrated by a temperature per stage
 (fitted on the validation split, see :mod:`w2m_core.training`), and returned per cell and per segment.
 
+Several walks of one room
+-------------------------
+The networks were trained on single walks. A room with several registered walks (see
+:mod:`w2m_core.fusion`) is planned as follows:
+
+- footprint and furniture read the fused inverse-distance map, the pixel-wise maximum of the walks'
+  maps (the map of the walks' union, a map of the kind they were trained on);
+- doors are classified on the boundary loop of the fused footprint **once per walk**, the node
+  features reading that walk's own map (so each graph looks like a single-walk graph), and the
+  calibrated per-segment probabilities ``p_1 .. p_w`` are pooled (``CascadeParams.door_pooling``):
+  ``"max"`` (``max_k p_k``: a door is where any walk shows one), ``"mean"``, ``"noisy_or"``
+  (``1 - prod_k (1 - p_k)``), or ``"fused"`` (one graph on the fused map, the plain single-walk
+  cascade run on the fused input). Thresholds, door cleaning and the endpoint rule (every walk's two
+  ends) then apply to the pooled probabilities as for one walk.
+
+With one walk every rule gives the single-walk cascade exactly.
+
 References
 ----------
 Mura, Pajarola, Schindler, Mitra. "Walk2Map: Extracting Floor Plans from Indoor Walk Trajectories."
@@ -14,6 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 import torch
@@ -36,6 +54,9 @@ from w2m_core.types import Cell, CellConfidence, FloorPlanGrid
 
 STAGES = ("interior", "doors", "furniture")
 
+DoorPooling = Literal["max", "mean", "noisy_or", "fused"]
+"""How the door probabilities of several walks of one room are pooled per boundary segment."""
+
 
 @dataclass(frozen=True, slots=True)
 class CascadeParams:
@@ -50,6 +71,9 @@ class CascadeParams:
     endpoint_door_radius_m : if > 0, the boundary segment nearest to each end of the walk, when
         within this distance, is also a door (people enter and leave through doors, paper Sec. 7.2);
         0 keeps the paper's cascade.
+    door_pooling : how a room with several walks pools its per-walk door probabilities (see the
+        module docstring); no effect on one walk. ``"max"`` was best on the validation rooms
+        (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
     """
 
     door_threshold: float = 0.5
@@ -57,6 +81,13 @@ class CascadeParams:
     door_width_segments: int = 4
     footprint: FootprintRegParams = FootprintRegParams()
     endpoint_door_radius_m: float = 0.0
+    door_pooling: DoorPooling = "max"
+
+    def __post_init__(self) -> None:
+        if self.door_pooling not in get_args(DoorPooling):
+            raise InvalidInputError(
+                f"door_pooling={self.door_pooling!r}; use one of {', '.join(get_args(DoorPooling))}"
+            )
 
 
 @dataclass(eq=False)
@@ -116,30 +147,71 @@ def _softmax1(logits: torch.Tensor, temperature: float) -> torch.Tensor:
     return torch.softmax(logits / temperature, dim=1)[:, 1]
 
 
+def pool_door_probabilities(p_walk: NDArray[np.float32], pooling: DoorPooling) -> NDArray[np.float32]:
+    """Pool the per-walk door probabilities of one room's boundary segments.
+
+    Parameters
+    ----------
+    p_walk : (w, m) calibrated door probability of each of the ``m`` loop segments, per walk.
+    pooling : ``"max"``, ``"mean"`` or ``"noisy_or"`` (``1 - prod_k (1 - p_k)``); ``"fused"`` has a
+        single row to pool.
+
+    Returns
+    -------
+    (m,) float32; with one walk, its row unchanged.
+
+    Examples
+    --------
+    >>> p = np.array([[0.2, 0.9], [0.6, 0.5]], np.float32)
+    >>> pool_door_probabilities(p, "max"), pool_door_probabilities(p, "noisy_or").round(2)
+    (array([0.6, 0.9], dtype=float32), array([0.68, 0.95], dtype=float32))
+    """
+    p = np.asarray(p_walk, dtype=np.float32)
+    if p.ndim != 2 or p.shape[0] < 1:
+        raise InvalidInputError(f"p_walk has shape {p.shape}, expected (w, m) with w >= 1")
+    out: NDArray[np.float32]
+    if p.shape[0] == 1:
+        out = p[0]
+    elif pooling == "mean":
+        out = p.mean(axis=0)
+    elif pooling == "noisy_or":
+        out = (1.0 - np.prod(1.0 - p, axis=0)).astype(np.float32)
+    elif pooling == "fused":
+        raise InvalidInputError("door_pooling='fused' classifies one graph per room; nothing to pool")
+    else:
+        out = p.max(axis=0)
+    return out
+
+
 @torch.no_grad()
 def run_cascade(
     models: CascadeModels,
     idm: NDArray[np.floating],
     params: CascadeParams = CascadeParams(),
     grid: GridParams = GridParams(),
-    endpoints_m: NDArray[np.floating] | None = None,
+    endpoints_m: NDArray[np.floating] | Sequence[NDArray[np.floating]] | None = None,
+    walk_idms: Sequence[NDArray[np.floating]] | None = None,
 ) -> list[tuple[FloorPlanGrid, CellConfidence]]:
     """Plan a batch of rooms from their inverse-distance maps.
 
     Parameters
     ----------
     models : trained networks (put in eval mode here).
-    idm : (B, n, n) inverse-distance maps.
-    endpoints_m : (B, 2, 2) first and last walk point of each room, grid frame (for
-        ``params.endpoint_door_radius_m``).
+    idm : (B, n, n) inverse-distance maps (with several walks, the fused maps).
+    endpoints_m : per room, the (k, 2) ends of its walks, grid frame (first and last point of every
+        walk; a (B, 2, 2) array for one walk each), for ``params.endpoint_door_radius_m``.
+    walk_idms : per room, the (w, n, n) maps of its walks, registered (``idm[b]`` is their maximum);
+        the door stage reads them walk by walk and pools (``params.door_pooling``). ``None``: one
+        walk per room, ``idm`` itself.
 
     Returns
     -------
     One labelled grid and its calibrated per-cell / per-segment probabilities per room.
     """
-    x = np.asarray(idm, dtype=np.float32)
+    x = np.array(idm, dtype=np.float32)
     if x.ndim != 3 or x.shape[1:] != (grid.n_cells, grid.n_cells):
         raise InvalidInputError(f"idm has shape {x.shape}, expected (B, {grid.n_cells}, {grid.n_cells})")
+    door_maps = _door_stage_maps(x, walk_idms, params.door_pooling)
     models.eval()
     n = grid.n_cells
     t = models.temperatures
@@ -155,15 +227,22 @@ def run_cascade(
         interiors.append(regularise_footprint(predicted, params.footprint))
 
     loops = [extract_boundary_loop(m, grid.cell_size_m) for m in interiors]
-    graphs = [door_graph_to_pyg(build_door_graph(lp, x[b])) for b, lp in enumerate(loops)]
+    # One graph per room and walk, all in one batch, room by room, walk by walk.
+    graphs = [
+        door_graph_to_pyg(build_door_graph(lp, m))
+        for lp, maps in zip(loops, door_maps, strict=True)
+        for m in maps
+    ]
     logits = models.doors(Batch.from_data_list(graphs))
     p_node = _softmax1(logits, t["doors"]).numpy()
-    offsets = np.cumsum([0] + [len(lp) for lp in loops])
+    sizes = [len(lp) * len(maps) for lp, maps in zip(loops, door_maps, strict=True)]
+    offsets = np.cumsum([0, *sizes])
 
     door_masks = []
     door_probs = []
     for b, lp in enumerate(loops):
-        pn = p_node[offsets[b] : offsets[b + 1]]
+        per_walk = p_node[offsets[b] : offsets[b + 1]].reshape(len(door_maps[b]), len(lp))
+        pn = pool_door_probabilities(per_walk, params.door_pooling)
         is_door = pn >= params.door_threshold
         if params.endpoint_door_radius_m > 0 and endpoints_m is not None:
             mid = (lp.start_m + lp.end_m) / 2
@@ -201,18 +280,42 @@ def run_cascade(
     return out
 
 
+def _door_stage_maps(
+    x: NDArray[np.float32], walk_idms: Sequence[NDArray[np.floating]] | None, pooling: DoorPooling
+) -> list[NDArray[np.float32]]:
+    """Per room, the (w, n, n) maps the door graphs read: the walks' own, or the fused one."""
+    if walk_idms is None or pooling == "fused":
+        return [x[b][None] for b in range(x.shape[0])]
+    if len(walk_idms) != x.shape[0]:
+        raise InvalidInputError(f"walk_idms has {len(walk_idms)} rooms but idm has {x.shape[0]}")
+    maps = []
+    for b, w in enumerate(walk_idms):
+        m = np.asarray(w, dtype=np.float32)
+        if m.ndim != 3 or m.shape[0] < 1 or m.shape[1:] != x.shape[1:]:
+            raise InvalidInputError(
+                f"walk_idms[{b}] has shape {m.shape}, expected (w, {x.shape[1]}, {x.shape[2]}) with w >= 1"
+            )
+        maps.append(m)
+    return maps
+
+
 def cascade_method(
     models: CascadeModels, params: CascadeParams = CascadeParams(), batch_size: int = 32
 ) -> Method:
-    """The cascade as a :data:`w2m_core.pipeline.Method` (rooms processed ``batch_size`` at a time)."""
+    """The cascade as a :data:`w2m_core.pipeline.Method` (rooms processed ``batch_size`` at a time).
+
+    Rooms with several walks are planned from their fused map, doors pooled over their walks (see the
+    module docstring); rooms with different numbers of walks share a batch.
+    """
 
     def method(prepared: Sequence[PreparedWalk], grid: GridParams) -> list[MethodResult]:
         results: list[MethodResult] = []
         for k in range(0, len(prepared), batch_size):
             chunk = prepared[k : k + batch_size]
             idm = np.stack([p.idm for p in chunk])
-            ends = np.stack([p.walk_grid.xy_m[[0, -1]] for p in chunk])
-            results.extend(run_cascade(models, idm, params, grid, ends))
+            ends = [np.concatenate([w.xy_m[[0, -1]] for w in p.walks_grid]) for p in chunk]
+            walk_idms = [p.idms for p in chunk]
+            results.extend(run_cascade(models, idm, params, grid, ends, walk_idms))
         return results
 
     return method

@@ -1,14 +1,33 @@
 """The composition: walks in, a floor plan out, in the frame of the first walk.
 
-A *method* maps one prepared walk (aligned to the grid, with its inverse-distance map) to a labelled
+A *method* maps prepared rooms (each a :class:`PreparedWalk`: the room's walks registered into the
+grid frame of its first walk, with their inverse-distance maps) to labelled
 :class:`~w2m_core.types.FloorPlanGrid` and, optionally, per-cell probabilities. The pipeline does the
-rest: alignment before, vectorisation and the transform back to the walk's frame after.
+rest: alignment and registration before, vectorisation and the transform back to the first walk's
+frame after.
+
+Several walks of one room
+-------------------------
+A room may have any number of walks. One walk is aligned to its own axes (:func:`prepare_walk`);
+several are registered to the first one and fused by :func:`w2m_core.fusion.fuse_walks`. A method
+receives, per room:
+
+- ``idm``: the fused inverse-distance map, the pixel-wise maximum of the walks' maps (the map of
+  their union); a method written for one walk (pix2pix) reads only this;
+- ``walk_idms``: the per-walk maps, stacked along a first axis of length ``n_walks``, and
+  ``walks_grid``: the registered walks. The cascade's door stage reads them walk by walk
+  (:mod:`w2m_core.cascade`); the heuristic plans each walk and merges the plans
+  (:func:`merge_heuristic_grids`).
+
+With one walk, ``walk_idms`` is ``idm[None]`` and ``walks_grid`` is ``(walk_grid,)``, and every method
+gives exactly the plan it gave before several walks were supported.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 import shapely
@@ -19,39 +38,101 @@ from shapely.geometry import LineString, MultiPolygon, Polygon
 
 from w2m_core.baseline import heuristic_plan_grid
 from w2m_core.errors import InvalidInputError
+from w2m_core.fusion import fuse_walks
 from w2m_core.grid import (
     FOUR_CONNECTED,
     align_walk,
     door_segments,
     footprint_polygon,
+    largest_component,
+    make_grid,
     mask_to_polygons,
     polygons_to_mask,
     walk_idm,
+    wall_masks,
 )
 from w2m_core.params import GridParams
-from w2m_core.types import CellConfidence, FloorPlanGrid, GridTransform, Plan, Walk
+from w2m_core.types import (
+    Cell,
+    CellConfidence,
+    FloorPlanGrid,
+    GridTransform,
+    Plan,
+    Seg,
+    Walk,
+    readonly_array,
+)
 
 BASELINE_VERSION = "heuristic-1"
 
 
 @dataclass(frozen=True, slots=True, eq=False)
 class PreparedWalk:
-    """A walk ready for a method.
+    """One room's walk(s), ready for a method: in the grid frame of the first walk.
 
     Attributes
     ----------
-    walk_grid : the walk in the grid frame.
-    transform : its walk frame to grid frame.
-    idm : (n, n) float32, the inverse-distance map I^walk.
+    walk_grid : the first walk in the grid frame.
+    transform : the first walk's frame to the grid frame (the plan goes back through it).
+    idm : (n, n) float32, the inverse-distance map I^walk; with several walks, the fused map (their
+        pixel-wise maximum, the map of their union).
+    walks_grid : every walk of the room in the grid frame, the first one being ``walk_grid``; left
+        empty, ``(walk_grid,)``.
+    walk_idms : (w, n, n) float32, the inverse-distance map of each walk of ``walks_grid``; left
+        ``None``, ``idm[None]`` (one walk).
+    registration_scores : (w,) float64, normalised correlation of each walk with the first one at
+        its registration (:func:`w2m_core.fusion.register_to`; 1 for the first walk); left ``None``,
+        all ones.
+
+    Arrays are read-only copies.
     """
 
     walk_grid: Walk
     transform: GridTransform
     idm: NDArray[np.float32]
+    walks_grid: tuple[Walk, ...] = ()
+    walk_idms: NDArray[np.float32] | None = None
+    registration_scores: NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        idm = np.asarray(self.idm, dtype=np.float32)
+        if idm.ndim != 2 or idm.shape[0] != idm.shape[1]:
+            raise InvalidInputError(f"idm has shape {idm.shape}, expected a square (n, n)")
+        walks = self.walks_grid or (self.walk_grid,)
+        if walks[0] is not self.walk_grid:
+            raise InvalidInputError("walks_grid must start with walk_grid, the walk that sets the frame")
+        w = len(walks)
+        per_walk = idm[None] if self.walk_idms is None else np.asarray(self.walk_idms, dtype=np.float32)
+        if per_walk.shape != (w, *idm.shape):
+            raise InvalidInputError(
+                f"walk_idms has shape {per_walk.shape}, expected ({w}, {idm.shape[0]}, {idm.shape[1]}): "
+                "one map per walk of walks_grid"
+            )
+        scores = (
+            np.ones(w) if self.registration_scores is None else np.asarray(self.registration_scores, float)
+        )
+        if scores.shape != (w,):
+            raise InvalidInputError(f"registration_scores has shape {scores.shape}, expected ({w},)")
+        object.__setattr__(self, "idm", readonly_array(idm))
+        object.__setattr__(self, "walks_grid", tuple(walks))
+        object.__setattr__(self, "walk_idms", readonly_array(per_walk))
+        object.__setattr__(self, "registration_scores", readonly_array(scores))
+
+    @property
+    def n_walks(self) -> int:
+        """Number of walks of the room."""
+        return len(self.walks_grid)
+
+    @property
+    def idms(self) -> NDArray[np.float32]:
+        """(w, n, n) float32, the per-walk maps (``walk_idms``, never ``None`` once built)."""
+        return cast("NDArray[np.float32]", self.walk_idms)
 
 
 MethodResult = tuple[FloorPlanGrid, CellConfidence | None]
 Method = Callable[[Sequence[PreparedWalk], GridParams], list[MethodResult]]
+"""A planning method: prepared rooms in, one labelled grid (and optional probabilities) per room out,
+in the same order. Called once on a whole batch; rooms may have different numbers of walks."""
 
 
 def prepare_walk(
@@ -62,9 +143,113 @@ def prepare_walk(
     return PreparedWalk(aligned, transform, walk_idm(aligned, params))
 
 
+def prepare_walks(
+    walks: Sequence[Walk], params: GridParams = GridParams(), same_frame: bool = False
+) -> PreparedWalk:
+    """Prepare a room's walks: one walk as :func:`prepare_walk`, several fused in the first one's frame.
+
+    Parameters
+    ----------
+    walks : the room's walks, each in its own frame; the first sets the frame of the plan.
+    params : the grid.
+    same_frame : the walks already share one frame; skip their registration
+        (see :func:`w2m_core.fusion.fuse_walks`).
+
+    Raises
+    ------
+    InvalidInputError
+        If no walk is given.
+    WalkTooLargeError
+        If a walk, or the registered walks together, do not fit the grid.
+    """
+    if len(walks) == 0:
+        raise InvalidInputError("no walk given; pass at least one walk of the room")
+    if len(walks) == 1:
+        return prepare_walk(walks[0], params)
+    fused = fuse_walks(walks, params, same_frame=same_frame)
+    return PreparedWalk(
+        fused.walks_grid[0],
+        fused.transform,
+        fused.idm,
+        walks_grid=fused.walks_grid,
+        walk_idms=fused.idms,
+        registration_scores=fused.scores,
+    )
+
+
 def heuristic_method(prepared: Sequence[PreparedWalk], params: GridParams) -> list[MethodResult]:
-    """The non-learned baseline as a method (no probabilities)."""
-    return [(heuristic_plan_grid(p.walk_grid.xy_m, params), None) for p in prepared]
+    """The non-learned baseline as a method (no probabilities).
+
+    A room with several walks is planned walk by walk and the plans merged
+    (:func:`merge_heuristic_grids`).
+    """
+    out: list[MethodResult] = []
+    for p in prepared:
+        grids = [heuristic_plan_grid(w.xy_m, params) for w in p.walks_grid]
+        out.append((grids[0] if len(grids) == 1 else merge_heuristic_grids(grids), None))
+    return out
+
+
+def merge_heuristic_grids(grids: Sequence[FloorPlanGrid], snap_m: float = 1.0) -> FloorPlanGrid:
+    """Merge the heuristic's plans of several walks of one room (all on one grid).
+
+    - footprint: the union of the footprints (largest 4-connected component, holes filled);
+    - furniture: cells of the footprint that every plan covering them calls furniture (a walk that
+      came through a cell shows it free);
+    - doors: the door segments of every plan, each moved outward along its wall's normal onto the
+      merged footprint's boundary (at most ``snap_m``; further, it is dropped). The heuristic puts
+      doors where a walk touches the wall, and the union's wall there may come from another walk.
+
+    Merging a plan with itself gives the plan back.
+
+    Parameters
+    ----------
+    grids : one plan per walk, same grid size and cell size.
+    snap_m : how far a door may move out onto the merged boundary, metres.
+
+    Raises
+    ------
+    InvalidInputError
+        If no grid is given or their sizes differ.
+    """
+    if not grids:
+        raise InvalidInputError("no plan given to merge")
+    n, c = grids[0].n_cells, grids[0].cell_size_m
+    if any(g.n_cells != n or g.cell_size_m != c for g in grids):
+        raise InvalidInputError("the plans to merge lie on different grids; plan every walk on one grid")
+    covered = np.sum([g.interior for g in grids], axis=0)
+    interior = largest_component(covered > 0)
+    if not interior.any():
+        return grids[0]
+    interior = ndimage.binary_fill_holes(interior, structure=FOUR_CONNECTED)
+    furn_votes = np.sum([g.cells == Cell.FURN for g in grids], axis=0)
+    furniture = interior & (covered > 0) & (furn_votes == covered)
+    cells = np.where(furniture, Cell.FURN, np.where(interior, Cell.IN, Cell.OUT)).astype(np.uint8)
+    wall_h, wall_v = wall_masks(interior)
+    door_h, door_v = np.zeros_like(wall_h), np.zeros_like(wall_v)
+    steps = round(snap_m / c)
+    for g in grids:
+        inside = np.pad(g.interior, 1)  # cell (i, j) at [i + 1, j + 1]; outside the grid is out
+        for i, j in np.argwhere(g.seg_h == Seg.DOOR):
+            out = 1 if inside[i, j + 1] else -1  # the cell below h[i, j] is inside: outward is up
+            _snap(door_h, wall_h, i, j, out, 0, steps)
+        for i, j in np.argwhere(g.seg_v == Seg.DOOR):
+            out = 1 if inside[i + 1, j] else -1  # the cell left of v[i, j] is inside: outward is right
+            _snap(door_v, wall_v, i, j, 0, out, steps)
+    return make_grid(cells, door_h, door_v, c)
+
+
+def _snap(
+    door: NDArray[np.bool_], wall: NDArray[np.bool_], i: int, j: int, di: int, dj: int, steps: int
+) -> None:
+    """Mark the first wall segment from (i, j) outward by (di, dj), within ``steps``, as a door."""
+    for k in range(steps + 1):
+        ii, jj = i + k * di, j + k * dj
+        if not (0 <= ii < wall.shape[0] and 0 <= jj < wall.shape[1]):
+            return
+        if wall[ii, jj]:
+            door[ii, jj] = True
+            return
 
 
 def evidence_confidences(
@@ -150,6 +335,7 @@ def grid_to_plan(
     confidence: CellConfidence | None = None,
     n_walks: int = 1,
     walks_grid: tuple[Walk, ...] = (),
+    extra: dict[str, Any] | None = None,
 ) -> Plan:
     """Vectorise a labelled grid into a :class:`~w2m_core.types.Plan` in the walk's frame.
 
@@ -187,6 +373,7 @@ def grid_to_plan(
         n_walks=n_walks,
         confidence=confidence,
         walks_grid=walks_grid,
+        extra={} if extra is None else dict(extra),
     )
 
 
@@ -195,25 +382,23 @@ def plan_walks(
     method: Method = heuristic_method,
     model_version: str = BASELINE_VERSION,
     params: GridParams = GridParams(),
+    same_frame: bool = False,
 ) -> Plan:
     """One room's floor plan from its walk(s), in the frame of the first walk.
+
+    Several walks are registered to the first one and fused (:func:`prepare_walks`); the plan says
+    how many went in (``n_walks``) and holds them all in the grid frame (``walks_grid``).
 
     Raises
     ------
     InvalidInputError
-        If no walk is given, or several (fusing walks recorded in different frames needs their
-        registration, which this version does not do yet: plan each walk on its own).
+        If no walk is given.
     WalkTooLargeError
-        If a walk does not fit the grid.
+        If a walk, or the registered walks together, do not fit the grid.
     """
     if len(walks) == 0:
         raise InvalidInputError("no walk given; pass at least one walk of the room")
-    if len(walks) > 1:
-        raise InvalidInputError(
-            f"{len(walks)} walks given; fusing several walks of one room is not supported yet, "
-            "plan each walk on its own"
-        )
-    return plan_many([walks], method, model_version, params)[0]
+    return plan_many([walks], method, model_version, params, same_frame)[0]
 
 
 def plan_prepared(
@@ -222,12 +407,23 @@ def plan_prepared(
     model_version: str = BASELINE_VERSION,
     params: GridParams = GridParams(),
 ) -> list[Plan]:
-    """Plans of already prepared walks (one room each), the method called once on the batch."""
+    """Plans of already prepared rooms (one or more walks each), the method called once on the batch.
+
+    A room with several walks gets ``extra["registration_scores"]``, the correlation of each walk
+    with the first one at its registration.
+    """
     results = method(prepared, params)
-    return [
-        grid_to_plan(grid, p.transform, p.idm, model_version, conf, n_walks=1, walks_grid=(p.walk_grid,))
-        for p, (grid, conf) in zip(prepared, results, strict=True)
-    ]
+    if len(results) != len(prepared):
+        raise InvalidInputError(f"the method returned {len(results)} results for {len(prepared)} rooms")
+    plans = []
+    for p, (grid, conf) in zip(prepared, results, strict=True):
+        extra = None
+        if p.n_walks > 1 and p.registration_scores is not None:
+            extra = {"registration_scores": [round(float(v), 4) for v in p.registration_scores]}
+        plans.append(
+            grid_to_plan(grid, p.transform, p.idm, model_version, conf, p.n_walks, p.walks_grid, extra=extra)
+        )
+    return plans
 
 
 def plan_many(
@@ -235,11 +431,20 @@ def plan_many(
     method: Method = heuristic_method,
     model_version: str = BASELINE_VERSION,
     params: GridParams = GridParams(),
+    same_frame: bool = False,
 ) -> list[Plan]:
-    """Plans of many rooms, one walk each, the method called once on the whole batch."""
+    """Plans of many rooms, one or more walks each, the method called once on the whole batch.
+
+    Raises
+    ------
+    InvalidInputError
+        If a room has no walk (the message names it).
+    WalkTooLargeError
+        If a room's walk, or its registered walks together, do not fit the grid.
+    """
     prepared = []
     for k, walks in enumerate(rooms):
-        if len(walks) != 1:
-            raise InvalidInputError(f"room {k}: expected exactly one walk, got {len(walks)}")
-        prepared.append(prepare_walk(walks[0], params))
+        if len(walks) == 0:
+            raise InvalidInputError(f"room {k}: no walk given; pass at least one walk of every room")
+        prepared.append(prepare_walks(walks, params, same_frame))
     return plan_prepared(prepared, method, model_version, params)

@@ -1,0 +1,233 @@
+"""``w2m ingest``, ``w2m reconstruct``, ``w2m nightly`` and ``w2m plans ...``: the operator's commands.
+
+The three flow commands run the Prefect flows in this process (against ``PREFECT_API_URL`` when set,
+otherwise a temporary local Prefect server that Prefect starts and stops). Exit status: 0 on success,
+2 on bad input (a one-line error naming it), 1 when a run failed for another reason (for example the
+database stayed away through every retry).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from w2m_core.errors import W2MError
+
+plans_app = typer.Typer(no_args_is_help=True, help="Stored floor plans: list, show, export.")
+_err = Console(stderr=True)
+_out = Console(width=None if sys.stdout.isatty() else 120)
+
+
+def _fail(message: str, code: int = 2) -> None:
+    _err.print(f"w2m: error: {message}", markup=False, highlight=False, soft_wrap=True)
+    raise typer.Exit(code)
+
+
+def _run(fn: Any, *args: Any, **kwargs: Any) -> Any:
+    """Run a flow; bad input exits 2, any other failure 1, each with one line on stderr."""
+    try:
+        with _err.status(f"running {fn.name} ...", spinner="dots"):
+            return fn(*args, **kwargs)
+    except W2MError as exc:
+        _fail(str(exc))
+    except Exception as exc:
+        _fail(f"{fn.name} failed: {type(exc).__name__}: {exc}", code=1)
+
+
+def ingest_summary_table(s: Any) -> Table:
+    """The ingest summary as a rich table."""
+    t = Table(title=f"ingest {s.inbox}")
+    for col in ("files", "ingested", "seen before", "quarantined", "failed", "seconds"):
+        t.add_column(col, justify="right")
+    t.add_row(
+        *(str(v) for v in (s.n_files, s.n_ingested, s.n_skipped, s.n_quarantined, s.n_failed)),
+        f"{s.seconds:.1f}",
+    )
+    return t
+
+
+def reconstruct_summary_table(s: Any) -> Table:
+    """The reconstruct summary as a rich table."""
+    t = Table(title=f"reconstruct ({s.executor})")
+    for col in ("rooms", "re-planned", "unchanged", "rejected", "failed", "seconds"):
+        t.add_column(col, justify="right")
+    t.add_row(
+        *(str(v) for v in (s.n_rooms, s.n_planned, s.n_unchanged, s.n_rejected, s.n_failed)),
+        f"{s.seconds:.1f}",
+    )
+    return t
+
+
+def print_problems(quarantined: dict[str, str], rejected: dict[str, str], failed: dict[str, str]) -> None:
+    """One line per quarantined file, rejected room and failure, with its reason."""
+    for url, why in quarantined.items():
+        _out.print(f"quarantined {url}: {why}", markup=False, highlight=False, soft_wrap=True)
+    for key, why in rejected.items():
+        _out.print(f"rejected room {key}: {why}", markup=False, highlight=False, soft_wrap=True)
+    for what, why in failed.items():
+        _out.print(f"failed {what}: {why}", markup=False, highlight=False, soft_wrap=True)
+
+
+def ingest_cmd(
+    inbox: Annotated[str, typer.Argument(help="inbox folder (or fsspec URL): INBOX/<room>/<recording>")],
+) -> None:
+    """Ingest the inbox's new recordings (read, validate, trim, walk; bad files quarantined)."""
+    from flows.ingest import ingest
+
+    s = _run(ingest, inbox)
+    _out.print(ingest_summary_table(s))
+    print_problems(s.quarantined, {}, s.failed)
+    if s.n_failed:
+        raise typer.Exit(1)
+
+
+def reconstruct_cmd(
+    batch_size: Annotated[int, typer.Option(help="rooms per cascade batch")] = 16,
+    executor: Annotated[
+        str, typer.Option(help="threads, or dask (W2M_DASK_ADDRESS or a local cluster)")
+    ] = "threads",
+    workers: Annotated[int, typer.Option(help="threads or local Dask worker processes")] = 1,
+) -> None:
+    """Plan every room whose evidence changed since its current plan."""
+    from flows.reconstruct import reconstruct
+
+    if executor not in ("threads", "dask"):
+        _fail(f"--executor {executor!r}: use threads or dask")
+    s = _run(reconstruct, batch_size=batch_size, executor=executor, n_workers=workers)
+    _out.print(reconstruct_summary_table(s))
+    print_problems({}, s.rejected, s.failed)
+    if s.n_failed:
+        raise typer.Exit(1)
+
+
+def nightly_cmd(
+    inbox: Annotated[str, typer.Argument(help="inbox folder (or fsspec URL)")],
+    batch_size: Annotated[int, typer.Option(help="rooms per cascade batch")] = 16,
+    executor: Annotated[str, typer.Option(help="threads or dask")] = "threads",
+    workers: Annotated[int, typer.Option(help="threads or local Dask worker processes")] = 1,
+) -> None:
+    """Ingest, then reconstruct: what the scheduled nightly deployment runs."""
+    from flows.nightly import nightly
+
+    if executor not in ("threads", "dask"):
+        _fail(f"--executor {executor!r}: use threads or dask")
+    s = _run(nightly, inbox, batch_size=batch_size, executor=executor, n_workers=workers)
+    _out.print(ingest_summary_table(s.ingest))
+    _out.print(reconstruct_summary_table(s.reconstruct))
+    print_problems(s.ingest.quarantined, s.reconstruct.rejected, {})
+
+
+@plans_app.command("list")
+def plans_list(
+    history: Annotated[str | None, typer.Option(help="show every version of this room instead")] = None,
+) -> None:
+    """The current plan of every room (or one room's versions with --history ROOM)."""
+    from storage.repository import Repository
+
+    try:
+        with Repository.open() as repo:
+            rows = repo.plan_history(history) if history else repo.current_plans()
+    except W2MError as exc:
+        _fail(str(exc))
+    t = Table(title="plan versions" if history else "current plans")
+    for col in (
+        "room",
+        "version",
+        "created (UTC)",
+        "walks",
+        "area m²",
+        "doors",
+        "furniture m²",
+        "confidence",
+        "model",
+    ):
+        t.add_column(col, justify="left" if col in ("room", "model", "created (UTC)") else "right")
+    for r in rows:
+        t.add_row(
+            r.room_key + (" (erased inputs)" if r.has_erased_inputs else ""),
+            str(r.version),
+            r.created_at.strftime("%Y-%m-%d %H:%M"),
+            str(r.n_walks),
+            f"{r.area_m2:.1f}",
+            str(r.n_doors),
+            f"{r.furniture_area_m2:.1f}",
+            f"{r.mean_confidence:.2f}",
+            r.model_version,
+        )
+    _out.print(t)
+
+
+def _load(room: str, version: int | None) -> tuple[Any, Any, Any]:
+    from storage.repository import Repository
+
+    with Repository.open() as repo:
+        info = repo.get_room(room)
+        stored = repo.plan_version(room, version) if version is not None else repo.current_plan(room)
+        if stored is None:
+            raise _NoPlanError(f"room {room!r} has no plan yet; run `w2m reconstruct` first")
+        walks = repo.walks_of_room(room)
+    return info, stored, walks
+
+
+class _NoPlanError(W2MError, LookupError):
+    pass
+
+
+@plans_app.command("show")
+def plans_show(
+    room: Annotated[str, typer.Argument(help="room key")],
+    version: Annotated[int | None, typer.Option(help="plan version (default: the current one)")] = None,
+) -> None:
+    """One plan version: its summary, doors and furniture."""
+    try:
+        info, stored, _ = _load(room, version)
+    except W2MError as exc:
+        _fail(str(exc))
+    s, plan = stored.summary, stored.plan
+    _out.print(
+        f"{room} version {s.version} ({s.model_version}), {s.n_walks} walk(s), created {s.created_at:%Y-%m-%d %H:%M} UTC"
+        + (", built from erased walks" if s.has_erased_inputs else ""),
+        markup=False,
+        highlight=False,
+    )
+    _out.print(
+        f"footprint {s.area_m2:.1f} m² (confidence {plan.footprint_confidence:.2f}); {s.n_doors} door(s); "
+        f"furniture {s.furniture_area_m2:.1f} m²; georeferenced: {'yes' if info.is_georeferenced else 'no'}",
+        markup=False,
+        highlight=False,
+    )
+    for k, (d, c) in enumerate(zip(plan.doors, plan.door_confidences, strict=True)):
+        (x0, y0), (x1, y1) = d.coords[0], d.coords[-1]
+        _out.print(
+            f"  door {k}: ({x0:.2f}, {y0:.2f}) - ({x1:.2f}, {y1:.2f}) m, {d.length:.2f} m wide, confidence {c:.2f}",
+            markup=False,
+            highlight=False,
+        )
+
+
+@plans_app.command("export")
+def plans_export(
+    room: Annotated[str, typer.Argument(help="room key")],
+    out: Annotated[Path, typer.Option(help="plan GeoJSON to write")],
+    version: Annotated[int | None, typer.Option(help="plan version (default: the current one)")] = None,
+    crs: Annotated[
+        str, typer.Option(help="local (room metres) or EPSG:4326 (georeferenced rooms)")
+    ] = "local",
+    png: Annotated[Path | None, typer.Option(help="also draw the plan to this PNG")] = None,
+) -> None:
+    """Write a stored plan as GeoJSON (room metres or WGS84) and, optionally, a PNG."""
+    from storage.exports import write_plan_png, write_stored_geojson
+
+    try:
+        info, stored, walks = _load(room, version)
+        write_stored_geojson(stored, info, out, crs)  # type: ignore[arg-type]
+        if png is not None:
+            write_plan_png(stored, walks, png)
+    except W2MError as exc:
+        _fail(str(exc))
+    _out.print(f"wrote {out}" + (f" and {png}" if png else ""), markup=False, highlight=False)

@@ -1,0 +1,70 @@
+"""What the flows share: the repository of a run, the retry rule, and the run summaries."""
+
+from __future__ import annotations
+
+import functools
+import logging
+from typing import Any
+
+from prefect import Task
+from prefect.client.schemas.objects import State, TaskRun
+from sqlalchemy.exc import DBAPIError
+
+from storage.repository import Repository
+from storage.settings import StorageSettings
+from w2m_core.errors import StorageError
+
+log = logging.getLogger(__name__)
+
+RETRY_DELAYS_S = [1.0, 2.0, 4.0]
+"""Waits between the attempts of a task that hit a transient failure (database busy or away, I/O)."""
+
+
+def settings_for(database_url: str | None, blob_root: str | None) -> StorageSettings:
+    """The storage settings of a run: the flow's parameters where given, else the environment."""
+    kwargs: dict[str, Any] = {}
+    if database_url:
+        kwargs["database_url"] = database_url
+    if blob_root:
+        kwargs["blob_root"] = blob_root
+    return StorageSettings(**kwargs)
+
+
+@functools.lru_cache(maxsize=8)
+def _repository(database_url: str, blob_root: str, key: bytes) -> Repository:
+    from storage.blobs import LocalBlobStore
+    from storage.engine import make_engine
+    from storage.migrate import ensure_schema
+
+    engine = make_engine(database_url)
+    ensure_schema(engine)
+    return Repository(engine, LocalBlobStore(blob_root), key)
+
+
+def repository(settings: StorageSettings) -> Repository:
+    """One repository (engine and pool) per process and database, shared by the tasks it runs."""
+    return _repository(
+        settings.resolved_database_url(), str(settings.resolved_blob_root()), settings.contributor_key_bytes()
+    )
+
+
+def is_transient(exc: BaseException | None) -> bool:
+    """Whether a failure is worth another attempt: the database or the file system, not the data."""
+    return isinstance(exc, (StorageError, DBAPIError, OSError, TimeoutError))
+
+
+def retry_transient(task: Task[..., Any], task_run: TaskRun, state: State[Any]) -> bool:
+    """Prefect ``retry_condition_fn``: retry transient failures only (bad data is never retried)."""
+    try:
+        state.result()
+    except BaseException as exc:
+        retry = is_transient(exc)
+        log.warning(
+            "%s failed (%s: %s); %s",
+            task_run.name,
+            type(exc).__name__,
+            exc,
+            "retrying" if retry else "not retried",
+        )
+        return retry
+    return False

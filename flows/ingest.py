@@ -1,0 +1,202 @@
+"""The ``ingest`` flow: new recordings from an inbox into the database, one walk each.
+
+For every file of the inbox (layout: :mod:`storage.inbox`) whose content hash is not yet processed:
+read it, validate it, trim a phone log's standing-still start and end, turn it into a walk (dead
+reckoning for IMU logs), and store the raw bytes, the recording and its walk in one transaction. A
+file that cannot be read is stored *quarantined* with its error (its bytes are kept); it never stops
+the batch. A file seen before (same bytes) is skipped. Transient failures (the database busy or away,
+I/O) are retried; bad data is not.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any, Literal
+
+from prefect import flow, task
+from prefect.task_runners import ThreadPoolTaskRunner
+
+from flows.common import RETRY_DELAYS_S, repository, retry_transient, settings_for
+from storage.inbox import (
+    InboxFile,
+    content_hash,
+    local_copy,
+    read_bytes,
+    read_contributor,
+    read_room_meta,
+    scan_inbox,
+)
+from storage.settings import StorageSettings
+from w2m_core.errors import StorageError, W2MError
+from w2m_core.odometry import read_recording
+from w2m_core.recordings import TrimParams
+
+Outcome = Literal["ingested", "quarantined", "skipped", "failed"]
+
+
+@dataclass(frozen=True, slots=True)
+class FileResult:
+    """What became of one inbox file."""
+
+    url: str
+    room_key: str
+    outcome: Outcome
+    recording_id: int | None = None
+    walk_id: int | None = None
+    error: str | None = None
+    trimmed_s: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class IngestSummary:
+    """One ingest run: counts, the quarantined and failed files with their reasons, and time."""
+
+    inbox: str
+    n_files: int
+    n_ingested: int
+    n_quarantined: int
+    n_skipped: int
+    n_failed: int
+    seconds: float
+    quarantined: dict[str, str] = field(default_factory=dict)
+    failed: dict[str, str] = field(default_factory=dict)
+    rooms: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict[str, Any]:
+        """A JSON-able copy."""
+        return asdict(self)
+
+
+def _format(kind: str, name: str) -> str:
+    low = name.lower()
+    if kind == "imu":
+        return "android-log" if ".txt" in low else "imu-table"
+    return "walk-parquet" if low.endswith(".parquet") else "walk-csv"
+
+
+def _guess_format(name: str) -> str:
+    low = name.lower()
+    if low.endswith((".txt", ".txt.gz")):
+        return "android-log"
+    if low.endswith(".parquet"):
+        return "walk-parquet"
+    return "walk-csv" if low.endswith((".csv", ".csv.gz")) else "unknown"
+
+
+@task(
+    name="ingest-file",
+    retries=len(RETRY_DELAYS_S),
+    retry_delay_seconds=RETRY_DELAYS_S,
+    retry_condition_fn=retry_transient,
+    task_run_name="ingest {file.room_key}/{file.name}",
+)
+def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = True) -> FileResult:
+    """Read, validate, trim and convert one file, and store it (quarantined when it is bad)."""
+    repo = repository(settings)
+    data = read_bytes(file)
+    error: str | None = None
+    contributor = "anonymous"
+    try:
+        contributor = read_contributor(file)
+        meta = read_room_meta(file)
+        repo.ensure_room(file.room_key, meta.georef, site=meta.site, building=meta.building)
+        with local_copy(file, data) as path:
+            trajectory = _guess_format(file.name).startswith("walk-")
+            rec = read_recording(path, trim=TrimParams() if trim_imu and not trajectory else None)
+    except StorageError:
+        raise
+    except W2MError as exc:
+        error = f"{type(exc).__name__}: {exc}"
+    if error is not None:
+        repo.ensure_room(file.room_key)
+        info, _ = repo.ingest_recording(
+            file.room_key, data, format=_guess_format(file.name), contributor=contributor, error=error
+        )
+        return FileResult(file.url, file.room_key, "quarantined", info.recording_id, error=error)
+    cut = rec.trim
+    odometry: dict[str, Any] = {
+        "kind": rec.kind,
+        "source": file.name,
+        "warnings": list(rec.validation.warnings),
+        "rate_hz": dict(rec.validation.rate_hz),
+    }
+    if cut is not None:
+        odometry["trimmed_start_s"] = cut.trimmed_start_s
+        odometry["trimmed_end_s"] = cut.trimmed_end_s
+    info, walk = repo.ingest_recording(
+        file.room_key,
+        data,
+        format=_format(rec.kind, file.name),
+        contributor=contributor,
+        walk=rec.walk,
+        trim_start_s=None if cut is None else cut.t_start_s,
+        trim_end_s=None if cut is None else cut.t_end_s,
+        odometry=odometry,
+    )
+    if info.status == "quarantined":  # the same bytes were quarantined before
+        return FileResult(file.url, file.room_key, "skipped", info.recording_id, error=info.error)
+    return FileResult(
+        file.url,
+        file.room_key,
+        "ingested" if info.created else "skipped",
+        info.recording_id,
+        None if walk is None else walk.walk_id,
+        trimmed_s=None if cut is None else cut.trimmed_s,
+    )
+
+
+@task(
+    name="find-new-files",
+    retries=len(RETRY_DELAYS_S),
+    retry_delay_seconds=RETRY_DELAYS_S,
+    retry_condition_fn=retry_transient,
+)
+def find_new_files(inbox: str, settings: StorageSettings) -> tuple[list[InboxFile], list[InboxFile]]:
+    """The inbox's files split into (new, already processed), by content hash."""
+    files = scan_inbox(inbox)
+    hashes = {f.url: content_hash(read_bytes(f)) for f in files}
+    done = repository(settings).processed_recordings(list(hashes.values()))
+    new = [f for f in files if hashes[f.url] not in done]
+    seen = [f for f in files if hashes[f.url] in done]
+    return new, seen
+
+
+@flow(name="ingest", task_runner=ThreadPoolTaskRunner(max_workers=4))
+def ingest(
+    inbox: str = "inbox",
+    database_url: str | None = None,
+    blob_root: str | None = None,
+    trim_imu: bool = True,
+) -> IngestSummary:
+    """Ingest the new recordings of ``inbox`` (a folder or fsspec URL; see :mod:`storage.inbox`).
+
+    ``database_url`` and ``blob_root`` default to ``W2M_DATABASE_URL`` and ``W2M_BLOB_ROOT``. Phone
+    logs are trimmed to their walking part (``trim_imu``); trajectories are kept whole (trimming by
+    speed cut the approach to doors in our measurements, docs/benchmarks.md).
+    """
+    t0 = time.perf_counter()
+    settings = settings_for(database_url, blob_root)
+    new, seen = find_new_files(inbox, settings)
+    futures = [ingest_file.submit(f, settings, trim_imu) for f in new]
+    results = [FileResult(f.url, f.room_key, "skipped") for f in seen]
+    for f, fut in zip(new, futures, strict=True):
+        fut.wait()
+        if fut.state.is_completed():
+            results.append(fut.result())
+        else:  # the file's task failed after its retries: report it and go on
+            exc = fut.state.result(raise_on_failure=False)
+            results.append(FileResult(f.url, f.room_key, "failed", error=f"{type(exc).__name__}: {exc}"))
+    summary = IngestSummary(
+        inbox=inbox,
+        n_files=len(results),
+        n_ingested=sum(r.outcome == "ingested" for r in results),
+        n_quarantined=sum(r.outcome == "quarantined" for r in results),
+        n_skipped=sum(r.outcome == "skipped" for r in results),
+        n_failed=sum(r.outcome == "failed" for r in results),
+        seconds=time.perf_counter() - t0,
+        quarantined={r.url: r.error or "" for r in results if r.outcome == "quarantined"},
+        failed={r.url: r.error or "" for r in results if r.outcome == "failed"},
+        rooms=tuple(sorted({r.room_key for r in results if r.outcome == "ingested"})),
+    )
+    return summary

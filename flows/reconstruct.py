@@ -1,0 +1,226 @@
+"""The ``reconstruct`` flow: a new plan version for every room whose evidence changed.
+
+The rooms come from :meth:`storage.repository.Repository.rooms_to_replan` (new walks, erased walks,
+another model version or other parameters), so the work grows with the rooms that changed, not with
+all rooms. They are planned in batches of ``batch_size`` rooms (one cascade forward pass per batch,
+each room's walks fused), on threads of this process by default or on Dask (``executor="dask"``: a
+local cluster of ``n_workers`` processes, or the scheduler at ``W2M_DASK_ADDRESS``). Each room's plan
+is written in its own transaction, so a batch killed half-way leaves whole plans only and the next run
+completes the rest.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from prefect import flow, task
+from prefect.task_runners import ThreadPoolTaskRunner
+
+from flows.common import RETRY_DELAYS_S, repository, retry_transient, settings_for
+from storage.models import DEFAULT_MODEL_DIR, load_cascade
+from storage.repository import hash_params
+from storage.settings import StorageSettings
+from w2m_core.cascade import CascadeParams, cascade_method
+from w2m_core.errors import StorageError, W2MError
+from w2m_core.params import GridParams
+from w2m_core.pipeline import Method, plan_many
+from w2m_core.types import Plan, Walk
+
+log = logging.getLogger(__name__)
+
+Executor = Literal["threads", "dask"]
+DASK_ADDRESS_ENV = "W2M_DASK_ADDRESS"
+FUSION_RULE = "register-max-v1"
+"""Names the rule that fuses a room's walks (w2m_core.fusion); part of the parameter hash."""
+
+
+def run_params() -> dict[str, Any]:
+    """Everything besides the model and the walks that decides a plan (hashed into ``param_hash``)."""
+    return {
+        "grid": asdict(GridParams()),
+        "cascade": asdict(CascadeParams()),
+        "fusion": FUSION_RULE,
+    }
+
+
+PARAM_HASH = hash_params(run_params())
+
+
+@functools.lru_cache(maxsize=2)
+def _cascade(model_dir: str) -> tuple[Method, str]:
+    models = load_cascade(Path(model_dir))
+    return cascade_method(models), models.version
+
+
+def model_version(model_dir: str | None = None) -> str:
+    """The version string of the models in ``model_dir`` (default: the shipped ones)."""
+    return _cascade(model_dir or str(DEFAULT_MODEL_DIR))[1]
+
+
+@dataclass(frozen=True, slots=True)
+class RoomResult:
+    """What became of one room.
+
+    ``planned`` (a new version), ``unchanged``, ``rejected`` (its walks cannot make a plan, for example
+    they do not fit one grid) or ``failed`` (the run could not finish it; the next run retries).
+    """
+
+    room_key: str
+    outcome: Literal["planned", "unchanged", "rejected", "failed"]
+    version: int | None = None
+    n_walks: int = 0
+    error: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class ReconstructSummary:
+    """One reconstruct run."""
+
+    n_rooms: int
+    n_planned: int
+    n_unchanged: int
+    n_rejected: int
+    n_failed: int
+    executor: str
+    seconds: float
+    versions: dict[str, int] = field(default_factory=dict)
+    rejected: dict[str, str] = field(default_factory=dict)
+    failed: dict[str, str] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        """A JSON-able copy."""
+        return asdict(self)
+
+
+def _plan_all(method: Method, version: str, rooms: Sequence[Sequence[Walk]]) -> list[Plan | W2MError]:
+    """Plans of a batch in one pass; when the batch fails, room by room so that one bad room is named."""
+    try:
+        return list(plan_many(rooms, method, version))
+    except StorageError:
+        raise
+    except W2MError:
+        out: list[Plan | W2MError] = []
+        for walks in rooms:
+            try:
+                out.append(plan_many([walks], method, version)[0])
+            except StorageError:
+                raise
+            except W2MError as exc:
+                out.append(exc)
+        return out
+
+
+@task(
+    name="plan-rooms",
+    retries=len(RETRY_DELAYS_S),
+    retry_delay_seconds=RETRY_DELAYS_S,
+    retry_condition_fn=retry_transient,
+    task_run_name="plan {room_keys[0]} (+{n_more})",
+)
+def plan_rooms(
+    room_keys: list[str], settings: StorageSettings, model_dir: str, n_more: int = 0
+) -> list[RoomResult]:
+    """Fuse each room's walks, run the cascade on the batch, store one new version per room."""
+    repo = repository(settings)
+    method, version = _cascade(model_dir)
+    stored = {k: repo.walks_of_room(k) for k in room_keys}
+    keys = [k for k in room_keys if stored[k]]
+    results = [RoomResult(k, "unchanged") for k in room_keys if not stored[k]]
+    plans = _plan_all(method, version, [[w.walk for w in stored[k]] for k in keys])
+    for key, plan in zip(keys, plans, strict=True):
+        if isinstance(plan, W2MError):
+            why = f"{type(plan).__name__}: {plan}"
+            results.append(RoomResult(key, "rejected", n_walks=len(stored[key]), error=why))
+            continue
+        saved = repo.save_plan(key, plan, walk_ids=[w.walk_id for w in stored[key]], param_hash=PARAM_HASH)
+        results.append(
+            RoomResult(key, "planned" if saved.created else "unchanged", saved.version, len(stored[key]))
+        )
+    return results
+
+
+def _task_runner(executor: Executor, n_workers: int) -> Any:
+    if executor == "threads":
+        return ThreadPoolTaskRunner(max_workers=max(1, n_workers))
+    from prefect_dask.task_runners import DaskTaskRunner
+
+    address = os.environ.get(DASK_ADDRESS_ENV)
+    if address:
+        return DaskTaskRunner(address=address)
+    return DaskTaskRunner(
+        cluster_kwargs={
+            "n_workers": n_workers,
+            "threads_per_worker": 1,
+            "processes": True,
+            "dashboard_address": None,
+        }
+    )
+
+
+@flow(name="plan-batches")
+def plan_batches(batches: list[list[str]], settings: StorageSettings, model_dir: str) -> list[RoomResult]:
+    """Run :func:`plan_rooms` on every batch on this flow's task runner; a failed batch is reported."""
+    futures = [plan_rooms.submit(b, settings, model_dir, len(b) - 1) for b in batches]
+    out: list[RoomResult] = []
+    for batch, fut in zip(batches, futures, strict=True):
+        fut.wait()
+        if fut.state.is_completed():
+            out.extend(fut.result())
+        else:
+            exc = fut.state.result(raise_on_failure=False)
+            out.extend(RoomResult(k, "failed", error=f"{type(exc).__name__}: {exc}") for k in batch)
+    return out
+
+
+@flow(name="reconstruct")
+def reconstruct(
+    database_url: str | None = None,
+    blob_root: str | None = None,
+    batch_size: int = 16,
+    executor: Executor = "threads",
+    n_workers: int = 1,
+    model_dir: str | None = None,
+    rooms: list[str] | None = None,
+) -> ReconstructSummary:
+    """Plan every room whose evidence changed (or only ``rooms``, when given).
+
+    ``executor="dask"`` runs the batches on Dask: a local cluster of ``n_workers`` processes, or the
+    scheduler named by ``W2M_DASK_ADDRESS``; the database must then be reachable from every worker
+    (PostgreSQL), and so must the model folder.
+    """
+    t0 = time.perf_counter()
+    if batch_size < 1:
+        raise ValueError(f"batch_size={batch_size}; it must be at least 1")
+    settings = settings_for(database_url, blob_root)
+    mdir = model_dir or str(DEFAULT_MODEL_DIR)
+    version = model_version(mdir)
+    todo = repository(settings).rooms_to_replan(version, PARAM_HASH)
+    if rooms is not None:
+        wanted = set(rooms)
+        todo = [k for k in todo if k in wanted]
+    batches = [todo[k : k + batch_size] for k in range(0, len(todo), batch_size)]
+    results: list[RoomResult] = []
+    if batches:
+        runner = _task_runner(executor, n_workers)
+        results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir)
+    return ReconstructSummary(
+        n_rooms=len(todo),
+        n_planned=sum(r.outcome == "planned" for r in results),
+        n_unchanged=sum(r.outcome == "unchanged" for r in results),
+        n_rejected=sum(r.outcome == "rejected" for r in results),
+        n_failed=sum(r.outcome == "failed" for r in results),
+        executor=executor
+        if executor == "threads" or not os.environ.get(DASK_ADDRESS_ENV)
+        else "dask (remote)",
+        seconds=time.perf_counter() - t0,
+        versions={r.room_key: r.version for r in results if r.outcome == "planned" and r.version is not None},
+        rejected={r.room_key: r.error or "" for r in results if r.outcome == "rejected"},
+        failed={r.room_key: r.error or "" for r in results if r.outcome == "failed"},
+    )
