@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import os
 from typing import Any
 
 from prefect import Task
@@ -12,12 +13,29 @@ from sqlalchemy.exc import DBAPIError
 
 from storage.repository import Repository
 from storage.settings import StorageSettings
-from w2m_core.errors import StorageError
+from w2m_core.errors import InvalidInputError, StorageError
 
 log = logging.getLogger(__name__)
 
 RETRY_DELAYS_S = [1.0, 2.0, 4.0]
 """Waits between the attempts of a task that hit a transient failure (database busy or away, I/O)."""
+
+
+INBOX_ENV = "W2M_INBOX"
+
+
+def resolve_inbox(inbox: str | None) -> str:
+    """The inbox of a run: the parameter, else ``W2M_INBOX``.
+
+    Raises
+    ------
+    InvalidInputError
+        Neither is set.
+    """
+    value = inbox or os.environ.get(INBOX_ENV)
+    if not value:
+        raise InvalidInputError(f"no inbox given; pass one or set {INBOX_ENV} on the worker")
+    return value
 
 
 def settings_for(database_url: str | None, blob_root: str | None) -> StorageSettings:

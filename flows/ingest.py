@@ -17,7 +17,7 @@ from typing import Any, Literal
 from prefect import flow, task
 from prefect.task_runners import ThreadPoolTaskRunner
 
-from flows.common import RETRY_DELAYS_S, repository, retry_transient, settings_for
+from flows.common import RETRY_DELAYS_S, repository, resolve_inbox, retry_transient, settings_for
 from storage.inbox import (
     InboxFile,
     content_hash,
@@ -164,18 +164,20 @@ def find_new_files(inbox: str, settings: StorageSettings) -> tuple[list[InboxFil
 
 @flow(name="ingest", task_runner=ThreadPoolTaskRunner(max_workers=4))
 def ingest(
-    inbox: str = "inbox",
+    inbox: str | None = None,
     database_url: str | None = None,
     blob_root: str | None = None,
     trim_imu: bool = True,
 ) -> IngestSummary:
     """Ingest the new recordings of ``inbox`` (a folder or fsspec URL; see :mod:`storage.inbox`).
 
+    ``inbox`` defaults to ``W2M_INBOX``.
     ``database_url`` and ``blob_root`` default to ``W2M_DATABASE_URL`` and ``W2M_BLOB_ROOT``. Phone
     logs are trimmed to their walking part (``trim_imu``); trajectories are kept whole (trimming by
     speed cut the approach to doors in our measurements, docs/benchmarks.md).
     """
     t0 = time.perf_counter()
+    inbox = resolve_inbox(inbox)
     settings = settings_for(database_url, blob_root)
     new, seen = find_new_files(inbox, settings)
     futures = [ingest_file.submit(f, settings, trim_imu) for f in new]

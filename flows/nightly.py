@@ -69,7 +69,7 @@ class NightlySummary:
 
 @flow(name="nightly")
 def nightly(
-    inbox: str = "inbox",
+    inbox: str | None = None,
     database_url: str | None = None,
     blob_root: str | None = None,
     batch_size: int = 16,
@@ -77,7 +77,7 @@ def nightly(
     n_workers: int = 1,
     model_dir: str | None = None,
 ) -> NightlySummary:
-    """Ingest ``inbox``, then reconstruct the rooms whose evidence changed (see the two flows)."""
+    """Ingest ``inbox`` (default ``W2M_INBOX``), then reconstruct the rooms whose evidence changed (see the two flows)."""
     t0 = time.perf_counter()
     got = ingest(inbox, database_url, blob_root)
     done = reconstruct(database_url, blob_root, batch_size, executor, n_workers, model_dir)

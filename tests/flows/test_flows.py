@@ -1,0 +1,122 @@
+"""The ingest, reconstruct and nightly flows on real files and a real database (SQLite here)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from flows.ingest import ingest
+from flows.nightly import nightly
+from flows.reconstruct import reconstruct
+from storage.repository import Repository
+from storage.settings import StorageSettings
+from tests.flows.helpers import make_inbox, room_walks
+from w2m_core.recordings import write_walk_csv
+
+pytestmark = pytest.mark.usefixtures("prefect_api")
+
+
+def _repo(data: Path) -> Repository:
+    return Repository.open(StorageSettings(data_dir=data))
+
+
+def test_nightly_canonical_inbox(tmp_path: Path, w2m_env: Path) -> None:
+    """Three rooms, four good files and one broken: everything lands, the bad file is named."""
+    inbox = make_inbox(
+        tmp_path / "inbox", {"room-a": 1, "room-b": 1, "room-c": 2}, broken={"not-a-number.csv": "room-b"}
+    )
+    s = nightly(str(inbox))
+    assert (s.ingest.n_files, s.ingest.n_ingested, s.ingest.n_quarantined, s.ingest.n_failed) == (5, 4, 1, 0)
+    ((bad_url, why),) = s.ingest.quarantined.items()
+    assert bad_url.endswith("room-b/not-a-number.csv") and "line 3" in why and "oops" in why
+    assert s.reconstruct.n_planned == 3 and s.reconstruct.versions == {"room-a": 1, "room-b": 1, "room-c": 1}
+    with _repo(w2m_env) as repo:
+        c = repo.counts()
+        assert c == {"rooms": 3, "recordings": 5, "quarantined": 1, "walks": 4, "plan_versions": 3}
+        plan = repo.current_plan("room-c")
+        assert plan is not None and plan.summary.n_walks == 2
+        (q,) = repo.quarantined_recordings()
+        assert q.room_key == "room-b" and "oops" in (q.error or "")
+        assert repo.recording_bytes(q.recording_id).startswith(b"t_s,x_m,y_m")  # the bad file is kept
+
+    # the same inbox again: every file seen before, no new version
+    again = nightly(str(inbox))
+    assert (again.ingest.n_skipped, again.ingest.n_ingested, again.reconstruct.n_rooms) == (5, 0, 0)
+    with _repo(w2m_env) as repo:
+        assert repo.counts()["plan_versions"] == 3
+
+
+def test_reconstruct_work_follows_changed_rooms(tmp_path: Path, w2m_env: Path) -> None:
+    inbox = make_inbox(tmp_path / "inbox", {"room-a": 1, "room-b": 1, "room-c": 1})
+    nightly(str(inbox))
+    # a new walk of room-b arrives (a renamed copy of a known file is not new)
+    write_walk_csv(room_walks(1, 2)[1], inbox / "room-b" / "walk-2.csv")
+    shutil.copy(inbox / "room-a" / "walk-1.csv", inbox / "room-a" / "copy-of-walk-1.csv")
+    s = nightly(str(inbox))
+    assert (s.ingest.n_ingested, s.ingest.n_skipped) == (1, 4)
+    assert s.reconstruct.n_rooms == 1 and s.reconstruct.versions == {"room-b": 2}
+    with _repo(w2m_env) as repo:
+        assert [p.version for p in repo.plan_history("room-b")] == [1, 2]
+        assert [p.version for p in repo.plan_history("room-a")] == [1]
+
+
+def test_erasure_replans_only_that_room(tmp_path: Path, w2m_env: Path) -> None:
+    inbox = make_inbox(tmp_path / "inbox", {"room-a": 2, "room-b": 1})
+    (inbox / "room-a" / "walk-2.csv.meta.json").write_text(json.dumps({"contributor": "phone-42"}))
+    nightly(str(inbox))
+    with _repo(w2m_env) as repo:
+        report = repo.forget_contributor("phone-42")
+        assert report.rooms == ("room-a",) and report.n_walks == 1
+    s = reconstruct()
+    assert s.versions == {"room-a": 2}
+    with _repo(w2m_env) as repo:
+        cur = repo.current_plan("room-a")
+        assert cur is not None and cur.summary.n_walks == 1 and not cur.summary.has_erased_inputs
+
+
+def test_new_model_version_replans_every_room(tmp_path: Path, w2m_env: Path) -> None:
+    from storage.models import DEFAULT_MODEL_DIR
+
+    inbox = make_inbox(tmp_path / "inbox", {"room-a": 1, "room-b": 1})
+    nightly(str(inbox))
+    models = tmp_path / "models"
+    shutil.copytree(DEFAULT_MODEL_DIR, models)
+    card = json.loads((models / "card.json").read_text())
+    card["version"] = card["version"] + "-retrained"
+    (models / "card.json").write_text(json.dumps(card))
+    s = reconstruct(model_dir=str(models))
+    assert s.versions == {"room-a": 2, "room-b": 2}
+    assert reconstruct(model_dir=str(models)).n_rooms == 0
+
+
+def test_ingest_needs_an_inbox(w2m_env: Path) -> None:
+    from w2m_core.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match="W2M_INBOX"):
+        ingest()
+    with pytest.raises(InvalidInputError, match="not a folder"):
+        ingest("/nonexistent/inbox")
+
+
+def test_room_json_georeferences_the_room(tmp_path: Path, w2m_env: Path) -> None:
+    inbox = make_inbox(tmp_path / "inbox", {"room-a": 1})
+    (inbox / "room-a" / "room.json").write_text(
+        json.dumps(
+            {
+                "site": "campus",
+                "building": "B1",
+                "anchor_lon_deg": 8.54,
+                "anchor_lat_deg": 47.37,
+                "heading_deg": 30,
+            }
+        )
+    )
+    nightly(str(inbox))
+    with _repo(w2m_env) as repo:
+        room = repo.get_room("room-a")
+        assert room.is_georeferenced and room.heading_deg == 30
+        (summary,) = repo.current_plans_in_bbox(8.5, 47.3, 8.6, 47.4)
+        assert summary.room_key == "room-a"
