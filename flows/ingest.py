@@ -68,11 +68,10 @@ class IngestSummary:
         return asdict(self)
 
 
-def _format(kind: str, name: str) -> str:
-    low = name.lower()
-    if kind == "imu":
-        return "android-log" if ".txt" in low else "imu-table"
-    return "walk-parquet" if low.endswith(".parquet") else "walk-csv"
+def _format(fmt: str, name: str) -> str:
+    if fmt != "walk":
+        return fmt
+    return "walk-parquet" if name.lower().endswith(".parquet") else "walk-csv"
 
 
 def _guess_format(name: str) -> str:
@@ -102,8 +101,7 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
         meta = read_room_meta(file)
         repo.ensure_room(file.room_key, meta.georef, site=meta.site, building=meta.building)
         with local_copy(file, data) as path:
-            trajectory = _guess_format(file.name).startswith("walk-")
-            rec = read_recording(path, trim=TrimParams() if trim_imu and not trajectory else None)
+            rec = read_recording(path, trim=TrimParams() if trim_imu else None, trim_trajectory=False)
     except StorageError:
         raise
     except W2MError as exc:
@@ -127,7 +125,7 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
     info, walk = repo.ingest_recording(
         file.room_key,
         data,
-        format=_format(rec.kind, file.name),
+        format=_format(rec.format, file.name),
         contributor=contributor,
         walk=rec.walk,
         trim_start_s=None if cut is None else cut.t_start_s,

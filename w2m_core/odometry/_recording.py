@@ -11,7 +11,9 @@ from w2m_core.recordings import (
     TrimReport,
     ValidationReport,
     is_android_log_path,
+    is_imu_table,
     read_android_log,
+    read_imu_table,
     read_walk,
     trim_imu,
     trim_walk,
@@ -28,28 +30,34 @@ class RecordingWalk:
     Attributes
     ----------
     walk : the trimmed walk, ``t_s`` on the recording's clock.
-    kind : ``"imu"`` (an Android log, through PDR) or ``"trajectory"`` (a walk file).
+    kind : ``"imu"`` (an Android log or an IMU table, through PDR) or ``"trajectory"`` (a walk file).
     validation : warnings and rates of the raw recording.
     trim : how much standing still was cut at each end (None when trimming was off).
+    format : ``"android-log"``, ``"imu-table"`` or ``"walk"``.
     """
 
     walk: Walk
     kind: str
     validation: ValidationReport
     trim: TrimReport | None
+    format: str = "walk"
 
 
 def read_recording(
     path: str | os.PathLike[str],
     pdr: PdrParams = PdrParams(),
     trim: TrimParams | None = None,
+    *,
+    trim_trajectory: bool = True,
 ) -> RecordingWalk:
     """Read a recording, validate it, trim the standing-still start and end, and make it a walk.
 
     A walk CSV / Parquet file is read as it is (:func:`w2m_core.recordings.read_walk`); an Android
-    sensor log (``.txt`` or ``.txt.gz``) is validated and trimmed on its accelerometer activity, then
-    goes through pedestrian dead reckoning (:func:`pdr_walk`); its ``TYPE_WAYPOINT`` rows are ground
-    truth and never feed the odometry. With ``trim`` (a :class:`~w2m_core.recordings.TrimParams`), the
+    sensor log (``.txt`` or ``.txt.gz``) or a walk2map IMU table (CSV / Parquet with the
+    ``acc_x_mps2 ...`` columns, told apart from a walk file by its header) is validated and trimmed
+    on its accelerometer activity, then goes through pedestrian dead reckoning (:func:`pdr_walk`);
+    an Android log's ``TYPE_WAYPOINT`` rows are ground truth and never feed the odometry.
+    ``trim_trajectory=False`` trims IMU recordings only. With ``trim`` (a :class:`~w2m_core.recordings.TrimParams`), the
     standing-still start and end are cut; by default (None) the whole recording is kept, because on
     our measured-like test walks trimming cost door F1 (docs/benchmarks.md): walkers slow down at the
     door, so a speed threshold also cuts the approach to it.
@@ -61,19 +69,22 @@ def read_recording(
     InvalidInputError
         When the recording is too short or too still to be a walk.
     """
-    if is_android_log_path(path):
-        log = read_android_log(path)
+    android = is_android_log_path(path)
+    if android or is_imu_table(path):
+        log = read_android_log(path) if android else read_imu_table(path)
         report = validate_imu(log)
         cut = None
         if trim is not None:
             log, cut = trim_imu(log, trim)
-        return RecordingWalk(pdr_walk(log, pdr), "imu", report, cut)
+        return RecordingWalk(
+            pdr_walk(log, pdr), "imu", report, cut, "android-log" if android else "imu-table"
+        )
     walk = read_walk(path)
     report = validate_walk(walk)
     cut = None
-    if trim is not None:
+    if trim is not None and trim_trajectory:
         walk, cut = trim_walk(walk, trim)
-    return RecordingWalk(walk, "trajectory", report, cut)
+    return RecordingWalk(walk, "trajectory", report, cut, "walk")
 
 
 def recording_to_walk(

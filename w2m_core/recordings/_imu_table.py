@@ -107,6 +107,7 @@ __all__ = [
     "MAX_ABS_T_S",
     "QUAT_COLUMNS",
     "QUAT_NORM_TOL",
+    "RESERVED_HEADER_KEYS",
     "ImuTableReport",
     "is_imu_table",
     "read_imu_table",
@@ -136,6 +137,7 @@ MAX_ABS_T_S = 1e11
 """Largest accepted ``|t_s|``, seconds; larger times are milliseconds or nanoseconds."""
 
 RESERVED_HEADER_KEYS: tuple[str, str, str] = ("start_time_s", "end_time_s", "phone_model")
+"""Comment / metadata keys that fill ``ImuLog`` fields instead of ``ImuLog.header``."""
 
 _EXPECTED = (
     "t_s," + ",".join((*ACC_COLUMNS, *GYR_COLUMNS)) + " [,mag_x_uT,mag_y_uT,mag_z_uT] [,q_x,q_y,q_z,q_w]"
@@ -363,38 +365,7 @@ def _finish(
             continue
         v = np.stack([columns[c] for c in g.columns], axis=1)
         values[g.attribute] = v
-        if g.required:
-            filled[g.attribute] = np.ones(n_rows, dtype=bool)
-            continue
-        nan = np.isnan(v)
-        inf = np.isinf(v)
-        if inf.any():
-            k, j = (int(i) for i in np.argwhere(inf)[0])
-            raise RecordingError(
-                f"{path}{where(k)}: {g.columns[j]} is {v[k, j]}; leave the group's cells empty when the "
-                "sensor has no sample"
-            )
-        partial = nan.any(axis=1) & ~nan.all(axis=1)
-        if partial.any():
-            k = int(np.argmax(partial))
-            empty = [c for c, e in zip(g.columns, nan[k], strict=True) if e]
-            full = [c for c, e in zip(g.columns, nan[k], strict=True) if not e]
-            raise RecordingError(
-                f"{path}{where(k)}: {', '.join(empty)} empty but {', '.join(full)} filled; a row fills "
-                f"all of {','.join(g.columns)} or none"
-            )
-        filled[g.attribute] = ~nan[:, 0]
-    if "rotation_vector" in values:
-        q, ok = values["rotation_vector"], filled["rotation_vector"]
-        norm = np.ones(n_rows)
-        norm[ok] = np.linalg.norm(q[ok], axis=1)
-        off = np.abs(norm - 1.0) > QUAT_NORM_TOL
-        if off.any():
-            k = int(np.argmax(off))
-            raise RecordingError(
-                f"{path}{where(k)}: the quaternion q_x,q_y,q_z,q_w has norm {norm[k]:.4g}; expected a unit "
-                f"quaternion (within {QUAT_NORM_TOL:g}), scalar last"
-            )
+        filled[g.attribute] = np.ones(n_rows, dtype=bool) if g.required else _filled_rows(path, g, v, where)
 
     starts = np.flatnonzero(np.r_[True, dt > 0])
     n_dup = n_rows - int(starts.shape[0])
@@ -455,6 +426,41 @@ def _finish(
         n_comment_lines=n_comment,
     )
     return log, report
+
+
+def _filled_rows(
+    path: Path, g: _Group, v: NDArray[np.float64], where: Callable[[int], str]
+) -> NDArray[np.bool_]:
+    """(n_rows,) the rows where an optional group ``v`` (n_rows, k) is filled; checks the other rows are empty."""
+    nan = np.isnan(v)
+    inf = np.isinf(v)
+    if inf.any():
+        k, j = (int(i) for i in np.argwhere(inf)[0])
+        raise RecordingError(
+            f"{path}{where(k)}: {g.columns[j]} is {v[k, j]}; leave the group's cells empty when the "
+            "sensor has no sample"
+        )
+    partial = nan.any(axis=1) & ~nan.all(axis=1)
+    if partial.any():
+        k = int(np.argmax(partial))
+        empty = [c for c, e in zip(g.columns, nan[k], strict=True) if e]
+        full = [c for c, e in zip(g.columns, nan[k], strict=True) if not e]
+        raise RecordingError(
+            f"{path}{where(k)}: {', '.join(empty)} empty but {', '.join(full)} filled; a row fills "
+            f"all of {','.join(g.columns)} or none"
+        )
+    ok = ~nan[:, 0]
+    if g.columns == QUAT_COLUMNS:
+        norm = np.ones(v.shape[0])
+        norm[ok] = np.linalg.norm(v[ok], axis=1)
+        off = np.abs(norm - 1.0) > QUAT_NORM_TOL
+        if off.any():
+            k = int(np.argmax(off))
+            raise RecordingError(
+                f"{path}{where(k)}: the quaternion q_x,q_y,q_z,q_w has norm {norm[k]:.4g}; expected a unit "
+                f"quaternion (within {QUAT_NORM_TOL:g}), scalar last"
+            )
+    return ok
 
 
 def _merge(
