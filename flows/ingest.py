@@ -105,7 +105,8 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
     except StorageError:
         raise
     except W2MError as exc:
-        error = f"{type(exc).__name__}: {exc}"
+        msg = str(exc)
+        error = f"{type(exc).__name__}: {msg if file.name in msg else f'{file.url}: {msg}'}"
     if error is not None:
         repo.ensure_room(file.room_key)
         info, _ = repo.ingest_recording(
@@ -132,12 +133,13 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
         trim_end_s=None if cut is None else cut.t_end_s,
         odometry=odometry,
     )
-    if info.status == "quarantined":  # the same bytes were quarantined before
-        return FileResult(file.url, file.room_key, "skipped", info.recording_id, error=info.error)
+    if info.status == "quarantined":  # the same bytes were quarantined under another name
+        return FileResult(file.url, file.room_key, "quarantined", info.recording_id, error=info.error)
+    # "ingested" also when an earlier attempt of this task committed before its connection broke
     return FileResult(
         file.url,
         file.room_key,
-        "ingested" if info.created else "skipped",
+        "ingested",
         info.recording_id,
         None if walk is None else walk.walk_id,
         trimmed_s=None if cut is None else cut.trimmed_s,
@@ -151,12 +153,20 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
     retry_condition_fn=retry_transient,
 )
 def find_new_files(inbox: str, settings: StorageSettings) -> tuple[list[InboxFile], list[InboxFile]]:
-    """The inbox's files split into (new, already processed), by content hash."""
+    """The inbox's files split into (new, seen before), by content hash.
+
+    Seen before: processed by an earlier run, or a copy of another file of this inbox (the first
+    copy, in room and name order, is the new one).
+    """
     files = scan_inbox(inbox)
     hashes = {f.url: content_hash(read_bytes(f)) for f in files}
-    done = repository(settings).processed_recordings(list(hashes.values()))
-    new = [f for f in files if hashes[f.url] not in done]
-    seen = [f for f in files if hashes[f.url] in done]
+    done = set(repository(settings).processed_recordings(list(hashes.values())))
+    new: list[InboxFile] = []
+    seen: list[InboxFile] = []
+    for f in files:
+        h = hashes[f.url]
+        (seen if h in done else new).append(f)
+        done.add(h)
     return new, seen
 
 

@@ -146,6 +146,17 @@ def plan_rooms(
     return results
 
 
+@task(
+    name="find-changed-rooms",
+    retries=len(RETRY_DELAYS_S),
+    retry_delay_seconds=RETRY_DELAYS_S,
+    retry_condition_fn=retry_transient,
+)
+def find_changed_rooms(settings: StorageSettings, version: str) -> list[str]:
+    """The rooms whose evidence changed since their current plan (see the module docstring)."""
+    return repository(settings).rooms_to_replan(version, PARAM_HASH)
+
+
 def _task_runner(executor: Executor, n_workers: int) -> Any:
     if executor == "threads":
         return ThreadPoolTaskRunner(max_workers=max(1, n_workers))
@@ -201,7 +212,7 @@ def reconstruct(
     settings = settings_for(database_url, blob_root)
     mdir = model_dir or str(DEFAULT_MODEL_DIR)
     version = model_version(mdir)
-    todo = repository(settings).rooms_to_replan(version, PARAM_HASH)
+    todo = find_changed_rooms(settings, version)
     if rooms is not None:
         wanted = set(rooms)
         todo = [k for k in todo if k in wanted]

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import gzip
+import socket
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +32,12 @@ def room_walks(k: int, n_walks: int = 1, seed: int = 7) -> list[Walk]:
     The first is in the room frame; every other one in a frame of its own (rotated and shifted), as
     walks of different phones are.
     """
-    s = make_sample(k, SampleSpec(family="complex", seed=seed, walks_per_room=n_walks))
+    spec = SampleSpec(family="complex", seed=seed, walks_per_room=n_walks)
+    s = make_sample(k, spec)
+    j = 1
+    while any(w.duration_s < 10.0 for w in s.walks):  # a few simulated visits are too short to ingest
+        s = make_sample(k + 1000 * j, spec)
+        j += 1
     out = [s.walks[0]]
     for j, w in enumerate(s.walks[1:], start=1):
         a = 0.7 * j + 0.1 * k
@@ -52,3 +60,67 @@ def make_inbox(
         d.mkdir(parents=True, exist_ok=True)
         (d / fname).write_bytes(BROKEN[fname])
     return root
+
+
+class TcpProxy:
+    """A loopback TCP proxy to a real server that can be taken down and brought back (a database outage).
+
+    ``down()`` closes the listening socket and every open connection, so new connections are refused
+    and open ones break, as when a database server restarts; ``up()`` listens again on the same port.
+    """
+
+    def __init__(self, target_host: str, target_port: int) -> None:
+        self.target = (target_host, target_port)
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            self.port = int(probe.getsockname()[1])
+        self._lock = threading.Lock()
+        self._conns: list[socket.socket] = []
+        self._listener: socket.socket | None = None
+        self.up()
+
+    def up(self) -> None:
+        s = socket.socket()
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        s.bind(("127.0.0.1", self.port))
+        s.listen(64)
+        self._listener = s
+        threading.Thread(target=self._accept, args=(s,), daemon=True).start()
+
+    def down(self) -> None:
+        with self._lock:
+            socks = ([self._listener] if self._listener is not None else []) + self._conns
+            self._listener = None
+            self._conns = []
+        for s in socks:
+            with contextlib.suppress(OSError):
+                s.shutdown(socket.SHUT_RDWR)
+            s.close()
+
+    def _accept(self, listener: socket.socket) -> None:
+        while True:
+            try:
+                client, _ = listener.accept()
+            except OSError:
+                return
+            try:
+                server = socket.create_connection(self.target)
+            except OSError:
+                client.close()
+                continue
+            with self._lock:
+                self._conns += [client, server]
+            for a, b in ((client, server), (server, client)):
+                threading.Thread(target=self._pipe, args=(a, b), daemon=True).start()
+
+    @staticmethod
+    def _pipe(a: socket.socket, b: socket.socket) -> None:
+        try:
+            while data := a.recv(65536):
+                b.sendall(data)
+        except OSError:
+            pass
+        finally:
+            for s in (a, b):
+                with contextlib.suppress(OSError):
+                    s.close()
