@@ -477,16 +477,17 @@ def train_cmd(
 # ---------------------------------------------------------------- demo
 @app.command("demo")
 def demo_cmd(
-    out: Annotated[Path, typer.Option(help="where the demo writes its files")] = Path("demo-out"),
-    rooms: Annotated[int, typer.Option(help="rooms to generate")] = 6,
+    out: Annotated[Path, typer.Option(help="where the demo writes its inbox and pictures")] = Path(
+        "demo-out"
+    ),
+    rooms: Annotated[int, typer.Option(help="rooms to simulate")] = 6,
     seed: Annotated[int, typer.Option(help="seed")] = 7,
-    method: Annotated[str, typer.Option(help="cascade, heuristic, pix2pix, or auto")] = "auto",
 ) -> None:
-    """Generate rooms and walks, plan them, score them and draw them."""
+    """Simulate rooms and phone recordings, run the nightly flow into the database, show and draw the plans."""
     from flows.demo import run_demo
 
     with _user_errors("demo"):
-        run_demo(out, rooms, seed, console, _progress, _method(method))
+        run_demo(out, rooms, seed, console, _progress)
 
 
 def main(argv: Sequence[str] | None = None) -> None:  # pragma: no cover - console entry

@@ -1,13 +1,22 @@
-"""``w2m demo``: the main job end to end on generated rooms, with pictures.
+"""``w2m demo``: the main job end to end, on the embedded database, from a fresh clone.
 
-Generates rooms (synthetic and real ILC footprints), simulates a walk through each, writes the walks as
-CSV files into ``OUT/rooms/`` (plus one deliberately broken file, which is reported and skipped),
-plans every room, writes ``OUT/plans/<room>.geojson`` and ``.png``, and prints the paper-style table
-against the ground truth.
+1. Simulates a handful of rooms (synthetic and real ILC footprints), each walked three times: a
+   trajectory CSV (as from another odometry), a phone recording in the Android sensor-log format
+   (simulated IMU, through our pedestrian dead reckoning) and, for every other room, a walk2map IMU
+   table (Parquet). One more phone log is deliberately broken (cut short).
+2. Drops them into ``OUT/inbox/<room>/`` and runs the ``nightly`` Prefect flow (ingest, then
+   reconstruct) on a temporary local Prefect server, into the database of ``W2M_DATABASE_URL``
+   (default: the SQLite file in the user's data directory) and the blob store of ``W2M_BLOB_ROOT``.
+3. Prints the run's summary, the stored plans, one analyst SQL query over them and the scores against
+   the simulated ground truth, and draws every plan to ``OUT/plans/<room>.png``.
+
+Everything is seeded: a second run finds every recording already ingested and stores no new version.
 """
 
 from __future__ import annotations
 
+import logging
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -15,89 +24,179 @@ from typing import Any
 import numpy as np
 from rich.console import Console
 from rich.progress import Progress
+from rich.table import Table
+from sqlalchemy import text
 
 from w2m_core.errors import W2MError
-from w2m_core.grid import door_segments, features_to_grid, footprint_polygon, mask_to_polygons, walk_idm
 from w2m_core.metrics import aggregate_scores, score_plan
-from w2m_core.params import GridParams
-from w2m_core.pipeline import BASELINE_VERSION, Method, grid_to_plan, heuristic_method, plan_walks
+from w2m_core.pipeline import grid_to_plan
 from w2m_core.planfile import write_plan_geojson
-from w2m_core.recordings import read_walk, write_walk_csv
-from w2m_core.render import render_plan_png
+from w2m_core.recordings import write_imu_table, write_walk_csv
 from w2m_core.synth.dataset import SampleSpec, make_sample
+from w2m_core.synth.imu import ImuSimParams, simulate_imu, write_android_log
 from w2m_core.synth.real_footprints import load_ilc_footprints
-from w2m_core.types import GridTransform
+from w2m_core.types import FloorPlanGrid, GridTransform
+
+DEMO_QUERY = """SELECT room_key, version, ROUND(area_m2, 1) AS area_m2, n_doors,
+       ROUND(furniture_area_m2, 1) AS furniture_m2, ROUND(mean_confidence, 2) AS confidence
+FROM current_floor_plans
+ORDER BY area_m2 DESC"""
+"""The SQL the demo runs over the stored plans (the ``current_floor_plans`` analyst view)."""
 
 
-def run_demo(
-    out: Path,
-    n_rooms: int,
-    seed: int,
-    console: Console,
-    progress: Callable[[], Progress],
-    method: tuple[Method, str] = (heuristic_method, BASELINE_VERSION),
-) -> dict[str, Any]:
-    """Run the demo into ``out`` with ``method`` (and its version); returns a summary."""
-    rooms_dir, plans_dir, truth_dir = out / "rooms", out / "plans", out / "truth"
-    for d in (rooms_dir, plans_dir, truth_dir):
-        d.mkdir(parents=True, exist_ok=True)
+def _rooms(n_rooms: int, seed: int) -> list[tuple[str, Any]]:
     try:
         footprints = load_ilc_footprints()
     except W2MError:
         footprints = []
-    grid = GridParams()
-    samples = []
+    out = []
     for k in range(n_rooms):
         family = "real" if (k % 3 == 2 and footprints) else "complex"
-        spec = SampleSpec(family=family, seed=seed)  # type: ignore[arg-type]
-        samples.append(
-            (f"room-{k:02d}-{family}", make_sample(k, spec, footprints if family == "real" else None))
-        )
-    for name, s in samples:
-        d = rooms_dir / name
-        d.mkdir(exist_ok=True)
-        write_walk_csv(s.walks[0], d / "walk-1.csv")
-        truth_plan = grid_to_plan(s.grid, GridTransform(), walk_idm(s.walks[0], grid), "ground-truth")
-        write_plan_geojson(truth_plan, truth_dir / f"{name}.geojson")
-    broken = rooms_dir / "room-99-broken"
-    broken.mkdir(exist_ok=True)
-    (broken / "walk-1.csv").write_text("t_s,x_m,y_m\n0.0,1.0,1.0\n1.0,oops,1.2\n")
+        spec = SampleSpec(family=family, seed=seed, walks_per_room=3)  # type: ignore[arg-type]
+        j = 0
+        while True:  # skip the rare simulated visit too short to be a walk
+            s = make_sample(k + 1000 * j, spec, footprints if family == "real" else None)
+            if all(w.duration_s >= 20.0 for w in s.walks):
+                break
+            j += 1
+        out.append((f"room-{k:02d}-{family}", s))
+    return out
 
-    scores, failed = [], {}
-    truths = dict(samples)
+
+def write_inbox(
+    inbox: Path, n_rooms: int, seed: int, advance: Callable[[], None]
+) -> dict[str, FloorPlanGrid]:
+    """Simulate the rooms and their recordings into ``inbox``; returns each room's true grid."""
+    truths: dict[str, FloorPlanGrid] = {}
+    rng = np.random.default_rng(seed)
+    rooms = _rooms(n_rooms, seed)
+    first_walk = rooms[0][1].walks[2]
+    for k, (name, s) in enumerate(rooms):
+        d = inbox / name
+        d.mkdir(parents=True, exist_ok=True)
+        truths[name] = s.grid
+        write_walk_csv(s.walks[0], d / "1-trajectory.csv")
+        params = ImuSimParams(rate_hz=float(rng.choice([50.0, 100.0])), start_unix_s=1.7e9 + 3600 * k)
+        phone = simulate_imu(s.walks[1], np.random.default_rng([seed, k, 1]), params)
+        if not (d / "2-phone.txt.gz").exists():
+            write_android_log(phone, d / "2-phone.txt.gz")
+        if k % 2 == 0 and not (d / "3-phone-imu.parquet").exists():
+            other = simulate_imu(s.walks[2], np.random.default_rng([seed, k, 2]), params)
+            write_imu_table(other, d / "3-phone-imu.parquet", resample=True)
+        (d / "1-trajectory.csv.meta.json").write_text('{"contributor": "demo-odometry-app"}')
+        advance()
+    # one phone log whose upload was cut off mid-line
+    bad = inbox / "room-00-complex" / "4-phone-cut-off.txt"
+    if not bad.exists():
+        tmp = inbox / ".cut-off.txt"
+        write_android_log(simulate_imu(first_walk, np.random.default_rng([seed, 99])), tmp)
+        data = tmp.read_bytes()
+        tmp.unlink()
+        bad.write_bytes(
+            data[: len(data) // 3].rsplit(b"\n", 1)[0] + b"\n1700000000123\tTYPE_ACCELEROMETER\t0.12\t"
+        )
+    return truths
+
+
+def _f1(p: float, r: float) -> str:
+    return f"{2 * p * r / (p + r):.2f}" if p + r > 0 else "-"
+
+
+def run_demo(
+    out: Path, n_rooms: int, seed: int, console: Console, progress: Callable[[], Progress]
+) -> dict[str, Any]:
+    """Run the demo into ``out``; returns a summary (counts, new versions, scores)."""
+    from flows.nightly import nightly
+    from storage.exports import write_plan_png
+    from storage.repository import Repository
+    from storage.settings import get_settings
+
+    inbox, plans_dir = out / "inbox", out / "plans"
+    plans_dir.mkdir(parents=True, exist_ok=True)
+    settings = get_settings()
+    console.print(
+        f"database {settings.resolved_database_url()}\nblob store {settings.resolved_blob_root()}",
+        markup=False,
+        highlight=False,
+    )
     with progress() as bar:
-        entries = sorted(p for p in rooms_dir.iterdir() if p.is_dir())
-        task = bar.add_task("planning rooms", total=len(entries))
-        for room in entries:
-            try:
-                walks = [read_walk(p) for p in sorted(room.glob("*.csv"))]
-                plan = plan_walks(walks, method[0], method[1])
-                write_plan_geojson(plan, plans_dir / f"{room.name}.geojson")
-                truth = truths[room.name].grid
-                true_fp, true_doors = footprint_polygon(truth), door_segments(truth)
-                true_furn = mask_to_polygons(truth.furniture, truth.cell_size_m)
-                score = score_plan(plan, truth)
+        task = bar.add_task("simulating rooms and phone recordings", total=n_rooms)
+        truths = write_inbox(inbox, n_rooms, seed, lambda: bar.advance(task))
+
+    os.environ.setdefault("PREFECT_LOGGING_LEVEL", "WARNING")
+    logging.getLogger("prefect").setLevel(logging.WARNING)
+    with console.status("nightly flow: ingest, then reconstruct (starting a temporary Prefect server) ..."):
+        summary = nightly(str(inbox))
+    i, r = summary.ingest, summary.reconstruct
+    console.print(
+        f"ingest: {i.n_files} files, {i.n_ingested} ingested, {i.n_skipped} seen before, "
+        f"{i.n_quarantined} quarantined ({i.seconds:.1f} s); reconstruct: {r.n_rooms} rooms changed, "
+        f"{r.n_planned} new plan versions ({r.seconds:.1f} s)",
+        markup=False,
+        highlight=False,
+        soft_wrap=True,
+    )
+    for url, why in i.quarantined.items():
+        console.print(f"quarantined {url}: {why}", markup=False, highlight=False, soft_wrap=True)
+
+    scores = []
+    with Repository.open(settings) as repo:
+        table = Table(title="stored plans (current versions)")
+        for col in (
+            "room",
+            "version",
+            "walks",
+            "area m²",
+            "doors",
+            "furniture m²",
+            "confidence",
+            "interior F1",
+            "doors F1",
+        ):
+            table.add_column(col, justify="left" if col == "room" else "right")
+        with progress() as bar:
+            task = bar.add_task("drawing plans", total=len(truths))
+            for name, truth in truths.items():
+                stored = repo.current_plan(name)
+                bar.advance(task)
+                if stored is None:
+                    continue
+                score = score_plan(stored.plan, truth)
                 scores.append(score)
-                render_plan_png(
-                    plans_dir / f"{room.name}.png",
-                    idm=walk_idm(plan.walks_grid[0], grid),
-                    plan_grid=plan.grid,
-                    truth_grid=features_to_grid(true_fp, true_doors, true_furn, plan.transform),
-                    walk_xy_grid_m=plan.walks_grid[0].xy_m,
-                    title=f"{room.name} ({method[1]})",
-                    confidence=plan.confidence,
-                    scores_text=(
-                        f"interior P {score.interior_p:.2f} R {score.interior_r:.2f}   "
-                        f"doors P {score.door_p:.2f} R {score.door_r:.2f}   IoU {score.footprint_iou:.2f}"
-                    ),
+                s = stored.summary
+                write_plan_png(stored, repo.walks_of_room(name), plans_dir / f"{name}.png")
+                n = truth.cells.shape[0]
+                truth_plan = grid_to_plan(
+                    truth, GridTransform(), np.zeros((n, n), np.float32), "ground-truth"
                 )
-            except W2MError as exc:
-                failed[room.name] = str(exc)
-            bar.advance(task)
-    table = aggregate_scores(scores, method[1])
-    console.print(f"planned {len(scores)} rooms into {plans_dir} (GeoJSON + PNG)")
-    for name, why in failed.items():
-        console.print(f"[yellow]skipped {name}[/]: {why}")
-    console.print(table.to_markdown())
-    mean_iou = float(np.mean([s.footprint_iou for s in scores])) if scores else float("nan")
-    return {"planned": len(scores), "failed": failed, "footprint_iou": mean_iou}
+                write_plan_geojson(truth_plan, plans_dir / f"{name}.truth.geojson")
+                table.add_row(
+                    name,
+                    str(s.version),
+                    str(s.n_walks),
+                    f"{s.area_m2:.1f}",
+                    str(s.n_doors),
+                    f"{s.furniture_area_m2:.1f}",
+                    f"{s.mean_confidence:.2f}",
+                    f"{_f1(score.interior_p, score.interior_r)}",
+                    f"{_f1(score.door_p, score.door_r)}",
+                )
+        console.print(table)
+        console.print(f"SQL over the analyst view:\n{DEMO_QUERY}", markup=False, highlight=False)
+        with repo.engine.connect() as conn:
+            result = conn.execute(text(DEMO_QUERY))
+            sql = Table(*result.keys())
+            for row in result:
+                sql.add_row(*(str(v) for v in row))
+        console.print(sql)
+        counts = repo.counts()
+    console.print(aggregate_scores(scores, "stored plans vs simulated ground truth").to_markdown())
+    console.print(f"plans drawn to {plans_dir}/", markup=False, highlight=False)
+    return {
+        "ingested": i.n_ingested,
+        "skipped": i.n_skipped,
+        "quarantined": dict(i.quarantined),
+        "new_versions": dict(r.versions),
+        "counts": counts,
+        "planned": len(scores),
+    }

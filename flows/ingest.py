@@ -84,12 +84,23 @@ def _guess_format(name: str) -> str:
 
 
 @task(
-    name="ingest-file",
+    name="ingest-room",
     retries=len(RETRY_DELAYS_S),
     retry_delay_seconds=RETRY_DELAYS_S,
     retry_condition_fn=retry_transient,
-    task_run_name="ingest {file.room_key}/{file.name}",
+    task_run_name="ingest {room_key} ({n_files} files)",
 )
+def ingest_room(
+    room_key: str, files: list[InboxFile], settings: StorageSettings, trim_imu: bool = True, n_files: int = 0
+) -> list[FileResult]:
+    """Ingest one room's new files in name order (so its walks are numbered the same on every run).
+
+    A retry after a transient failure starts the room again; the files already stored come back as
+    they are (:meth:`~storage.repository.Repository.ingest_recording` is idempotent).
+    """
+    return [ingest_file(f, settings, trim_imu) for f in files]
+
+
 def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = True) -> FileResult:
     """Read, validate, trim and convert one file, and store it (quarantined when it is bad)."""
     repo = repository(settings)
@@ -188,15 +199,19 @@ def ingest(
     inbox = resolve_inbox(inbox)
     settings = settings_for(database_url, blob_root)
     new, seen = find_new_files(inbox, settings)
-    futures = [ingest_file.submit(f, settings, trim_imu) for f in new]
+    by_room: dict[str, list[InboxFile]] = {}
+    for f in new:
+        by_room.setdefault(f.room_key, []).append(f)
+    futures = {k: ingest_room.submit(k, fs, settings, trim_imu, len(fs)) for k, fs in by_room.items()}
     results = [FileResult(f.url, f.room_key, "skipped") for f in seen]
-    for f, fut in zip(new, futures, strict=True):
+    for key, fut in futures.items():
         fut.wait()
         if fut.state.is_completed():
-            results.append(fut.result())
-        else:  # the file's task failed after its retries: report it and go on
+            results.extend(fut.result())
+        else:  # the room's task failed after its retries: report its files and go on
             exc = fut.state.result(raise_on_failure=False)
-            results.append(FileResult(f.url, f.room_key, "failed", error=f"{type(exc).__name__}: {exc}"))
+            why = f"{type(exc).__name__}: {exc}"
+            results.extend(FileResult(f.url, key, "failed", error=why) for f in by_room[key])
     summary = IngestSummary(
         inbox=inbox,
         n_files=len(results),

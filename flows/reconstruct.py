@@ -29,6 +29,7 @@ from storage.repository import hash_params
 from storage.settings import StorageSettings
 from w2m_core.cascade import CascadeParams, cascade_method
 from w2m_core.errors import StorageError, W2MError
+from w2m_core.grid import walks_in_first_frame
 from w2m_core.params import GridParams
 from w2m_core.pipeline import Method, plan_many
 from w2m_core.types import Plan, Walk
@@ -139,7 +140,13 @@ def plan_rooms(
             why = f"{type(plan).__name__}: {plan}"
             results.append(RoomResult(key, "rejected", n_walks=len(stored[key]), error=why))
             continue
-        saved = repo.save_plan(key, plan, walk_ids=[w.walk_id for w in stored[key]], param_hash=PARAM_HASH)
+        walks = stored[key]
+        frames = None
+        if len(plan.walks_grid) == len(walks) > 1:
+            frames = walks_in_first_frame(plan.transform, [w.walk for w in walks], plan.walks_grid)
+        saved = repo.save_plan(
+            key, plan, walk_ids=[w.walk_id for w in walks], param_hash=PARAM_HASH, walk_frames=frames
+        )
         results.append(
             RoomResult(key, "planned" if saved.created else "unchanged", saved.version, len(stored[key]))
         )

@@ -741,7 +741,15 @@ class Repository:
             return [self._stored_walk(r, room_key) for r in rows]
 
     # ------------------------------------------------------------------ plans
-    def save_plan(self, room_key: str, plan: Plan, *, walk_ids: Sequence[int], param_hash: str) -> SavedPlan:
+    def save_plan(
+        self,
+        room_key: str,
+        plan: Plan,
+        *,
+        walk_ids: Sequence[int],
+        param_hash: str,
+        walk_frames: Sequence[GridTransform] | None = None,
+    ) -> SavedPlan:
         """Store ``plan`` as the room's next version, unless the current version has the same inputs.
 
         Parameters
@@ -750,6 +758,9 @@ class Repository:
         plan : the core's plan, in the frame of the walk ``walk_ids[0]``.
         walk_ids : the stored walks that went in (first: the plan's frame); ``len == plan.n_walks``.
         param_hash : :func:`hash_params` of the run parameters.
+        walk_frames : optionally, each walk's frame to the first walk's frame as the plan registered
+            them (:func:`w2m_core.grid.walks_in_first_frame`); the walks' ``to_room`` transforms are
+            updated from them in the same transaction, so a stored walk can be drawn in its room.
 
         Returns
         -------
@@ -798,6 +809,12 @@ class Repository:
                 (first.to_room_pivot_room_x_m, first.to_room_pivot_room_y_m),
             )
         prepared = self._prepare(plan, to_room, georef)
+        if walk_frames is not None:
+            if len(walk_frames) != len(ids):
+                raise InvalidInputError(f"{len(walk_frames)} walk frames for {len(ids)} walks")
+            prepared["walk_to_room"] = {
+                w: to_room.compose(f) for w, f in zip(ids[1:], walk_frames[1:], strict=True)
+            }
         delay = 0.01
         for attempt in range(self.max_retries):
             try:
@@ -858,6 +875,7 @@ class Repository:
                 .order_by(FloorPlanRow.version.desc())
                 .limit(1)
             ).one_or_none()
+            self._set_walk_frames(s, p.get("walk_to_room", {}))
             if latest is not None and latest.inputs_hash == h:
                 if room.needs_replan and not latest.has_erased_inputs:
                     room.needs_replan = False
@@ -936,6 +954,21 @@ class Repository:
             room.needs_replan = False
             s.flush()
             return SavedPlan(room_key, row.id, version, created=True)
+
+    @staticmethod
+    def _set_walk_frames(s: Session, frames: dict[int, GridTransform]) -> None:
+        for walk_id, t in frames.items():
+            s.execute(
+                update(WalkRow)
+                .where(WalkRow.id == walk_id)
+                .values(
+                    to_room_rotation_rad=float(t.rotation_rad),
+                    to_room_pivot_walk_x_m=float(t.pivot_walk_m[0]),
+                    to_room_pivot_walk_y_m=float(t.pivot_walk_m[1]),
+                    to_room_pivot_room_x_m=float(t.pivot_grid_m[0]),
+                    to_room_pivot_room_y_m=float(t.pivot_grid_m[1]),
+                )
+            )
 
     def _load_plan(self, s: Session, row: FloorPlanRow, room_key: str) -> StoredPlan:
         doors = list(

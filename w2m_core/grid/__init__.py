@@ -25,9 +25,11 @@ from w2m_core.grid._polygons import (
 from w2m_core.grid._walk import (
     align_walk,
     dominant_orientation_rad,
+    fit_rigid_transform,
     inverse_distance_map,
     resample_polyline,
     walk_idm,
+    walks_in_first_frame,
 )
 
 __all__ = [
@@ -43,6 +45,7 @@ __all__ = [
     "empty_grid",
     "extract_boundary_loop",
     "features_to_grid",
+    "fit_rigid_transform",
     "footprint_polygon",
     "inverse_distance_map",
     "largest_component",
@@ -56,5 +59,6 @@ __all__ = [
     "shift_grid",
     "transform_grid",
     "walk_idm",
+    "walks_in_first_frame",
     "wall_masks",
 ]

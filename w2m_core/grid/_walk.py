@@ -7,6 +7,8 @@ Mura et al., "Walk2Map", Eurographics 2021, Sec. 3.2 (inverse-distance input, 0.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import shapely
 from numpy.typing import NDArray
@@ -181,3 +183,64 @@ def inverse_distance_map(
 def walk_idm(walk_grid: Walk, params: GridParams = GridParams()) -> NDArray[np.float32]:
     """:func:`inverse_distance_map` of a walk already in the grid frame."""
     return inverse_distance_map(walk_grid.xy_m, params.n_cells, params.cell_size_m, params.idm_cutoff_m)
+
+
+def fit_rigid_transform(src_m: NDArray[np.float64], dst_m: NDArray[np.float64]) -> GridTransform:
+    """The rotation and translation that best map points ``src_m`` onto ``dst_m`` (least squares).
+
+    The 2-D Kabsch fit (no scaling, no reflection), returned as a :class:`GridTransform` from the
+    ``src`` frame to the ``dst`` frame.
+
+    Parameters
+    ----------
+    src_m, dst_m : (n, 2) float, the same n >= 2 points in two frames, metres.
+
+    Raises
+    ------
+    InvalidInputError
+        Shapes differ, fewer than two points, or the points are all the same.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> src = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]])
+    >>> t = GridTransform(0.5, (0.0, 0.0), (3.0, -1.0))
+    >>> fit = fit_rigid_transform(src, t.walk_to_grid(src))
+    >>> round(fit.rotation_rad, 6), np.allclose(fit.walk_to_grid(src), t.walk_to_grid(src))
+    (0.5, True)
+    """
+    a = np.asarray(src_m, dtype=np.float64)
+    b = np.asarray(dst_m, dtype=np.float64)
+    if a.shape != b.shape or a.ndim != 2 or a.shape[1] != 2 or a.shape[0] < 2:
+        raise InvalidInputError(
+            f"need two (n, 2) arrays of the same n >= 2 points, got {a.shape} and {b.shape}"
+        )
+    ca, cb = a.mean(axis=0), b.mean(axis=0)
+    h = (a - ca).T @ (b - cb)
+    if not np.any(np.abs(a - ca) > 0):
+        raise InvalidInputError("the points are all the same; a rotation cannot be fitted")
+    angle = float(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1]))
+    return GridTransform(angle, (float(ca[0]), float(ca[1])), (float(cb[0]), float(cb[1])))
+
+
+def walks_in_first_frame(
+    transform: GridTransform, walks: Sequence[Walk], walks_grid: Sequence[Walk]
+) -> list[GridTransform]:
+    """Each walk's own frame to the first walk's frame, from their registered positions on a grid.
+
+    Parameters
+    ----------
+    transform : the first walk's frame to the grid frame (a plan's ``transform``).
+    walks : the walks, each in its own frame.
+    walks_grid : the same walks registered into the grid frame (a plan's ``walks_grid``), sample for
+        sample.
+
+    Returns
+    -------
+    list of GridTransform
+        One per walk; the first is the identity (up to rounding).
+    """
+    if len(walks) != len(walks_grid):
+        raise InvalidInputError(f"{len(walks)} walks but {len(walks_grid)} registered walks")
+    back = GridTransform(-transform.rotation_rad, transform.pivot_grid_m, transform.pivot_walk_m)
+    return [back.compose(fit_rigid_transform(w.xy_m, g.xy_m)) for w, g in zip(walks, walks_grid, strict=True)]
