@@ -8,12 +8,16 @@ database stayed away through every retry).
 
 from __future__ import annotations
 
+import contextlib
 import sys
+import threading
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from w2m_core.errors import W2MError
@@ -28,15 +32,73 @@ def _fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
-def _run(fn: Any, *args: Any, **kwargs: Any) -> Any:
-    """Run a flow; bad input exits 2, any other failure 1, each with one line on stderr."""
+Counter = Callable[[], tuple[int, int]]
+"""Progress of a stage as (done, total), read from the database while the flow runs."""
+
+
+def _ingest_counter(inbox: str) -> Counter:
+    from storage.inbox import content_hash, read_bytes, scan_inbox
+    from storage.repository import Repository
+
+    repo = Repository.open()
+    files = scan_inbox(inbox)
+    hashes = {content_hash(read_bytes(f)) for f in files}
+    total = len(hashes - set(repo.processed_recordings(sorted(hashes))))
+    before = repo.counts()["recordings"]
+    return lambda: (repo.counts()["recordings"] - before, total)
+
+
+def _reconstruct_counter() -> Counter:
+    from flows.reconstruct import PARAM_HASH, model_version
+    from storage.repository import Repository
+
+    repo = Repository.open()
+    version = model_version()
+    before = repo.counts()["plan_versions"]
+
+    def count() -> tuple[int, int]:
+        done = repo.counts()["plan_versions"] - before
+        return done, done + len(repo.rooms_to_replan(version, PARAM_HASH))
+
+    return count
+
+
+def _run(fn: Any, *args: Any, bars: Sequence[tuple[str, Callable[[], Counter]]] = (), **kwargs: Any) -> Any:
+    """Run a flow with progress bars read from the database; bad input exits 2, other failures 1."""
+    box: dict[str, Any] = {}
+
+    def target() -> None:
+        try:
+            box["result"] = fn(*args, **kwargs)
+        except BaseException as exc:
+            box["error"] = exc
+
     try:
-        with _err.status(f"running {fn.name} ...", spinner="dots"):
-            return fn(*args, **kwargs)
+        counters = [(label, make()) for label, make in bars]
     except W2MError as exc:
         _fail(str(exc))
-    except Exception as exc:
-        _fail(f"{fn.name} failed: {type(exc).__name__}: {exc}", code=1)
+    worker = threading.Thread(target=target, name=f"w2m-{fn.name}", daemon=True)
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=_err,
+    ) as bar:
+        tasks = [bar.add_task(label, total=None) for label, _ in counters]
+        worker.start()
+        while worker.is_alive():
+            worker.join(timeout=0.5)
+            for t, (_, count) in zip(tasks, counters, strict=True):
+                with contextlib.suppress(Exception):  # a busy database only delays the bar
+                    done, total = count()
+                    bar.update(t, completed=done, total=max(total, done))
+    err = box.get("error")
+    if isinstance(err, W2MError):
+        _fail(str(err))
+    if err is not None:
+        _fail(f"{fn.name} failed: {type(err).__name__}: {err}", code=1)
+    return box["result"]
 
 
 def ingest_summary_table(s: Any) -> Table:
@@ -79,7 +141,7 @@ def ingest_cmd(
     """Ingest the inbox's new recordings (read, validate, trim, walk; bad files quarantined)."""
     from flows.ingest import ingest
 
-    s = _run(ingest, inbox)
+    s = _run(ingest, inbox, bars=[("ingesting recordings", lambda: _ingest_counter(inbox))])
     _out.print(ingest_summary_table(s))
     print_problems(s.quarantined, {}, s.failed)
     if s.n_failed:
@@ -98,7 +160,13 @@ def reconstruct_cmd(
 
     if executor not in ("threads", "dask"):
         _fail(f"--executor {executor!r}: use threads or dask")
-    s = _run(reconstruct, batch_size=batch_size, executor=executor, n_workers=workers)
+    s = _run(
+        reconstruct,
+        batch_size=batch_size,
+        executor=executor,
+        n_workers=workers,
+        bars=[("re-planning rooms", _reconstruct_counter)],
+    )
     _out.print(reconstruct_summary_table(s))
     print_problems({}, s.rejected, s.failed)
     if s.n_failed:
@@ -116,7 +184,17 @@ def nightly_cmd(
 
     if executor not in ("threads", "dask"):
         _fail(f"--executor {executor!r}: use threads or dask")
-    s = _run(nightly, inbox, batch_size=batch_size, executor=executor, n_workers=workers)
+    s = _run(
+        nightly,
+        inbox,
+        batch_size=batch_size,
+        executor=executor,
+        n_workers=workers,
+        bars=[
+            ("ingesting recordings", lambda: _ingest_counter(inbox)),
+            ("re-planning rooms", _reconstruct_counter),
+        ],
+    )
     _out.print(ingest_summary_table(s.ingest))
     _out.print(reconstruct_summary_table(s.reconstruct))
     print_problems(s.ingest.quarantined, s.reconstruct.rejected, {})

@@ -136,19 +136,24 @@ def plan_rooms(
     results = [RoomResult(k, "unchanged") for k in room_keys if not stored[k]]
     plans = _plan_all(method, version, [[w.walk for w in stored[k]] for k in keys])
     for key, plan in zip(keys, plans, strict=True):
-        if isinstance(plan, W2MError):
-            why = f"{type(plan).__name__}: {plan}"
-            results.append(RoomResult(key, "rejected", n_walks=len(stored[key]), error=why))
-            continue
         walks = stored[key]
-        frames = None
-        if len(plan.walks_grid) == len(walks) > 1:
-            frames = walks_in_first_frame(plan.transform, [w.walk for w in walks], plan.walks_grid)
-        saved = repo.save_plan(
-            key, plan, walk_ids=[w.walk_id for w in walks], param_hash=PARAM_HASH, walk_frames=frames
-        )
+        try:
+            if isinstance(plan, W2MError):
+                raise plan
+            frames = None
+            if len(plan.walks_grid) == len(walks) > 1:
+                frames = walks_in_first_frame(plan.transform, [w.walk for w in walks], plan.walks_grid)
+            saved = repo.save_plan(
+                key, plan, walk_ids=[w.walk_id for w in walks], param_hash=PARAM_HASH, walk_frames=frames
+            )
+        except StorageError:
+            raise
+        except W2MError as exc:  # this room's walks make no plan; the batch goes on
+            why = f"{type(exc).__name__}: {exc}"
+            results.append(RoomResult(key, "rejected", n_walks=len(walks), error=why))
+            continue
         results.append(
-            RoomResult(key, "planned" if saved.created else "unchanged", saved.version, len(stored[key]))
+            RoomResult(key, "planned" if saved.created else "unchanged", saved.version, len(walks))
         )
     return results
 

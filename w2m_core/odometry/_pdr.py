@@ -9,8 +9,32 @@ The pipeline of :func:`pdr_walk`:
    integrated from heading 0 (so the walk's rotation is arbitrary; drift is not corrected).
 2. **Vertical acceleration** ``a_up = (R a)_z - g`` on a uniform time grid at the accelerometer's
    median rate, low-passed (zero-phase Butterworth, :func:`scipy.signal.sosfiltfilt`).
-3. **Steps** (:func:`detect_steps`): peaks of the filtered ``a_up`` above ``step_min_peak_mps2``, at
-   least ``min_step_interval_s`` apart (:func:`scipy.signal.find_peaks`).
+3. **Steps** (:func:`detect_steps`): peaks of the filtered ``a_up`` (:func:`scipy.signal.find_peaks`),
+   at least ``min_step_interval_s`` apart, that pass three tests:
+
+   a. *Adaptive amplitude.* With ``sigma(t)`` the running standard deviation of the filtered
+      ``a_up`` over ``step_energy_window_s`` (centred), a peak must stand out by a prominence of
+      ``clip(step_relative_prominence * sigma, step_floor_prominence_mps2, step_min_prominence_mps2)``
+      and reach a height of ``clip(step_relative_peak * sigma, step_floor_peak_mps2,
+      step_min_peak_mps2)``. In ordinary walking ``sigma`` is large and these are the fixed
+      thresholds ``step_min_*`` (1.0 m/s^2); in a quiet stretch (a slow walker) they fall with the
+      signal, down to the floors, so that the small steps of a slow walk count while a small peak
+      among large steps (the closing step before a stop, a shuffle while turning on the spot) does
+      not. A steady sinusoidal gait has ``prominence = 2 sqrt(2) sigma`` and ``height = sqrt(2)
+      sigma``; the factors 1.5 and 1.0 ask for about half and two thirds of that.
+   b. *Gait periodicity* (only the weak peaks, those under a fixed threshold): the largest
+      normalised autocorrelation of the filtered ``a_up`` over ``step_periodicity_window_s``
+      centred on the peak, at lags from ``min_step_interval_s`` to ``max_step_interval_s`` (a
+      cadence of 1.0-3.3 Hz), must reach ``step_min_periodicity`` (:func:`gait_periodicity`), as
+      in the walk detection of Rai et al. (2012): walking repeats itself step after step, the hand
+      fiddling with a phone does not.
+   c. *No lone steps*: peaks are grouped into bouts, consecutive peaks at most
+      ``max_step_interval_s`` apart; bouts of fewer than ``min_bout_steps`` peaks are dropped (a
+      phone taken out of a pocket makes one large isolated peak).
+
+   ``PdrParams(step_floor_peak_mps2=1.0, step_floor_prominence_mps2=1.0, min_bout_steps=1)`` is the
+   fixed-threshold detector this replaced (peaks above 1.0 m/s^2 of height and prominence), which
+   missed most steps slower than about 0.75 m/s.
 4. **Step length** (:func:`weinberg_step_length`): ``L = K (a_max - a_min)^(1/4)`` with ``a_max``,
    ``a_min`` the extremes of the filtered ``a_up`` over the step (Weinberg 2002).
 5. **Heading per step**: the circular mean, over the step, of the direction of the device's y axis
@@ -29,8 +53,15 @@ recording, the length of the ground-truth waypoint polyline divided by the sum o
 factors ``(a_max - a_min)^(1/4)`` of the steps between its first and last waypoint; ``K`` is the
 median of those ratios (0.4325). The 11 F2 recordings are held out and reported separately. The
 step-detection defaults (2.5 Hz low-pass, 1.0 m/s^2 peak and prominence, 10 degree Manhattan
-threshold) were also chosen by the F1 median RMSE only. Waypoints are never an input of the
-odometry itself.
+threshold) were also chosen by the F1 median RMSE only. The adaptive part of the detector keeps
+those fixed thresholds as its ceiling, so on the ILC recordings, whose surveyors walk at about
+1 m/s with steps of 3-11 m/s^2 prominence, it finds almost the same steps (1341 against 1342 over the
+24 files) and ``K`` was not refitted. Its floors sit above the sensor noise and most of the
+simulated hand fiddling (prominence 90th percentile 0.56 m/s^2) and below the 0.6-1.1 m/s^2 of a
+simulated 0.5 m/s step; the relative factors were chosen on the F1 recordings (how many of the
+small peaks at their stops and turns on the spot, which lengthen the PDR walk, they admit) and on
+simulated slow walks (how many of their steps they keep); ``docs/benchmarks.md`` has the numbers.
+Waypoints are never an input of the odometry itself.
 
 References
 ----------
@@ -39,6 +70,13 @@ application note AN-602, 2002.
 
 Borenstein, J., Ojeda, L., Kwanmuang, S. "Heuristic Reduction of Gyro Drift in IMU-based Personnel
 Tracking Systems." Journal of Navigation 62(1), 2009.
+
+Rai, A., Chintalapudi, K. K., Padmanabhan, V. N., Sen, R. "Zee: Zero-Effort Crowdsourcing for Indoor
+Localization." Proc. MobiCom 2012 (walking detected by the normalised autocorrelation of the
+acceleration at the step period).
+
+Brajdic, A., Harle, R. "Walk Detection and Step Counting on Unconstrained Smartphones." Proc. UbiComp
+2013 (windowed peak detection and walk detection compared on smartphone recordings).
 """
 
 from __future__ import annotations
@@ -48,6 +86,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy import signal
+from scipy.ndimage import uniform_filter1d
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.recordings._android import ImuLog, SensorSeries
@@ -59,9 +98,11 @@ __all__ = [
     "detect_steps",
     "dominant_axis_rad",
     "fixed_stride_walk",
+    "gait_periodicity",
     "pdr_steps",
     "pdr_walk",
     "regularize_headings",
+    "running_std",
     "steps_to_walk",
     "weinberg_step_length",
 ]
@@ -78,8 +119,23 @@ class PdrParams:
     lowpass_hz : cut-off of the zero-phase Butterworth low-pass on the vertical acceleration.
     lowpass_order : order of that filter.
     min_step_interval_s : the shortest time between two steps (a cadence cap of 1 / this).
-    step_min_peak_mps2 : a peak of the filtered vertical acceleration must exceed this to be a step.
-    step_min_prominence_mps2 : and stand out by this much from its neighbourhood.
+    max_step_interval_s : the longest time between two steps of one walking bout (a cadence floor of
+        1 / this); also the longest lag of the periodicity test.
+    step_min_peak_mps2 : the height a peak of the filtered vertical acceleration must reach to be a
+        step in ordinary walking: the ceiling of the adaptive height threshold.
+    step_min_prominence_mps2 : the prominence it must have in ordinary walking: the ceiling of the
+        adaptive prominence threshold.
+    step_floor_peak_mps2, step_floor_prominence_mps2 : the floors of the adaptive thresholds, m/s^2;
+        equal to the ceilings, the thresholds are fixed.
+    step_relative_peak, step_relative_prominence : the adaptive thresholds are these multiples of
+        the running standard deviation of the filtered vertical acceleration (clipped to floor and
+        ceiling).
+    step_energy_window_s : the length of the centred window of that running standard deviation.
+    step_min_periodicity : a weak peak (under a ceiling) must reach this gait periodicity
+        (:func:`gait_periodicity`, in [-1, 1]); -1 turns the test off.
+    step_periodicity_window_s : the window of the periodicity test, centred on the peak, seconds.
+    min_bout_steps : walking bouts (peaks at most ``max_step_interval_s`` apart) with fewer peaks
+        are dropped; 1 keeps lone peaks.
     weinberg_k : ``K`` of the Weinberg model, metres per (m/s^2)^(1/4); calibrated on the ILC F1
         recordings (see the module docstring).
     manhattan : pull step headings toward the walk's dominant axes.
@@ -93,8 +149,17 @@ class PdrParams:
     lowpass_hz: float = 2.5
     lowpass_order: int = 2
     min_step_interval_s: float = 0.3
+    max_step_interval_s: float = 1.0
     step_min_peak_mps2: float = 1.0
     step_min_prominence_mps2: float = 1.0
+    step_floor_peak_mps2: float = 0.2
+    step_floor_prominence_mps2: float = 0.5
+    step_relative_peak: float = 1.0
+    step_relative_prominence: float = 1.5
+    step_energy_window_s: float = 6.0
+    step_min_periodicity: float = 0.5
+    step_periodicity_window_s: float = 3.0
+    min_bout_steps: int = 2
     weinberg_k: float = 0.4325
     manhattan: bool = True
     manhattan_threshold_deg: float = 10.0
@@ -107,6 +172,31 @@ class PdrParams:
             raise InvalidInputError("lowpass_hz must be positive and lowpass_order at least 1")
         if not self.min_step_interval_s > 0:
             raise InvalidInputError(f"min_step_interval_s={self.min_step_interval_s}; it must be positive")
+        if not self.max_step_interval_s > self.min_step_interval_s:
+            raise InvalidInputError(
+                f"max_step_interval_s={self.max_step_interval_s} must exceed "
+                f"min_step_interval_s={self.min_step_interval_s}"
+            )
+        for kind in ("peak", "prominence"):
+            floor = getattr(self, f"step_floor_{kind}_mps2")
+            ceiling = getattr(self, f"step_min_{kind}_mps2")
+            if not 0.0 <= floor <= ceiling:
+                raise InvalidInputError(
+                    f"step_floor_{kind}_mps2={floor}, step_min_{kind}_mps2={ceiling}; "
+                    "the floor must lie in [0, step_min_*]; set both equal for a fixed threshold"
+                )
+            if not getattr(self, f"step_relative_{kind}") >= 0.0:
+                raise InvalidInputError(f"step_relative_{kind} must be non-negative")
+        if not (self.step_energy_window_s > 0 and self.step_periodicity_window_s > 0):
+            raise InvalidInputError("step_energy_window_s and step_periodicity_window_s must be positive")
+        if not -1.0 <= self.step_min_periodicity <= 1.0:
+            raise InvalidInputError(
+                f"step_min_periodicity={self.step_min_periodicity}; use a value in [-1, 1] (-1: no test)"
+            )
+        if self.min_bout_steps < 1:
+            raise InvalidInputError(
+                f"min_bout_steps={self.min_bout_steps}; use 1 or more (1 keeps lone steps)"
+            )
         if not self.weinberg_k > 0:
             raise InvalidInputError(f"weinberg_k={self.weinberg_k}; it must be positive")
         if not 0.0 <= self.manhattan_strength <= 1.0:
@@ -204,19 +294,110 @@ def lowpass(x: NDArray[np.float64], rate_hz: float, cutoff_hz: float, order: int
     return np.asarray(signal.sosfiltfilt(sos, x, padlen=padlen), dtype=np.float64)
 
 
+def running_std(x: NDArray[np.float64], window: int) -> NDArray[np.float64]:
+    """Running standard deviation over a centred window (edges: the nearest sample repeated).
+
+    Parameters
+    ----------
+    x : (n,) samples.
+    window : window length in samples (at least 1).
+
+    Returns
+    -------
+    (n,) the standard deviation of the ``window`` samples around each sample.
+
+    Examples
+    --------
+    >>> running_std(np.zeros(5), 3).tolist()
+    [0.0, 0.0, 0.0, 0.0, 0.0]
+    >>> np.round(running_std(np.array([1.0, -1.0] * 50), 10)[50], 6).item()
+    1.0
+    """
+    x = np.asarray(x, dtype=np.float64)
+    w = max(1, int(window))
+    mean = uniform_filter1d(x, w, mode="nearest")
+    mean_sq = uniform_filter1d(x * x, w, mode="nearest")
+    return np.asarray(np.sqrt(np.clip(mean_sq - mean * mean, 0.0, None)), dtype=np.float64)
+
+
+def gait_periodicity(
+    x: NDArray[np.float64],
+    index: NDArray[np.int64],
+    rate_hz: float,
+    window_s: float,
+    min_lag_s: float,
+    max_lag_s: float,
+) -> NDArray[np.float64]:
+    """Gait periodicity at samples of a signal: the best normalised autocorrelation around each.
+
+    For each ``i`` in ``index``, ``x`` over the window of ``window_s`` centred on ``i`` (cut at the
+    ends of the signal), minus its mean, gives ``y``; the result is
+    ``max_L sum_t y[t] y[t + L] / sqrt(sum_t y[t]^2 sum_t y[t + L]^2)`` over lags ``L`` from
+    ``min_lag_s`` to ``max_lag_s`` (sums over the overlap), as in Rai et al. (2012). A periodic
+    signal whose period lies in the lag range scores near 1; noise scores near 0.
+
+    Parameters
+    ----------
+    x : (n,) uniformly sampled signal.
+    index : (m,) sample indices in ``[0, n)``.
+    rate_hz : sampling rate, Hz.
+    window_s : window length, seconds.
+    min_lag_s, max_lag_s : lag range, seconds (the step periods to look for).
+
+    Returns
+    -------
+    (m,) periodicity in [-1, 1]; -1 where the window is too short for the lags or constant.
+
+    Examples
+    --------
+    >>> t = np.arange(0.0, 10.0, 0.02)
+    >>> idx = np.array([250])
+    >>> float(np.round(gait_periodicity(np.sin(2 * np.pi * 1.5 * t), idx, 50.0, 3.0, 0.3, 1.0)[0], 3))
+    1.0
+    >>> gait_periodicity(np.zeros(500), idx, 50.0, 3.0, 0.3, 1.0).tolist()
+    [-1.0]
+    """
+    x = np.asarray(x, dtype=np.float64)
+    idx = np.asarray(index, dtype=np.int64)
+    half = max(1, round(0.5 * window_s * rate_hz))
+    lo_lag = max(1, round(min_lag_s * rate_hz))
+    hi_lag = max(lo_lag, round(max_lag_s * rate_hz))
+    out = np.full(idx.shape[0], -1.0)
+    for j, i in enumerate(idx.tolist()):
+        y = x[max(0, i - half) : i + half + 1]
+        y = y - y.mean()
+        n = y.shape[0]
+        top = min(hi_lag, n - 2)
+        if top < lo_lag:
+            continue
+        lags = np.arange(lo_lag, top + 1)
+        corr = signal.correlate(y, y, mode="full")[n - 1 + lags]  # sum_t y[t + L] y[t]
+        energy = np.r_[0.0, np.cumsum(y * y)]
+        den = np.sqrt(energy[n - lags] * (energy[n] - energy[lags]))
+        ok = den > 1e-12 * max(float(energy[n]), 1e-300)
+        if ok.any():
+            out[j] = float(np.max(corr[ok] / den[ok]))
+    return np.asarray(np.clip(out, -1.0, 1.0), dtype=np.float64)
+
+
 def detect_steps(
     acc_up_mps2: NDArray[np.float64],
     rate_hz: float,
     params: PdrParams = PdrParams(),
 ) -> NDArray[np.int64]:
-    """Step indices: peaks of the low-passed vertical acceleration.
+    """Step indices: peaks of the low-passed vertical acceleration, with adaptive thresholds.
+
+    The three tests of the module docstring (step 3): an amplitude threshold that follows the running
+    standard deviation of the signal between a floor and the fixed ``step_min_*`` thresholds, a
+    gait-periodicity test for the peaks under the fixed thresholds, and no walking bout of fewer
+    than ``min_bout_steps`` peaks.
 
     Parameters
     ----------
     acc_up_mps2 : (n,) vertical acceleration without gravity, m/s^2, uniformly sampled.
     rate_hz : sampling rate, Hz.
-    params : ``lowpass_hz``, ``lowpass_order``, ``min_step_interval_s``, ``step_min_peak_mps2`` and
-        ``step_min_prominence_mps2`` are used.
+    params : the low-pass (``lowpass_hz``, ``lowpass_order``) and step-detection fields
+        (``min_step_interval_s``, ``max_step_interval_s``, ``step_*``, ``min_bout_steps``) are used.
 
     Returns
     -------
@@ -227,17 +408,42 @@ def detect_steps(
     >>> t = np.arange(0, 10, 0.02)
     >>> len(detect_steps(2.0 * np.sin(2 * np.pi * 2.0 * t), 50.0))
     20
+    >>> len(detect_steps(0.4 * np.sin(2 * np.pi * 1.2 * t), 50.0))  # a slow walker's small steps
+    12
     >>> len(detect_steps(np.zeros(500), 50.0))
     0
     """
+    p = params
     a = np.asarray(acc_up_mps2, dtype=np.float64)
     if a.shape[0] < 3:
         return np.zeros(0, dtype=np.int64)
-    f = lowpass(a, rate_hz, params.lowpass_hz, params.lowpass_order)
-    distance = max(1, round(params.min_step_interval_s * rate_hz))
-    peaks, _ = signal.find_peaks(
-        f, height=params.step_min_peak_mps2, distance=distance, prominence=params.step_min_prominence_mps2
+    f = lowpass(a, rate_hz, p.lowpass_hz, p.lowpass_order)
+    distance = max(1, round(p.min_step_interval_s * rate_hz))
+    peaks, props = signal.find_peaks(
+        f, height=p.step_floor_peak_mps2, distance=distance, prominence=p.step_floor_prominence_mps2
     )
+    prominence = np.asarray(props["prominences"], dtype=np.float64)
+    # a. adaptive amplitude: thresholds follow the local signal energy, between floor and ceiling
+    sigma = running_std(f, 2 * round(0.5 * p.step_energy_window_s * rate_hz) + 1)[peaks]
+    min_prom = np.clip(
+        p.step_relative_prominence * sigma, p.step_floor_prominence_mps2, p.step_min_prominence_mps2
+    )
+    min_height = np.clip(p.step_relative_peak * sigma, p.step_floor_peak_mps2, p.step_min_peak_mps2)
+    keep = (prominence >= min_prom) & (f[peaks] >= min_height)
+    peaks, prominence = peaks[keep], prominence[keep]
+    # b. weak peaks must belong to a periodic gait
+    weak = (prominence < p.step_min_prominence_mps2) | (f[peaks] < p.step_min_peak_mps2)
+    if weak.any() and p.step_min_periodicity > -1.0:
+        psi = gait_periodicity(
+            f, peaks[weak], rate_hz, p.step_periodicity_window_s, p.min_step_interval_s, p.max_step_interval_s
+        )
+        keep = np.ones(peaks.shape[0], dtype=bool)
+        keep[weak] = psi >= p.step_min_periodicity
+        peaks = peaks[keep]
+    # c. no walking bout of fewer than min_bout_steps peaks
+    if peaks.size and p.min_bout_steps > 1:
+        bout = np.r_[0, np.cumsum(np.diff(peaks) > p.max_step_interval_s * rate_hz)]
+        peaks = peaks[np.bincount(bout)[bout] >= p.min_bout_steps]
     return np.asarray(peaks, dtype=np.int64)
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
+from w2m_core.errors import InvalidInputError
 from w2m_core.odometry._pdr import PdrParams, pdr_walk
 from w2m_core.recordings import (
     TrimParams,
@@ -67,7 +68,8 @@ def read_recording(
     RecordingError
         Naming the file (and the line) when it cannot be read.
     InvalidInputError
-        When the recording is too short or too still to be a walk.
+        When the recording is too short or too still to be a walk, or (IMU) dead reckoning finds too
+        few steps for one.
     """
     android = is_android_log_path(path)
     if android or is_imu_table(path):
@@ -76,9 +78,15 @@ def read_recording(
         cut = None
         if trim is not None:
             log, cut = trim_imu(log, trim)
-        return RecordingWalk(
-            pdr_walk(log, pdr), "imu", report, cut, "android-log" if android else "imu-table"
-        )
+        walk = pdr_walk(log, pdr)
+        try:
+            validate_walk(walk)
+        except InvalidInputError as exc:
+            raise InvalidInputError(
+                f"{os.fspath(path)}: dead reckoning found {max(walk.n_samples - 1, 0)} steps and {exc}; "
+                "was the phone carried through the room?"
+            ) from exc
+        return RecordingWalk(walk, "imu", report, cut, "android-log" if android else "imu-table")
     walk = read_walk(path)
     report = validate_walk(walk)
     cut = None
