@@ -120,3 +120,31 @@ def test_room_json_georeferences_the_room(tmp_path: Path, w2m_env: Path) -> None
         assert room.is_georeferenced and room.heading_deg == 30
         (summary,) = repo.current_plans_in_bbox(8.5, 47.3, 8.6, 47.4)
         assert summary.room_key == "room-a"
+
+
+def test_a_room_too_large_for_the_grid_is_rejected_and_the_batch_goes_on(
+    tmp_path: Path, w2m_env: Path
+) -> None:
+    from tests.common import straight_walk
+
+    inbox = make_inbox(tmp_path / "inbox", {"room-a": 1, "room-c": 1})
+    (inbox / "room-b").mkdir()
+    write_walk_csv(straight_walk(40.0), inbox / "room-b" / "corridor.csv")  # 40 m: larger than the 16 m grid
+    s = nightly(str(inbox), batch_size=8)
+    assert s.reconstruct.versions == {"room-a": 1, "room-c": 1}
+    assert list(s.reconstruct.rejected) == ["room-b"] and "grid" in s.reconstruct.rejected["room-b"]
+    assert s.reconstruct.n_failed == 0
+
+
+def test_ingest_reads_an_fsspec_inbox(w2m_env: Path) -> None:
+    import fsspec
+
+    fs = fsspec.filesystem("memory")
+    local = make_inbox(w2m_env.parent / "local-inbox", {"room-a": 2}, broken={"empty.csv": "room-a"})
+    for p in sorted(local.rglob("*")):
+        if p.is_file():
+            fs.pipe_file(f"/w2m-inbox/{p.relative_to(local).as_posix()}", p.read_bytes())
+    s = ingest("memory://w2m-inbox")
+    assert (s.n_ingested, s.n_quarantined) == (2, 1)
+    assert list(s.quarantined) == ["memory:///w2m-inbox/room-a/empty.csv"]
+    assert "empty" in s.quarantined["memory:///w2m-inbox/room-a/empty.csv"]
