@@ -177,12 +177,14 @@ def _task_runner(executor: Executor, n_workers: int) -> Any:
     address = os.environ.get(DASK_ADDRESS_ENV)
     if address:
         return DaskTaskRunner(address=address)
+    # one worker process per core, one thread each (torch included: no oversubscription), no dashboard port
     return DaskTaskRunner(
         cluster_kwargs={
             "n_workers": n_workers,
             "threads_per_worker": 1,
             "processes": True,
-            "dashboard_address": None,
+            "dashboard_address": ":0",
+            "env": {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"},
         }
     )
 
