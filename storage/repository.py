@@ -224,6 +224,41 @@ def _recording_info(rec: RecordingRow, room_key: str, created: bool = True) -> R
     )
 
 
+def _to_room_columns(t: GridTransform) -> dict[str, float]:
+    return {
+        "to_room_rotation_rad": float(t.rotation_rad),
+        "to_room_pivot_walk_x_m": float(t.pivot_walk_m[0]),
+        "to_room_pivot_walk_y_m": float(t.pivot_walk_m[1]),
+        "to_room_pivot_room_x_m": float(t.pivot_grid_m[0]),
+        "to_room_pivot_room_y_m": float(t.pivot_grid_m[1]),
+    }
+
+
+def _walk_row(
+    rec: RecordingRow,
+    walk_index: int,
+    walk: Walk,
+    trim_start_s: float | None,
+    trim_end_s: float | None,
+    odometry: dict[str, Any],
+    to_room: GridTransform,
+) -> WalkRow:
+    return WalkRow(
+        recording_id=rec.id,
+        room_id=rec.room_id,
+        walk_index=walk_index,
+        t_s=walk.t_s,
+        xy_m=walk.xy_m,
+        n_samples=walk.n_samples,
+        length_m=walk.length_m,
+        duration_s=walk.duration_s,
+        trim_start_s=trim_start_s,
+        trim_end_s=trim_end_s,
+        odometry=odometry,
+        **_to_room_columns(to_room),
+    )
+
+
 def _is_version_clash(exc: IntegrityError) -> bool:
     msg = str(exc.orig)
     return "uq_floor_plans_room_id_version" in msg or "floor_plans.room_id, floor_plans.version" in msg
@@ -593,19 +628,7 @@ class Repository:
                         select(WalkRow).where(WalkRow.recording_id == rec.id).order_by(WalkRow.walk_index)
                     ).first()
                     if row is None and walk is not None:
-                        row = WalkRow(
-                            recording_id=rec.id,
-                            room_id=rec.room_id,
-                            walk_index=0,
-                            t_s=walk.t_s,
-                            xy_m=walk.xy_m,
-                            n_samples=walk.n_samples,
-                            length_m=walk.length_m,
-                            duration_s=walk.duration_s,
-                            trim_start_s=trim_start_s,
-                            trim_end_s=trim_end_s,
-                            odometry=odo,
-                        )
+                        row = _walk_row(rec, 0, walk, trim_start_s, trim_end_s, odo, GridTransform())
                         s.add(row)
                         s.flush()
                     return info, None if row is None else self._stored_walk(row, key)
@@ -684,24 +707,7 @@ class Repository:
                         )
                     ).one_or_none()
                     if row is None:
-                        row = WalkRow(
-                            recording_id=recording_id,
-                            room_id=rec.room_id,
-                            walk_index=walk_index,
-                            t_s=walk.t_s,
-                            xy_m=walk.xy_m,
-                            n_samples=walk.n_samples,
-                            length_m=walk.length_m,
-                            duration_s=walk.duration_s,
-                            trim_start_s=trim_start_s,
-                            trim_end_s=trim_end_s,
-                            odometry=odo,
-                            to_room_rotation_rad=float(to_room.rotation_rad),
-                            to_room_pivot_walk_x_m=float(to_room.pivot_walk_m[0]),
-                            to_room_pivot_walk_y_m=float(to_room.pivot_walk_m[1]),
-                            to_room_pivot_room_x_m=float(to_room.pivot_grid_m[0]),
-                            to_room_pivot_room_y_m=float(to_room.pivot_grid_m[1]),
-                        )
+                        row = _walk_row(rec, walk_index, walk, trim_start_s, trim_end_s, odo, to_room)
                         s.add(row)
                         s.flush()
                     return self._stored_walk(row, room_key)
@@ -958,17 +964,7 @@ class Repository:
     @staticmethod
     def _set_walk_frames(s: Session, frames: dict[int, GridTransform]) -> None:
         for walk_id, t in frames.items():
-            s.execute(
-                update(WalkRow)
-                .where(WalkRow.id == walk_id)
-                .values(
-                    to_room_rotation_rad=float(t.rotation_rad),
-                    to_room_pivot_walk_x_m=float(t.pivot_walk_m[0]),
-                    to_room_pivot_walk_y_m=float(t.pivot_walk_m[1]),
-                    to_room_pivot_room_x_m=float(t.pivot_grid_m[0]),
-                    to_room_pivot_room_y_m=float(t.pivot_grid_m[1]),
-                )
-            )
+            s.execute(update(WalkRow).where(WalkRow.id == walk_id).values(**_to_room_columns(t)))
 
     def _load_plan(self, s: Session, row: FloorPlanRow, room_key: str) -> StoredPlan:
         doors = list(

@@ -255,11 +255,14 @@ _TAB, _LF, _CR, _HASH = 9, 10, 13, ord("#")
 # file access
 
 
-def _load_bytes(path: Path) -> bytes:
-    if not path.exists():
-        raise RecordingNotFoundError(f"{path}: no such Android sensor log; check the path")
-    if path.is_dir():
-        raise RecordingError(f"{path}: is a directory, expected an Android sensor log")
+def read_maybe_gzipped(path: Path) -> bytes:
+    """The bytes of a file, gunzipped when they start with the gzip magic number.
+
+    Raises
+    ------
+    RecordingError
+        The file cannot be read, is not valid gzip, or is named ``.gz`` without being gzipped.
+    """
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -276,6 +279,14 @@ def _load_bytes(path: Path) -> bytes:
             f"{path}: the name ends in .gz but the file is not gzipped; rename or re-compress it"
         )
     return raw
+
+
+def _load_bytes(path: Path) -> bytes:
+    if not path.exists():
+        raise RecordingNotFoundError(f"{path}: no such Android sensor log; check the path")
+    if path.is_dir():
+        raise RecordingError(f"{path}: is a directory, expected an Android sensor log")
+    return read_maybe_gzipped(path)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -94,7 +94,7 @@ import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
 from w2m_core.errors import InvalidInputError, RecordingError, RecordingNotFoundError
-from w2m_core.recordings._android import AndroidLogReport, ImuLog, SensorSeries, Waypoints
+from w2m_core.recordings._android import AndroidLogReport, ImuLog, SensorSeries, Waypoints, read_maybe_gzipped
 from w2m_core.recordings._walk_files import WALK_COLUMNS, _column_to_float, _kind_of, _write_atomically
 
 __all__ = [
@@ -206,22 +206,7 @@ def _check_file(path: Path) -> None:
 
 def _load_bytes(path: Path) -> bytes:
     _check_file(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise RecordingError(f"{path}: cannot read the file ({exc})") from exc
-    if raw[:2] == b"\x1f\x8b":
-        try:
-            return gzip.decompress(raw)
-        except (OSError, EOFError, zlib.error) as exc:
-            raise RecordingError(
-                f"{path}: not a valid gzip file ({exc}); re-download or re-compress it"
-            ) from exc
-    if path.name.lower().endswith(".gz") and raw:
-        raise RecordingError(
-            f"{path}: the name ends in .gz but the file is not gzipped; rename or re-compress it"
-        )
-    return raw
+    return read_maybe_gzipped(path)
 
 
 def _comment_pair(text: str) -> tuple[str, str] | None:
