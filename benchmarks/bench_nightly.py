@@ -39,7 +39,9 @@ def make_inbox(root: Path, n_rooms: int) -> int:
         write_walk_csv(s.walks[0], d / "1.csv")
         p = ImuSimParams(start_unix_s=1.7e9 + 100 * k)
         write_android_log(simulate_imu(s.walks[1], np.random.default_rng([k, 1]), p), d / "2.txt.gz")
-        write_imu_table(simulate_imu(s.walks[2], np.random.default_rng([k, 2]), p), d / "3.parquet", resample=True)
+        write_imu_table(
+            simulate_imu(s.walks[2], np.random.default_rng([k, 2]), p), d / "3.parquet", resample=True
+        )
         n += 3
     return n
 
@@ -72,7 +74,9 @@ def main() -> None:
                 done = reconstruct(url, blobs, batch_size=a.batch, executor=executor, n_workers=workers)  # type: ignore[arg-type]
                 assert done.n_planned == done.n_rooms == a.rooms and done.n_failed == 0, done
                 if r == 0 and executor == "threads":
-                    print(f"quarantined {got.n_quarantined} of {n_rec} (phone logs whose dead reckoning found no walk)")
+                    print(
+                        f"quarantined {got.n_quarantined} of {n_rec} (phone logs whose dead reckoning found no walk)"
+                    )
                 key = f"{executor} x{workers}"
                 results.setdefault(key, []).append((60 * n_rec / got.seconds, 60 * a.rooms / done.seconds))
                 print(
