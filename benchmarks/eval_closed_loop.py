@@ -3,7 +3,7 @@
 Usage::
 
     .venv/bin/python benchmarks/eval_closed_loop.py [--rooms 100] [--seed 0] [--speed-range LO HI]
-        [--pdr-min-peak 1.0] [--pocket-prob 0.25] [--write-logs DIR]
+        [--pdr-min-peak X] [--pocket-prob 0.25] [--write-logs DIR]
 
 Rooms: the first ``--rooms`` test rooms (index % 10 == 9, see ``w2m_core.synth.dataset.split_of``) of
 the ``complex`` family with ``--seed`` (seed 0 is the shipped ``data/complex`` set), one simulated walk
@@ -11,14 +11,16 @@ each (``SampleSpec`` defaults; ``--speed-range`` overrides the walking speed ran
 
 For each room: :func:`w2m_core.synth.imu.simulate_imu` with parameters drawn per room (rate 30-100 Hz,
 noise, biases, tilt, heading drift, still durations, pocketing with ``--pocket-prob``), then
-:func:`w2m_core.odometry.pdr_walk` (default ``PdrParams``; ``--pdr-min-peak`` sets the step peak and
-prominence thresholds). The PDR walk is moved onto the true walk by the least-squares rigid fit
+:func:`w2m_core.odometry.pdr_walk` (default ``PdrParams``: the adaptive step detector; ``--pdr-min-peak X``
+uses the fixed-threshold detector it replaced instead, height and prominence at least X m/s^2 and lone
+peaks kept, so ``--pdr-min-peak 1.0`` gives the numbers from before it). The PDR walk is moved onto the true walk by the least-squares rigid fit
 (:func:`w2m_core.synth.imu.rigid_align_to_truth`, i.e. perfect registration: only the shape error of
 the odometry is left) and both walks are planned by the shipped cascade (``storage.models.load_cascade``,
 ``w2m_core.pipeline.plan_many``) and scored with ``w2m_core.metrics.score_plan`` (``align="none"``),
 as ``w2m eval`` does. Printed: precision / recall / F1 per element and footprint IoU for (a) the true
-walk and (b) the IMU -> PDR walk, and the odometry RMSE (at the true walk's samples) and path-length
-ratio, median and 90th percentile.
+walk and (b) the IMU -> PDR walk, the odometry RMSE (at the true walk's samples) and path-length
+ratio, median and 90th percentile, and the steps PDR found more than 0.3 s before the walk starts or
+after it ends (false steps while standing still: hand fiddling, pocket moves).
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from storage.models import load_cascade
 from w2m_core.cascade import cascade_method
 from w2m_core.metrics import aggregate_scores, score_plan
-from w2m_core.odometry import PdrParams, pdr_walk
+from w2m_core.odometry import PdrParams, pdr_steps, pdr_walk
 from w2m_core.pipeline import plan_many
 from w2m_core.synth.dataset import SampleSpec, make_sample, split_of
 from w2m_core.synth.imu import ImuSimParams, rigid_align_to_truth, simulate_imu, write_android_log
@@ -76,7 +78,13 @@ def main() -> None:
     ap.add_argument("--rooms", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--speed-range", type=float, nargs=2, default=None, metavar=("LO", "HI"))
-    ap.add_argument("--pdr-min-peak", type=float, default=None, help="PDR step peak and prominence, m/s^2")
+    ap.add_argument(
+        "--pdr-min-peak",
+        type=float,
+        default=None,
+        metavar="X",
+        help="the former fixed-threshold step detector at X m/s^2 (1.0: before the adaptive detector)",
+    )
     ap.add_argument("--pocket-prob", type=float, default=0.25)
     ap.add_argument("--write-logs", type=Path, default=None, help="also write each log (.txt.gz) here")
     a = ap.parse_args()
@@ -87,8 +95,14 @@ def main() -> None:
     spec = SampleSpec(family="complex", seed=a.seed, walk=walk_params)
     pdr = PdrParams()
     if a.pdr_min_peak is not None:
+        x = a.pdr_min_peak
         pdr = dataclasses.replace(
-            pdr, step_min_peak_mps2=a.pdr_min_peak, step_min_prominence_mps2=a.pdr_min_peak
+            pdr,
+            step_min_peak_mps2=x,
+            step_min_prominence_mps2=x,
+            step_floor_peak_mps2=x,
+            step_floor_prominence_mps2=x,
+            min_bout_steps=1,
         )
     indices = [k for k in range(10 * a.rooms + 10) if split_of(k) == "test"][: a.rooms]
 
@@ -99,6 +113,7 @@ def main() -> None:
     rmse: list[float] = []
     ratio: list[float] = []
     rates: list[float] = []
+    outside: list[int] = []
     for k, s in zip(indices, samples, strict=True):
         rng = np.random.default_rng([a.seed, k, 7])
         walk = s.walks[0]
@@ -108,6 +123,9 @@ def main() -> None:
             a.write_logs.mkdir(parents=True, exist_ok=True)
             write_android_log(log, a.write_logs / f"room{k:05d}.txt.gz")
         est = pdr_walk(log, pdr)
+        t_step = pdr_steps(log, pdr).t_s
+        wp_t = log.waypoints.t_s
+        outside.append(int(np.sum((t_step < wp_t[0] - 0.3) | (t_step > wp_t[-1] + 0.3))))
         moved, err = rigid_align_to_truth(est, walk, float(log.waypoints.t_s[0] - walk.t_s[0]))
         true_walks.append(walk)
         pdr_walks.append(moved)
@@ -126,10 +144,15 @@ def main() -> None:
     t_all = time.perf_counter() - t0
 
     speed = [w.length_m / w.duration_s for w in true_walks]
+    detector = (
+        f"fixed step threshold {a.pdr_min_peak} m/s^2"
+        if a.pdr_min_peak is not None
+        else "adaptive step detector"
+    )
     print(
         f"{len(samples)} complex test rooms (seed {a.seed}, walk speed range {walk_params.speed_range_mps} m/s, "
         f"median walk: {np.median(speed):.2f} m/s on average, {np.median([w.length_m for w in true_walks]):.1f} m), IMU {min(rates):.0f}-{max(rates):.0f} Hz, pocket_prob {a.pocket_prob}, "
-        f"PDR step threshold {pdr.step_min_peak_mps2} m/s^2; cascade {models.version}; "
+        f"PDR {detector}; cascade {models.version}; "
         f"{t_sim:.1f} s simulation + PDR, {t_all:.1f} s in all"
     )
     print()
@@ -148,6 +171,11 @@ def main() -> None:
         f"odometry after the rigid fit: RMSE median {np.median(r):.3f} m, p90 {np.percentile(r, 90):.3f} m, "
         f"max {r.max():.3f} m; PDR / true path length median {np.median(q):.3f}, "
         f"p10 {np.percentile(q, 10):.3f}, p90 {np.percentile(q, 90):.3f}"
+    )
+    o = np.asarray(outside)
+    print(
+        f"steps while standing still (> 0.3 s outside the walk): {int(o.sum())} in {len(o)} rooms, "
+        f"{int(np.count_nonzero(o))} rooms with any"
     )
     if not all(math.isfinite(x) for x in rmse):  # pragma: no cover - a diagnostic, not expected
         print("warning: some RMSE are not finite")

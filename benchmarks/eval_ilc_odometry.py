@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/eval_ilc_odometry.py [--data ../shared/data/ilc-site1] [--fit-k]
+    python benchmarks/eval_ilc_odometry.py [--data ../shared/data/ilc-site1] [--fit-k] [--fixed-threshold 1.0]
 
 For every recording with at least 3 waypoints, each estimated walk is rigidly aligned to the
 waypoints (a 2-D rotation and translation fitted by least squares on the walk's positions at the
@@ -12,7 +12,9 @@ regularisation), (b) the same without Manhattan regularisation, (c) the fixed-st
 
 ``--fit-k`` recomputes the Weinberg constant K on the F1 recordings only (waypoint path length over
 the sum of Weinberg factors between the first and the last waypoint, median over files) and reports
-F1 (train) and F2 (held out) medians separately. Waypoints never feed the odometry.
+F1 (train) and F2 (held out) medians separately. ``--fixed-threshold X`` replaces the adaptive step
+detector by the fixed-threshold one it replaced (height and prominence at least X m/s^2, lone peaks
+kept; X = 1.0 gives the numbers from before the adaptive detector). Waypoints never feed the odometry.
 """
 
 from __future__ import annotations
@@ -67,6 +69,13 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=DEFAULT_DATA)
     ap.add_argument("--fit-k", action="store_true", help="fit K on F1 and report F1/F2 separately")
     ap.add_argument("--threshold-deg", type=float, default=None)
+    ap.add_argument(
+        "--fixed-threshold",
+        type=float,
+        default=None,
+        metavar="X",
+        help="the former fixed-threshold step detector at X m/s^2 (1.0: before the adaptive detector)",
+    )
     args = ap.parse_args()
     files = sorted(args.data.glob("*/path_data_files/*.txt*"))
     if not files:
@@ -76,6 +85,16 @@ def main() -> None:
     params = PdrParams()
     if args.threshold_deg is not None:
         params = dataclasses.replace(params, manhattan_threshold_deg=args.threshold_deg)
+    if args.fixed_threshold is not None:
+        x = args.fixed_threshold
+        params = dataclasses.replace(
+            params,
+            step_min_peak_mps2=x,
+            step_min_prominence_mps2=x,
+            step_floor_peak_mps2=x,
+            step_floor_prominence_mps2=x,
+            min_bout_steps=1,
+        )
     if args.fit_k:
         k = fit_k([log for f, log in logs.items() if f.parts[-3] == "F1"], params)
         print(f"K fitted on F1 ({sum(f.parts[-3] == 'F1' for f in logs)} files): {k:.4f}\n")
@@ -87,29 +106,35 @@ def main() -> None:
         res = []
         for walk in (pdr_walk(log, params), pdr_walk(log, raw), fixed_stride_walk(log, 0.7, params)):
             res.append(rigid_align_errors(walk, wp.t_s, wp.xy_m))
-        rows.append((f, wp.n_points, res))
-    print(
-        f"K = {params.weinberg_k:.4f} m/(m/s^2)^0.25, Manhattan threshold {params.manhattan_threshold_deg} deg\n"
+        rows.append((f, wp.n_points, pdr_steps(log, params).n_steps, res))
+    detector = (
+        f"fixed step threshold {args.fixed_threshold} m/s^2"
+        if args.fixed_threshold is not None
+        else "adaptive step detector (PdrParams defaults)"
     )
     print(
-        "| floor | recording | waypoints | PDR+Manhattan RMSE (m) | last (m) | PDR raw RMSE (m) | last (m) "
+        f"K = {params.weinberg_k:.4f} m/(m/s^2)^0.25, Manhattan threshold {params.manhattan_threshold_deg} deg, "
+        f"{detector}; {sum(r[2] for r in rows)} steps in all\n"
+    )
+    print(
+        "| floor | recording | waypoints | steps | PDR+Manhattan RMSE (m) | last (m) | PDR raw RMSE (m) | last (m) "
         "| fixed 0.7 m RMSE (m) | last (m) |"
     )
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
-    for f, n, res in rows:
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for f, n, n_steps, res in rows:
         cells = " | ".join(f"{r:.2f} | {e:.2f}" for r, e in res)
-        print(f"| {f.parts[-3]} | {f.name.split('.')[0]} | {n} | {cells} |")
+        print(f"| {f.parts[-3]} | {f.name.split('.')[0]} | {n} | {n_steps} | {cells} |")
     for label, sel in (
         ("all", lambda f: True),
         ("F1", lambda f: f.parts[-3] == "F1"),
         ("F2", lambda f: f.parts[-3] == "F2"),
     ):
-        sub = [res for f, _, res in rows if sel(f)]
+        sub = [res for f, _, _, res in rows if sel(f)]
         if not sub:
             continue
         med = [statistics.median(r[i][j] for r in sub) for i in range(3) for j in range(2)]
         cells = " | ".join(f"**{m:.2f}**" for m in med)
-        print(f"| median {label} | ({len(sub)} files) | | {cells} |")
+        print(f"| median {label} | ({len(sub)} files) | | | {cells} |")
 
 
 if __name__ == "__main__":

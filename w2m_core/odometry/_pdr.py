@@ -21,7 +21,7 @@ The pipeline of :func:`pdr_walk`:
       signal, down to the floors, so that the small steps of a slow walk count while a small peak
       among large steps (the closing step before a stop, a shuffle while turning on the spot) does
       not. A steady sinusoidal gait has ``prominence = 2 sqrt(2) sigma`` and ``height = sqrt(2)
-      sigma``; the factors 1.5 and 1.0 ask for about half and two thirds of that.
+      sigma``; the factors 1.5 and 1.0 ask for about half and 70 % of that.
    b. *Gait periodicity* (only the weak peaks, those under a fixed threshold): the largest
       normalised autocorrelation of the filtered ``a_up`` over ``step_periodicity_window_s``
       centred on the peak, at lags from ``min_step_interval_s`` to ``max_step_interval_s`` (a
@@ -34,7 +34,10 @@ The pipeline of :func:`pdr_walk`:
 
    ``PdrParams(step_floor_peak_mps2=1.0, step_floor_prominence_mps2=1.0, min_bout_steps=1)`` is the
    fixed-threshold detector this replaced (peaks above 1.0 m/s^2 of height and prominence), which
-   missed most steps slower than about 0.75 m/s.
+   missed most steps slower than about 0.75 m/s. Still missed: the steps of a walker slowing down
+   hard for a turn (in the simulator their amplitude falls with the square of the speed), and the
+   first few slow steps within a few seconds of a large movement such as a pocket move,
+   which raises ``sigma``.
 4. **Step length** (:func:`weinberg_step_length`): ``L = K (a_max - a_min)^(1/4)`` with ``a_max``,
    ``a_min`` the extremes of the filtered ``a_up`` over the step (Weinberg 2002).
 5. **Heading per step**: the circular mean, over the step, of the direction of the device's y axis
@@ -56,7 +59,7 @@ step-detection defaults (2.5 Hz low-pass, 1.0 m/s^2 peak and prominence, 10 degr
 threshold) were also chosen by the F1 median RMSE only. The adaptive part of the detector keeps
 those fixed thresholds as its ceiling, so on the ILC recordings, whose surveyors walk at about
 1 m/s with steps of 3-11 m/s^2 prominence, it finds almost the same steps (1341 against 1342 over the
-24 files) and ``K`` was not refitted. Its floors sit above the sensor noise and most of the
+24 files); refitted on F1 with it, ``K`` is again 0.4325, so it was kept. Its floors sit above the sensor noise and most of the
 simulated hand fiddling (prominence 90th percentile 0.56 m/s^2) and below the 0.6-1.1 m/s^2 of a
 simulated 0.5 m/s step; the relative factors were chosen on the F1 recordings (how many of the
 small peaks at their stops and turns on the spot, which lengthen the PDR walk, they admit) and on
@@ -352,7 +355,7 @@ def gait_periodicity(
     --------
     >>> t = np.arange(0.0, 10.0, 0.02)
     >>> idx = np.array([250])
-    >>> float(np.round(gait_periodicity(np.sin(2 * np.pi * 1.5 * t), idx, 50.0, 3.0, 0.3, 1.0)[0], 3))
+    >>> float(np.round(gait_periodicity(np.sin(2 * np.pi * 2.0 * t), idx, 50.0, 3.0, 0.3, 1.0)[0], 6))
     1.0
     >>> gait_periodicity(np.zeros(500), idx, 50.0, 3.0, 0.3, 1.0).tolist()
     [-1.0]
@@ -408,7 +411,7 @@ def detect_steps(
     >>> t = np.arange(0, 10, 0.02)
     >>> len(detect_steps(2.0 * np.sin(2 * np.pi * 2.0 * t), 50.0))
     20
-    >>> len(detect_steps(0.4 * np.sin(2 * np.pi * 1.2 * t), 50.0))  # a slow walker's small steps
+    >>> len(detect_steps(-0.4 * np.cos(2 * np.pi * 1.2 * t), 50.0))  # a slow walker's small steps
     12
     >>> len(detect_steps(np.zeros(500), 50.0))
     0

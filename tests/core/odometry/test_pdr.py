@@ -1,11 +1,15 @@
-"""Pedestrian dead reckoning: known answers on tiny synthetic signals."""
+"""Pedestrian dead reckoning: known answers on tiny synthetic signals, simulated slow walks and
+standing still, and a regression on the real ILC recordings."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.odometry import (
@@ -18,10 +22,16 @@ from w2m_core.odometry import (
     regularize_headings,
     weinberg_step_length,
 )
+from w2m_core.odometry._pdr import gait_periodicity, running_std
 from w2m_core.recordings._android import ImuLog, read_android_log
+from w2m_core.synth.imu import ImuSimParams, simulate_imu
+from w2m_core.types import Walk
 
 G = 9.80665
 RATE_HZ = 50.0
+ILC = Path(__file__).resolve().parents[4] / "shared" / "data" / "ilc-site1"
+# the detector before the adaptive one: fixed 1.0 m/s^2 height and prominence, lone peaks kept
+FIXED = PdrParams(step_floor_peak_mps2=1.0, step_floor_prominence_mps2=1.0, min_bout_steps=1)
 
 
 def _synthetic_log(
@@ -142,3 +152,184 @@ def test_bad_params() -> None:
         PdrParams(manhattan_strength=2.0)
     with pytest.raises(InvalidInputError):
         PdrParams(min_step_interval_s=0.0)
+    with pytest.raises(InvalidInputError, match="max_step_interval_s"):
+        PdrParams(max_step_interval_s=0.3)
+    with pytest.raises(InvalidInputError, match="floor"):
+        PdrParams(step_floor_prominence_mps2=1.5)  # above its ceiling step_min_prominence_mps2
+    with pytest.raises(InvalidInputError, match="floor"):
+        PdrParams(step_floor_peak_mps2=-0.1)
+    with pytest.raises(InvalidInputError):
+        PdrParams(step_relative_prominence=-1.0)
+    with pytest.raises(InvalidInputError):
+        PdrParams(step_energy_window_s=0.0)
+    with pytest.raises(InvalidInputError):
+        PdrParams(step_min_periodicity=1.5)
+    with pytest.raises(InvalidInputError, match="min_bout_steps"):
+        PdrParams(min_bout_steps=0)
+
+
+# ---- the adaptive detector on tiny signals ---------------------------------------------------------
+
+T_S = np.arange(0.0, 10.0, 1.0 / RATE_HZ)
+
+
+def test_running_std_known_values() -> None:
+    np.testing.assert_allclose(running_std(np.full(20, 3.0), 5), 0.0, atol=1e-12)
+    square = np.tile([1.0, -1.0], 50)  # std 1 over any even window
+    np.testing.assert_allclose(running_std(square, 10)[10:-10], 1.0, atol=1e-12)
+    np.testing.assert_allclose(running_std(np.arange(10.0), 1), 0.0, atol=1e-12)  # one sample
+
+
+def test_gait_periodicity_known_values() -> None:
+    idx = np.array([100, 250, 400])
+    sine = np.sin(2 * np.pi * 2.0 * T_S)  # period 0.5 s = 25 samples, inside the 0.3-1.0 s lags
+    np.testing.assert_allclose(gait_periodicity(sine, idx, RATE_HZ, 3.0, 0.3, 1.0), 1.0, atol=1e-9)
+    assert gait_periodicity(np.zeros(500), idx, RATE_HZ, 3.0, 0.3, 1.0).tolist() == [-1.0] * 3
+    noise = np.random.default_rng(0).standard_normal(500)
+    assert np.all(gait_periodicity(noise, idx, RATE_HZ, 3.0, 0.3, 1.0) < 0.35)
+    # a window too short for the lags
+    assert gait_periodicity(sine[:10], np.array([5]), RATE_HZ, 3.0, 0.3, 1.0).tolist() == [-1.0]
+    assert gait_periodicity(sine, np.zeros(0, dtype=np.int64), RATE_HZ, 3.0, 0.3, 1.0).shape == (0,)
+
+
+def test_slow_small_steps_are_found() -> None:
+    """A 1.2 Hz gait of 0.8 m/s^2 peak to peak: every step; the fixed 1.0 m/s^2 threshold finds none."""
+    slow = -0.4 * np.cos(2 * np.pi * 1.2 * T_S)
+    peaks = detect_steps(slow, RATE_HZ)
+    assert len(peaks) == 12
+    np.testing.assert_allclose(np.diff(T_S[peaks]), 1.0 / 1.2, atol=0.021)
+    assert len(detect_steps(slow, RATE_HZ, FIXED)) == 0
+    # under the floor (0.5 m/s^2 prominence): not a step
+    assert len(detect_steps(0.2 * slow, RATE_HZ)) == 0
+
+
+def test_small_peaks_among_large_steps_are_not_steps() -> None:
+    """The closing shuffle after brisk steps: prominent enough for the floor, small against its context."""
+    big = 3.0 * np.sin(2 * np.pi * 2.0 * T_S) * (T_S < 5.0)
+    shuffle = 0.45 * np.sin(2 * np.pi * 1.6 * (T_S - 5.0)) * ((T_S >= 5.0) & (T_S < 8.0))
+    peaks = detect_steps(big + shuffle, RATE_HZ)
+    assert len(peaks) == 10  # the ten large steps only
+    assert T_S[peaks].max() < 5.0
+    # alone, the same shuffle is a slow gait (its first crest has no trough before it)
+    assert len(detect_steps(shuffle, RATE_HZ)) == 4
+
+
+def test_a_lone_bump_is_not_a_step() -> None:
+    """One large bump (a phone lifted out of a pocket) is not walking; with min_bout_steps=1 it is."""
+    bump = 1.6 * np.exp(-0.5 * ((T_S - 5.0) / 0.15) ** 2)
+    assert len(detect_steps(bump, RATE_HZ)) == 0
+    assert len(detect_steps(bump, RATE_HZ, replace(PdrParams(), min_bout_steps=1))) == 1
+    two = bump + 1.6 * np.exp(-0.5 * ((T_S - 5.8) / 0.15) ** 2)  # two steps 0.8 s apart: a bout
+    assert len(detect_steps(two, RATE_HZ)) == 2
+
+
+def test_aperiodic_small_motion_is_not_a_step() -> None:
+    """Hand fiddling: a sum of incommensurate slow sines, as strong as slow steps but not periodic."""
+    fiddle = 0.25 * (np.sin(2 * np.pi * 0.37 * T_S) + np.sin(2 * np.pi * 0.91 * T_S + 1.0))
+    fiddle += 0.25 * np.sin(2 * np.pi * 1.73 * T_S + 2.0)
+    periodic_only = replace(PdrParams(), min_bout_steps=1)
+    no_periodicity = replace(periodic_only, step_min_periodicity=-1.0)
+    assert len(detect_steps(fiddle, RATE_HZ, no_periodicity)) > 0  # the amplitude tests alone pass some
+    assert len(detect_steps(fiddle, RATE_HZ, periodic_only)) == 0
+
+
+def test_fixed_thresholds_reproduce_the_former_detector() -> None:
+    """Floors equal to the ceilings and lone peaks kept: peaks above 1.0 m/s^2 height and prominence."""
+    from scipy import signal
+
+    from w2m_core.odometry._pdr import lowpass
+
+    rng = np.random.default_rng(3)
+    x = 2.0 * np.sin(2 * np.pi * 1.8 * T_S) * (1.0 + 0.4 * rng.standard_normal(T_S.size).cumsum() / 30)
+    x += 0.3 * rng.standard_normal(T_S.size)
+    f = lowpass(x, RATE_HZ, 2.5, 2)
+    expected, _ = signal.find_peaks(f, height=1.0, distance=15, prominence=1.0)
+    np.testing.assert_array_equal(detect_steps(x, RATE_HZ, FIXED), expected)
+
+
+def test_shifting_the_signal_shifts_the_steps() -> None:
+    """Shifting the signal by whole samples shifts the steps by the same samples."""
+    slow = -0.6 * np.cos(2 * np.pi * 1.4 * T_S)
+    padded = np.r_[np.zeros(40), slow]
+    np.testing.assert_array_equal(detect_steps(padded, RATE_HZ), detect_steps(slow, RATE_HZ) + 40)
+
+
+# ---- simulated slow walks and standing still ---------------------------------------------------------
+
+# the simulator's walker with its cadence fixed (1.75 sqrt(v) Hz, at least 1.2 Hz); the step
+# amplitude still varies per walker and per step, and the default noise, biases and fiddling apply
+SLOW_WALKER = ImuSimParams(walker_cadence_scale_range=(1.0, 1.0), cadence_jitter_frac=0.0)
+
+
+def _straight_walk(speed_mps: float, length_m: float = 12.0) -> Walk:
+    t = np.arange(0.0, length_m / speed_mps + 1e-9, 0.05)
+    return Walk(t, np.c_[t * speed_mps, np.zeros_like(t)])
+
+
+@pytest.mark.parametrize("rate_hz", [30.0, 100.0])
+@pytest.mark.parametrize("speed_mps", [0.5, 0.6, 0.7])
+def test_slow_simulated_walk_counts_its_steps(speed_mps: float, rate_hz: float) -> None:
+    walk = _straight_walk(speed_mps)
+    expected = max(1.2, 1.75 * math.sqrt(speed_mps)) * walk.duration_s  # cadence * duration
+    for seed in range(2):
+        log = simulate_imu(walk, np.random.default_rng(seed), replace(SLOW_WALKER, rate_hz=rate_hz))
+        steps = pdr_steps(log)
+        assert abs(steps.n_steps - expected) <= 2.0
+        assert pdr_walk(log).length_m == pytest.approx(walk.length_m, rel=0.15)
+        assert pdr_steps(log, FIXED).n_steps < 0.5 * expected  # what the fixed threshold found
+
+
+@pytest.mark.parametrize("rate_hz", [30.0, 50.0, 100.0])
+def test_standing_still_gives_no_steps(rate_hz: float) -> None:
+    """30 s of a hand-held phone: fiddling, taken out of a pocket at the start and put back at the end."""
+    t = np.arange(0.0, 1.0, 0.1)
+    still = Walk(t, np.zeros((t.size, 2)))
+    params = replace(
+        ImuSimParams(),
+        rate_hz=rate_hz,
+        pocket_prob=1.0,
+        still_start_range_s=(15.0, 15.0),
+        still_end_range_s=(15.0, 15.0),
+    )
+    counts, fixed = [], []
+    for seed in range(5):
+        log = simulate_imu(still, np.random.default_rng(seed), params)
+        counts.append(pdr_steps(log).n_steps)
+        fixed.append(pdr_steps(log, FIXED).n_steps)
+    assert sum(counts) <= 2
+    assert sum(fixed) >= 5  # the fixed threshold took the pocket moves for steps
+
+
+# ---- the real recordings -----------------------------------------------------------------------------
+
+
+def _rigid_rmse_m(walk: Walk, t_s: NDArray[np.float64], xy_m: NDArray[np.float64]) -> float:
+    """RMSE at the waypoints after the least-squares rigid fit (as benchmarks/eval_ilc_odometry.py)."""
+    p = np.c_[np.interp(t_s, walk.t_s, walk.xy_m[:, 0]), np.interp(t_s, walk.t_s, walk.xy_m[:, 1])]
+    a, b = p - p.mean(axis=0), xy_m - xy_m.mean(axis=0)
+    h = a.T @ b
+    th = math.atan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])
+    r = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+    return float(np.sqrt(np.mean(np.sum((a @ r.T - b) ** 2, axis=1))))
+
+
+def test_ilc_recordings_keep_their_accuracy() -> None:
+    """The adaptive detector finds the ILC surveyors' steps as the fixed one did, and as accurately."""
+    files = sorted(ILC.glob("F[12]/path_data_files/*.txt*"))
+    if not files:
+        pytest.skip(f"no ILC recordings under {ILC}")
+    rmse: dict[str, list[float]] = {"F1": [], "F2": []}
+    n_new = n_fixed = 0
+    for f in files:
+        log = read_android_log(f)
+        wp = log.waypoints
+        if wp.n_points < 3:
+            continue
+        rmse[f.parts[-3]].append(_rigid_rmse_m(pdr_walk(log), wp.t_s, wp.xy_m))
+        n_new += pdr_steps(log).n_steps
+        n_fixed += pdr_steps(log, FIXED).n_steps
+    assert len(rmse["F1"]) == 13 and len(rmse["F2"]) == 11
+    assert abs(n_new - n_fixed) <= 0.01 * n_fixed
+    # medians measured: 1.14 m (F1) and 1.14 m (F2, held out); the fixed detector 1.14 and 1.15 m
+    assert float(np.median(rmse["F1"])) < 1.2
+    assert float(np.median(rmse["F2"])) < 1.2
