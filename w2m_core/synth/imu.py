@@ -33,9 +33,9 @@ straight walks of a steady walker (no per-walker or per-step variation) at 0.8-1
 +2 % (the higher the cadence, the more the low-pass takes). The spans of detected steps after that
 low-pass are about 3.5-6.5 m/s^2 at 1.0-1.4 m/s; the real ILC site-1 recordings show 4-9 m/s^2, for
 the longer steps (0.6-0.75 m) of their surveyors. Slow steps have small spans: below about 0.75 m/s
-(steps under 0.5 m) the peaks stay under PDR's default 1.0 m/s^2 step threshold and most steps are
-missed, as a real PDR with that threshold would miss them; walks that slow down for turns lose those
-steps. Forward and lateral accelerations follow the steps (``forward_accel_ratio``,
+(steps under 0.5 m) the peaks stay under a fixed 1.0 m/s^2 step threshold; PDR's adaptive detector
+(:mod:`w2m_core.odometry`) still finds them down to about 0.5 m/s, but a walker slowing hard for a
+turn (about 0.3 m/s) leaves peaks too small to tell from fiddling, and those steps are lost. Forward and lateral accelerations follow the steps (``forward_accel_ratio``,
 ``lateral_sway_ratio``; lateral at half the cadence).
 
 *Device pose.* Yaw ``theta + rho - pi/2 + offset`` (the phone's top points along the walk; ``offset``

@@ -271,7 +271,7 @@ def test_write_refuses_a_log_without_imu_events(tmp_path: Path) -> None:
 # ---- closed loop: room -> walk -> IMU -> PDR -> walk ------------------------------------------------
 
 # complex rooms of the shipped data set's seed with walks of 19-28 m at surveyor speeds (1.0-1.4 m/s;
-# PDR's default 1.0 m/s^2 step threshold misses many steps of slower walkers, see the module docstring).
+# a walker slowing hard for turns loses steps to PDR, see the module docstring).
 # Over 30 IMU seeds each the largest RMSE was 0.65, 0.78, 0.56 and 0.51 m.
 CLOSED_LOOP_ROOMS = (89, 189, 199, 229)
 CLOSED_LOOP_SPEC = SampleSpec(family="complex", seed=0, walk=WalkSimParams(speed_range_mps=(1.0, 1.4)))
