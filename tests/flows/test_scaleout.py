@@ -43,7 +43,7 @@ def test_dask_local_cluster_matches_single_process(tmp_path: Path, w2m_env: Path
         two = f"sqlite:///{tmp_path / 'two.db'}"
     try:
         for url, blobs in ((one, tmp_path / "b1"), (two, tmp_path / "b2")):
-            assert ingest(str(inbox), url, str(blobs)).n_ingested == 8
+            assert ingest(str(inbox), url, str(blobs)).n_ingested == 9
         a = reconstruct(one, str(tmp_path / "b1"), batch_size=2)
         b = reconstruct(two, str(tmp_path / "b2"), batch_size=2, executor="dask", n_workers=2)
         assert a.n_planned == b.n_planned == 6 and b.executor == "dask"
