@@ -1,31 +1,50 @@
-"""Does fusing several walks of one room help? Cascade on 1, 2 and 4 walks per room.
+"""Does fusing several walks of one room help? The cascade on 1, 2 and 4 walks per room.
 
-Run: ``.venv/bin/python benchmarks/eval_fusion.py [--rooms 150]``. Rooms of the ``complex`` family
-(seed 777, not a seed of any shipped data set) with four simulated walks each. Two settings:
+Run: ``.venv/bin/python benchmarks/eval_fusion.py --split val --rooms 500`` (to choose the door
+pooling rule) and ``--split test`` (to report). The rooms are the first ``--rooms`` rooms of the split
+of the project's ``complex`` data set (``w2m data make --family complex --seed 0``, simulated walks;
+validation: room index % 10 == 8, test: == 9), regenerated on the fly with four walks each: the room
+and its first walk are those of the stored data set, walks 2-4 are new draws. Two settings:
 
-- *registered*: walks 2-4 are moved into random frames (random rotation, translation) and registered
-  back with :func:`w2m_core.fusion.fuse_walks`;
-- *oracle*: walks share the room frame, their inverse-distance maps are fused by maximum without
-  registration (what perfect registration would give).
+- *oracle*: the walks share the room frame and are fused without registration
+  (``prepare_walks(..., same_frame=True)``), what perfect registration would give;
+- *registered*: walks 2-4 are moved into random frames (rotation, translation up to 50 m) and
+  registered back by :func:`w2m_core.fusion.fuse_walks`.
 
-The plan comes back in the first walk's frame and is scored against the room (paper's metrics).
+Every room goes through :func:`w2m_core.pipeline.plan_prepared` with the shipped cascade, once per
+configuration ``POOLING:THRESHOLD`` of ``--configs`` (``CascadeParams.door_pooling`` and
+``fused_interior_threshold``; ``fused:0.5`` is the single-walk cascade run on the fused map, what
+``w2m`` did before this benchmark chose the defaults), and the plan, in the first walk's frame, is
+scored against the room (paper's metrics, :func:`w2m_core.metrics.score_plan`). ``--heuristic`` adds
+the heuristic baseline (each walk planned, plans merged). Registration runs in ``--workers``
+processes. One walk gives the same plan in both settings and under every configuration, so it is
+scored once; as a reference, each cascade configuration is also scored on rooms of two copies of the
+first walk ("one walk twice"), i.e. one walk's evidence under the fused interior threshold.
 """
 
 from __future__ import annotations
 
 import argparse
+import pickle
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import cast, get_args
 
 import numpy as np
 import torch
 
 from storage.models import load_cascade
-from w2m_core.cascade import run_cascade
-from w2m_core.fusion import fuse_walks
-from w2m_core.grid import align_walk, walk_idm
+from w2m_core.cascade import CascadeParams, DoorPooling, cascade_method
 from w2m_core.metrics import aggregate_scores, score_plan
-from w2m_core.pipeline import grid_to_plan
-from w2m_core.synth.dataset import SampleSpec, make_sample
+from w2m_core.pipeline import BASELINE_VERSION, PreparedWalk, heuristic_method, plan_prepared, prepare_walks
+from w2m_core.synth.dataset import Sample, SampleSpec, make_sample
 from w2m_core.types import Walk
+
+WALK_COUNTS = (1, 2, 4)
+SETTINGS = ("oracle", "registered")
+SPLIT_REMAINDER = {"val": 8, "test": 9}
 
 
 def _moved(w: Walk, rng: np.random.Generator) -> Walk:
@@ -34,37 +53,107 @@ def _moved(w: Walk, rng: np.random.Generator) -> Walk:
     return Walk(w.t_s, w.xy_m @ r.T + rng.uniform(-50, 50, 2))
 
 
+def _prepare_room(job: tuple[int, int, str]) -> tuple[Sample, dict[tuple[str, int], PreparedWalk]]:
+    """A room with four walks and its prepared inputs for every setting and walk count."""
+    index, seed, family = job
+    s = make_sample(index, SampleSpec(family=family, seed=seed, walks_per_room=max(WALK_COUNTS)))  # type: ignore[arg-type]
+    rng = np.random.default_rng([1, index])  # the random frames, the same whatever the worker
+    moved = [s.walks[0], *(_moved(w, rng) for w in s.walks[1:])]
+    prepared = {("oracle", n): prepare_walks(s.walks[:n], same_frame=True) for n in WALK_COUNTS}
+    prepared |= {("registered", n): prepare_walks(moved[:n]) for n in WALK_COUNTS if n > 1}
+    prepared[("registered", 1)] = prepared[("oracle", 1)]  # one walk: nothing to register
+    return s, prepared
+
+
+def _row(label: str, scores: Sequence[object]) -> str:
+    t = aggregate_scores(scores, label)  # type: ignore[arg-type]
+    cells = []
+    for e in (t.interior, t.doors, t.furniture):
+        cells += [f"{e.precision:.3f}", f"{e.recall:.3f}", f"**{e.f1:.3f}**"]
+    return f"| {label} | " + " | ".join(cells) + f" | {t.footprint_iou:.3f} |"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--rooms", type=int, default=150)
+    ap.add_argument("--split", choices=tuple(SPLIT_REMAINDER), default="test")
+    ap.add_argument("--rooms", type=int, default=500)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the data set (the project's complex set: 0)")
+    ap.add_argument("--family", default="complex")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--configs",
+        default="mean:0.7,fused:0.5",
+        help="comma-separated POOLING:THRESHOLD (door pooling rule, fused interior threshold)",
+    )
+    ap.add_argument("--heuristic", action="store_true", help="also score the heuristic baseline")
+    ap.add_argument("--cache", type=Path, help="pickle of the prepared rooms: read if there, else written")
     a = ap.parse_args()
     torch.set_num_threads(2)
     models = load_cascade()
-    rng = np.random.default_rng(0)
-    samples = [
-        make_sample(k, SampleSpec(family="complex", seed=777, walks_per_room=4)) for k in range(a.rooms)
+    configs: list[tuple[DoorPooling, float]] = []
+    for c in filter(None, a.configs.split(",")):
+        pooling, threshold = c.split(":")
+        if pooling not in get_args(DoorPooling):
+            ap.error(f"--configs {c!r}: pooling must be one of {', '.join(get_args(DoorPooling))}")
+        configs.append((cast(DoorPooling, pooling), float(threshold)))
+    indices = [10 * k + SPLIT_REMAINDER[a.split] for k in range(a.rooms)]
+    t0 = time.perf_counter()
+    if a.cache is not None and a.cache.is_file():
+        rooms = pickle.loads(a.cache.read_bytes())
+    else:
+        with ProcessPoolExecutor(a.workers) as pool:
+            rooms = list(pool.map(_prepare_room, [(i, a.seed, a.family) for i in indices], chunksize=8))
+        if a.cache is not None:
+            a.cache.write_bytes(pickle.dumps(rooms))
+    print(f"{len(rooms)} {a.split} rooms prepared in {time.perf_counter() - t0:.0f} s", flush=True)
+    samples = [s for s, _ in rooms]
+
+    methods: list[tuple[str, object, str]] = [
+        (
+            f"cascade, doors {p}, interior >= {t:g}",
+            cascade_method(models, CascadeParams(door_pooling=p, fused_interior_threshold=t)),
+            models.version,
+        )
+        for p, t in configs
     ]
-    for setting in ("oracle", "registered"):
-        for n in (1, 2, 4):
-            scores = []
-            for s in samples:
-                if setting == "oracle":
-                    _first, tf = align_walk(s.walks[0])
-                    grid_walks = [Walk(w.t_s, tf.walk_to_grid(w.xy_m)) for w in s.walks[:n]]
-                    idm = np.max(np.stack([walk_idm(g) for g in grid_walks]), axis=0)
-                else:
-                    fused = fuse_walks([s.walks[0], *(_moved(w, rng) for w in s.walks[1:n])])
-                    idm, tf = fused.idm, fused.transform
-                ((grid, conf),) = run_cascade(models, idm[None])
-                plan = grid_to_plan(grid, tf, idm, models.version, conf, n_walks=n)
-                t = s.grid
-                scores.append(score_plan(plan, t))
-            tab = aggregate_scores(scores, f"{setting} {n}")
-            print(
-                f"{setting:>10}, {n} walk(s): interior F1 {tab.interior.f1:.3f}, doors F1 {tab.doors.f1:.3f}, "
-                f"furniture F1 {tab.furniture.f1:.3f}, IoU {tab.footprint_iou:.3f}",
-                flush=True,
-            )
+    if a.heuristic:
+        methods.append(("heuristic", heuristic_method, BASELINE_VERSION))
+    print(
+        "| method, setting, walks | interior P | R | F1 | doors P | R | F1 | furniture P | R | F1 | IoU |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    )
+    for name, method, version in methods:
+        for setting in SETTINGS:
+            for n in WALK_COUNTS:
+                if n == 1 and (
+                    setting == "registered" or (name.startswith("cascade") and name != methods[0][0])
+                ):
+                    continue  # one walk: the same plan in both settings and for every pooling rule
+                prepared = [r[(setting, n)] for _, r in rooms]
+                plans = plan_prepared(prepared, method, version)  # type: ignore[arg-type]
+                scores = [score_plan(p, s.grid) for p, s in zip(plans, samples, strict=True)]
+                label = f"{name}, {'any' if n == 1 else setting}, {n}"
+                print(_row(label, scores), flush=True)
+        if name.startswith("cascade"):
+            # Reference: one walk at this configuration's fused threshold (a room of two copies of
+            # its first walk: the fused map is the walk's, and any pooling of equal rows is the row).
+            twins = [_twice(r[("oracle", 1)]) for _, r in rooms]
+            scores = [
+                score_plan(p, s.grid) for p, s in zip(plan_prepared(twins, method), samples, strict=True)
+            ]  # type: ignore[arg-type]
+            print(_row(f"{name}, one walk twice (reference), 1", scores), flush=True)
+    print(f"total {time.perf_counter() - t0:.0f} s")
+
+
+def _twice(p: PreparedWalk) -> PreparedWalk:
+    """A room of two copies of a prepared walk."""
+    return PreparedWalk(
+        p.walk_grid,
+        p.transform,
+        p.idm,
+        walks_grid=(p.walk_grid, p.walk_grid),
+        walk_idms=np.stack([p.idm, p.idm]),
+    )
 
 
 if __name__ == "__main__":

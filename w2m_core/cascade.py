@@ -10,16 +10,21 @@ The networks were trained on single walks. A room with several registered walks 
 :mod:`w2m_core.fusion`) is planned as follows:
 
 - footprint and furniture read the fused inverse-distance map, the pixel-wise maximum of the walks'
-  maps (the map of the walks' union, a map of the kind they were trained on);
-- doors are classified on the boundary loop of the fused footprint **once per walk**, the node
-  features reading that walk's own map (so each graph looks like a single-walk graph), and the
-  calibrated per-segment probabilities ``p_1 .. p_w`` are pooled (``CascadeParams.door_pooling``):
-  ``"max"`` (``max_k p_k``: a door is where any walk shows one), ``"mean"``, ``"noisy_or"``
-  (``1 - prod_k (1 - p_k)``), or ``"fused"`` (one graph on the fused map, the plain single-walk
-  cascade run on the fused input). Thresholds, door cleaning and the endpoint rule (every walk's two
-  ends) then apply to the pooled probabilities as for one walk.
+  maps (the map of the walks' union, a map of the kind they were trained on). The footprint U-Net
+  pushes walls outward on such a map (it learnt how far walls lie beyond *one* walk), which leaves
+  doors off the true walls, so a cell is inside from a calibrated probability of
+  ``CascadeParams.fused_interior_threshold`` (0.7, chosen on the validation rooms) instead of 0.5;
+- doors are classified on the boundary loop of that footprint **once per walk**, the node features
+  reading that walk's own map (so each graph looks like a single-walk graph), and the calibrated
+  per-segment probabilities ``p_1 .. p_w`` are pooled (``CascadeParams.door_pooling``):
+  ``"mean"`` (the default: a door is where the walks agree on average, so a wall one walk happened
+  to touch does not become a door), ``"max"`` (a door is where any walk shows one), ``"noisy_or"``
+  (``1 - prod_k (1 - p_k)``), or ``"fused"`` (one graph on the fused map). Thresholds, door
+  cleaning and the endpoint rule (every walk's two ends) then apply to the pooled probabilities as
+  for one walk.
 
-With one walk every rule gives the single-walk cascade exactly.
+With one walk every rule gives the single-walk cascade exactly. Measured in docs/benchmarks.md
+(``benchmarks/eval_fusion.py``).
 
 References
 ----------
@@ -72,8 +77,12 @@ class CascadeParams:
         within this distance, is also a door (people enter and leave through doors, paper Sec. 7.2);
         0 keeps the paper's cascade.
     door_pooling : how a room with several walks pools its per-walk door probabilities (see the
-        module docstring); no effect on one walk. ``"max"`` was best on the validation rooms
+        module docstring); no effect on one walk. ``"mean"`` was best on the validation rooms
         (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
+    fused_interior_threshold : interior probability from which a cell is inside, for a room with
+        several walks (one walk: 0.5, the paper's cascade). The footprint U-Net, trained on single
+        walks, pushes walls outward on a fused map; this threshold, chosen on the validation rooms,
+        pulls them back.
     """
 
     door_threshold: float = 0.5
@@ -81,9 +90,14 @@ class CascadeParams:
     door_width_segments: int = 4
     footprint: FootprintRegParams = FootprintRegParams()
     endpoint_door_radius_m: float = 0.0
-    door_pooling: DoorPooling = "max"
+    door_pooling: DoorPooling = "mean"
+    fused_interior_threshold: float = 0.7
 
     def __post_init__(self) -> None:
+        if not 0.0 < self.fused_interior_threshold < 1.0:
+            raise InvalidInputError(
+                f"fused_interior_threshold={self.fused_interior_threshold}; it must lie in (0, 1)"
+            )
         if self.door_pooling not in get_args(DoorPooling):
             raise InvalidInputError(
                 f"door_pooling={self.door_pooling!r}; use one of {', '.join(get_args(DoorPooling))}"
@@ -212,6 +226,7 @@ def run_cascade(
     if x.ndim != 3 or x.shape[1:] != (grid.n_cells, grid.n_cells):
         raise InvalidInputError(f"idm has shape {x.shape}, expected (B, {grid.n_cells}, {grid.n_cells})")
     door_maps = _door_stage_maps(x, walk_idms, params.door_pooling)
+    n_walks = [1] * x.shape[0] if walk_idms is None else [len(w) for w in walk_idms]
     models.eval()
     n = grid.n_cells
     t = models.temperatures
@@ -220,7 +235,7 @@ def run_cascade(
     for b in range(x.shape[0]):
         # The MRF regularises the predicted *labels* (paper Sec. 6); on raw probabilities the
         # asymmetric data term would move the decision boundary to p = 0.2.
-        predicted = p_in[b] >= 0.5
+        predicted = p_in[b] >= (0.5 if n_walks[b] == 1 else params.fused_interior_threshold)
         if not predicted.any():
             # Nothing predicted inside: the walk's own cells are the only safe interior.
             predicted = x[b] > 0
@@ -284,7 +299,7 @@ def _door_stage_maps(
     x: NDArray[np.float32], walk_idms: Sequence[NDArray[np.floating]] | None, pooling: DoorPooling
 ) -> list[NDArray[np.float32]]:
     """Per room, the (w, n, n) maps the door graphs read: the walks' own, or the fused one."""
-    if walk_idms is None or pooling == "fused":
+    if walk_idms is None:
         return [x[b][None] for b in range(x.shape[0])]
     if len(walk_idms) != x.shape[0]:
         raise InvalidInputError(f"walk_idms has {len(walk_idms)} rooms but idm has {x.shape[0]}")
@@ -295,7 +310,7 @@ def _door_stage_maps(
             raise InvalidInputError(
                 f"walk_idms[{b}] has shape {m.shape}, expected (w, {x.shape[1]}, {x.shape[2]}) with w >= 1"
             )
-        maps.append(m)
+        maps.append(x[b][None] if pooling == "fused" else m)
     return maps
 
 

@@ -197,8 +197,10 @@ def merge_heuristic_grids(grids: Sequence[FloorPlanGrid], snap_m: float = 1.0) -
     - furniture: cells of the footprint that every plan covering them calls furniture (a walk that
       came through a cell shows it free);
     - doors: the door segments of every plan, each moved outward along its wall's normal onto the
-      merged footprint's boundary (at most ``snap_m``; further, it is dropped). The heuristic puts
-      doors where a walk touches the wall, and the union's wall there may come from another walk.
+      merged footprint's boundary (at most ``snap_m``; further, it is dropped; the heuristic puts
+      doors where a walk touches the wall, and the union's wall there may come from another walk);
+      a segment is a door where at least half of the plans (rounded up) put one, so a wall that a
+      single walk of four happened to touch does not become a door.
 
     Merging a plan with itself gives the plan back.
 
@@ -226,9 +228,10 @@ def merge_heuristic_grids(grids: Sequence[FloorPlanGrid], snap_m: float = 1.0) -
     furniture = interior & (covered > 0) & (furn_votes == covered)
     cells = np.where(furniture, Cell.FURN, np.where(interior, Cell.IN, Cell.OUT)).astype(np.uint8)
     wall_h, wall_v = wall_masks(interior)
-    door_h, door_v = np.zeros_like(wall_h), np.zeros_like(wall_v)
+    votes_h, votes_v = np.zeros(wall_h.shape, np.int64), np.zeros(wall_v.shape, np.int64)
     steps = round(snap_m / c)
     for g in grids:
+        door_h, door_v = np.zeros_like(wall_h), np.zeros_like(wall_v)
         inside = np.pad(g.interior, 1)  # cell (i, j) at [i + 1, j + 1]; outside the grid is out
         for i, j in np.argwhere(g.seg_h == Seg.DOOR):
             out = 1 if inside[i, j + 1] else -1  # the cell below h[i, j] is inside: outward is up
@@ -236,7 +239,10 @@ def merge_heuristic_grids(grids: Sequence[FloorPlanGrid], snap_m: float = 1.0) -
         for i, j in np.argwhere(g.seg_v == Seg.DOOR):
             out = 1 if inside[i + 1, j] else -1  # the cell left of v[i, j] is inside: outward is right
             _snap(door_v, wall_v, i, j, 0, out, steps)
-    return make_grid(cells, door_h, door_v, c)
+        votes_h += door_h
+        votes_v += door_v
+    need = (len(grids) + 1) // 2
+    return make_grid(cells, votes_h >= need, votes_v >= need, c)
 
 
 def _snap(

@@ -1,18 +1,29 @@
 """The cascade on untrained (random but seeded) networks: shapes, invariants, batching."""
 
+import itertools
+
 import numpy as np
 import pytest
 import torch
 from shapely.geometry import Point
 
 from tests.common import furnished_room, rectangle_loop
-from w2m_core.cascade import CascadeModels, cascade_method, door_cell_maps, furniture_input, run_cascade
+from w2m_core.cascade import (
+    CascadeModels,
+    CascadeParams,
+    DoorPooling,
+    cascade_method,
+    door_cell_maps,
+    furniture_input,
+    pool_door_probabilities,
+    run_cascade,
+)
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import segments_from_cells, transform_grid
 from w2m_core.nn import DoorGCN, UNet
-from w2m_core.pipeline import plan_many, prepare_walk
+from w2m_core.pipeline import grid_to_plan, plan_many, plan_walks, prepare_walk
 from w2m_core.training import augment_maps
-from w2m_core.types import Cell, Seg
+from w2m_core.types import Cell, Seg, Walk
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +100,6 @@ def test_augmentation_keeps_door_channels_consistent(k: int, flip: bool) -> None
 
 
 def test_endpoint_doors_put_a_door_where_the_walk_starts(models: CascadeModels) -> None:
-    from w2m_core.cascade import CascadeParams
     from w2m_core.grid import door_segments
 
     prep = prepare_walk(rectangle_loop(4, 3))
@@ -101,3 +111,119 @@ def test_endpoint_doors_put_a_door_where_the_walk_starts(models: CascadeModels) 
     near = [d for d in door_segments(with_ends[0]) if d.distance(Point(start[0, 0])) <= 1.0]
     assert near, "a door near the walk's start"
     assert len(door_segments(with_ends[0])) >= len(door_segments(plain[0]))
+
+
+# ---------------------------------------------------------------- several walks of one room
+def _l_walk() -> Walk:
+    corners = np.array([[0, 0], [5, 0], [5, 2], [2, 2], [2, 4], [0, 4], [0, 0]], float)
+    pts = np.concatenate([np.linspace(a, b, 40, endpoint=False) for a, b in itertools.pairwise(corners)])
+    return Walk(np.arange(len(pts)) * 0.1, pts)
+
+
+def _moved(w: Walk, deg: float, shift: tuple[float, float]) -> Walk:
+    t = np.deg2rad(deg)
+    r = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+    return Walk(w.t_s, w.xy_m @ r.T + np.asarray(shift))
+
+
+def test_one_walk_plan_is_the_single_walk_cascade(models: CascadeModels) -> None:
+    """The pipeline's one-walk path equals the cascade as it was called before several walks."""
+    for walk in (rectangle_loop(4, 3), _l_walk()):
+        plan = plan_walks([walk], cascade_method(models), "test")
+        prep = prepare_walk(walk)
+        ((grid, conf),) = run_cascade(models, prep.idm[None], endpoints_m=prep.walk_grid.xy_m[[0, -1]][None])
+        ref = grid_to_plan(grid, prep.transform, prep.idm, "test", conf, walks_grid=(prep.walk_grid,))
+        for name in ("cells", "seg_h", "seg_v"):
+            assert np.array_equal(getattr(plan.grid, name), getattr(ref.grid, name))
+        assert plan.confidence is not None and ref.confidence is not None
+        for name in ("interior_prob", "furniture_prob", "door_prob_h", "door_prob_v"):
+            assert np.array_equal(getattr(plan.confidence, name), getattr(ref.confidence, name))
+        assert plan.footprint.equals(ref.footprint) and plan.door_confidences == ref.door_confidences
+
+
+@pytest.mark.parametrize("pooling", ["max", "mean", "noisy_or", "fused"])
+def test_every_pooling_rule_leaves_one_walk_alone(models: CascadeModels, pooling: DoorPooling) -> None:
+    idm = _idm_batch()
+    plain = run_cascade(models, idm)
+    params = CascadeParams(door_pooling=pooling, fused_interior_threshold=0.9)  # not for one walk
+    pooled = run_cascade(models, idm, params, walk_idms=[m[None] for m in idm])
+    for (g0, c0), (g1, c1) in zip(plain, pooled, strict=True):
+        assert np.array_equal(g0.seg_h, g1.seg_h) and np.array_equal(c0.door_prob_v, c1.door_prob_v)
+
+
+def test_doors_are_pooled_over_the_walks(models: CascadeModels) -> None:
+    """Two copies of one walk pool to that walk (max, mean); a blank second walk halves the mean."""
+    idm = _idm_batch()[:1]
+    ((_, c1),) = run_cascade(models, idm)
+    twice = [np.stack([idm[0], idm[0]])]
+    for pooling in ("max", "mean"):
+        ((_, c2),) = run_cascade(models, idm, CascadeParams(door_pooling=pooling), walk_idms=twice)
+        assert np.allclose(c2.door_prob_h, c1.door_prob_h, atol=1e-6)
+    blank = np.zeros_like(idm[0])
+    ((_, cb),) = run_cascade(
+        models, idm, CascadeParams(door_pooling="mean"), walk_idms=[np.stack([idm[0], blank])]
+    )
+    # the blank walk's own door probabilities, on the same (fused) footprint
+    ((_, c0),) = run_cascade(models, idm, CascadeParams(door_pooling="mean"), walk_idms=[blank[None]])
+    on = c1.door_prob_h > 0
+    assert np.allclose(cb.door_prob_h[on], (c1.door_prob_h[on] + c0.door_prob_h[on]) / 2, atol=1e-5)
+
+
+class _SpreadWalk(torch.nn.Module):
+    """A stand-in footprint network: interior logits that fall off with the distance from the walk."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        spread = torch.nn.functional.avg_pool2d(x, 9, stride=1, padding=4)
+        return torch.cat([torch.zeros_like(spread), 40.0 * spread - 2.0], dim=1)
+
+
+def test_the_fused_interior_threshold_applies_to_several_walks(models: CascadeModels) -> None:
+    m = CascadeModels(_SpreadWalk(), models.doors, models.furniture, "test-spread").eval()  # type: ignore[arg-type]
+    idm = _idm_batch()[:1]
+    ((single, c1),) = run_cascade(m, idm)
+    twice = [np.stack([idm[0], idm[0]])]
+    # two copies of one walk at the one-walk threshold: the one-walk plan
+    ((same, _),) = run_cascade(m, idm, CascadeParams(fused_interior_threshold=0.5), walk_idms=twice)
+    assert np.array_equal(same.cells, single.cells) and np.array_equal(same.seg_h, single.seg_h)
+    # a higher threshold for several walks: a smaller footprint from the same probabilities
+    ((tight, c2),) = run_cascade(m, idm, CascadeParams(fused_interior_threshold=0.9), walk_idms=twice)
+    assert 0 < tight.interior.sum() < single.interior.sum()
+    assert np.array_equal(c1.interior_prob, c2.interior_prob)
+
+
+def test_pool_door_probabilities_known_values() -> None:
+    p = np.array([[0.2, 0.9, 0.0], [0.6, 0.5, 0.0]], np.float32)
+    assert np.allclose(pool_door_probabilities(p, "max"), [0.6, 0.9, 0.0])
+    assert np.allclose(pool_door_probabilities(p, "mean"), [0.4, 0.7, 0.0])
+    assert np.allclose(pool_door_probabilities(p, "noisy_or"), [0.68, 0.95, 0.0])
+    assert np.array_equal(pool_door_probabilities(p[:1], "noisy_or"), p[0])  # one walk: unchanged
+    with pytest.raises(InvalidInputError, match="nothing to pool"):
+        pool_door_probabilities(p, "fused")
+    with pytest.raises(InvalidInputError, match="expected"):
+        pool_door_probabilities(np.zeros((0, 3), np.float32), "max")
+
+
+def test_bad_pooling_inputs(models: CascadeModels) -> None:
+    with pytest.raises(InvalidInputError, match="door_pooling"):
+        CascadeParams(door_pooling="median")  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="fused_interior_threshold"):
+        CascadeParams(fused_interior_threshold=1.0)
+    idm = _idm_batch()
+    with pytest.raises(InvalidInputError, match="rooms"):
+        run_cascade(models, idm, walk_idms=[m[None] for m in idm[:2]])
+    with pytest.raises(InvalidInputError, match=r"walk_idms\[0\]"):
+        run_cascade(models, idm, walk_idms=[m for m in idm])
+
+
+def test_mixed_batch_of_one_and_three_walk_rooms(models: CascadeModels) -> None:
+    w, r = _l_walk(), rectangle_loop(5.0, 2.0)
+    rooms = [[r], [w, _moved(w, 90.0, (3.0, 4.0)), _moved(w, 200.0, (-2.0, 0.0))], [w]]
+    plans = plan_many(rooms, cascade_method(models), "test")
+    assert [p.n_walks for p in plans] == [1, 3, 1]
+    for k in (0, 2):
+        single = plan_walks(rooms[k], cascade_method(models), "test")
+        assert np.array_equal(single.grid.cells, plans[k].grid.cells)
+        assert np.array_equal(single.grid.seg_h, plans[k].grid.seg_h)
+    # the three walks are the same loop: the fused footprint is the one-walk footprint
+    inter = plans[1].footprint.intersection(plans[2].footprint).area
+    assert inter / plans[1].footprint.union(plans[2].footprint).area > 0.9

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from tests.common import rectangle_loop
-from w2m_core.errors import InvalidInputError
+from w2m_core.errors import InvalidInputError, WalkTooLargeError
 from w2m_core.fusion import fuse_walks
+from w2m_core.grid import align_walk, walk_idm
 from w2m_core.types import Walk
 
 
@@ -41,3 +42,42 @@ def test_fused_map_is_the_map_of_the_union() -> None:
 def test_no_walk_is_an_error() -> None:
     with pytest.raises(InvalidInputError, match="no walk"):
         fuse_walks([])
+
+
+def test_per_walk_maps_are_kept_and_their_maximum_is_the_fused_map() -> None:
+    w = _l_walk()
+    f = fuse_walks([w, _move(w, 120.0, (3.0, 3.0)), _move(w, -45.0, (0.0, 9.0))])
+    assert f.n_walks == 3 and f.idms.shape == (3, 64, 64)
+    assert np.array_equal(f.idm, f.idms.max(axis=0))
+    for g, m in zip(f.walks_grid, f.idms, strict=True):
+        assert np.array_equal(m, walk_idm(g))
+    assert not f.idms.flags.writeable
+
+
+def test_one_walk_is_aligned_as_on_its_own() -> None:
+    w = _move(_l_walk(), 25.0, (4.0, -2.0))
+    f = fuse_walks([w])
+    aligned, tf = align_walk(w)
+    assert np.array_equal(f.walks_grid[0].xy_m, aligned.xy_m) and f.transform == tf
+    assert np.array_equal(f.idm, walk_idm(aligned))
+
+
+def test_the_union_of_the_walks_is_centred() -> None:
+    """Two halves of a 12 m loop in one frame: the union, not the first half, is centred."""
+    full = rectangle_loop(12.0, 3.0)
+    n = full.n_samples // 2
+    halves = [Walk(full.t_s[:n], full.xy_m[:n]), Walk(full.t_s[n:], full.xy_m[n:])]
+    f = fuse_walks(halves, same_frame=True)
+    pts = np.concatenate([g.xy_m for g in f.walks_grid])
+    assert np.allclose((pts.min(0) + pts.max(0)) / 2, 8.0)
+    # the walks keep their relative position, and each transform maps its walk to its grid copy
+    assert np.allclose(f.walks_grid[1].xy_m[0] - f.walks_grid[0].xy_m[0], full.xy_m[n] - full.xy_m[0])
+    for w, g, tf in zip(halves, f.walks_grid, f.transforms, strict=True):
+        assert np.allclose(tf.walk_to_grid(w.xy_m), g.xy_m)
+
+
+def test_walks_that_together_leave_the_grid_are_an_error() -> None:
+    a = rectangle_loop(8.0, 3.0)
+    b = Walk(a.t_s, a.xy_m + np.array([8.0, 0.0]))
+    with pytest.raises(WalkTooLargeError, match=r"together span 16\.00 m"):
+        fuse_walks([a, b], same_frame=True)

@@ -1,17 +1,84 @@
+import hashlib
+import itertools
+
 import numpy as np
 import pytest
+import shapely
 from shapely import affinity
 from shapely.geometry import box
 
 from tests.common import rectangle_loop, straight_walk
+from w2m_core.baseline import heuristic_plan_grid
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
-from w2m_core.pipeline import BASELINE_VERSION, plan_many, plan_walks, prepare_walk
-from w2m_core.types import Walk
+from w2m_core.pipeline import (
+    BASELINE_VERSION,
+    PreparedWalk,
+    merge_heuristic_grids,
+    plan_many,
+    plan_walks,
+    prepare_walk,
+    prepare_walks,
+)
+from w2m_core.types import Plan, Walk
 
 
 def _rot(deg: float) -> np.ndarray:
     t = np.deg2rad(deg)
     return np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+
+
+def _move(w: Walk, deg: float, shift: tuple[float, float]) -> Walk:
+    return Walk(w.t_s, w.xy_m @ _rot(deg).T + np.asarray(shift))
+
+
+def _l_walk() -> Walk:
+    """An asymmetric L-shaped loop (5 x 4 m), so registration has one answer."""
+    corners = np.array([[0, 0], [5, 0], [5, 2], [2, 2], [2, 4], [0, 4], [0, 0]], float)
+    pts = np.concatenate([np.linspace(a, b, 40, endpoint=False) for a, b in itertools.pairwise(corners)])
+    return Walk(np.arange(len(pts)) * 0.1, pts)
+
+
+def _iou(a: shapely.Geometry, b: shapely.Geometry) -> float:
+    return float(a.intersection(b).area / a.union(b).area)
+
+
+def plan_digest(plan: Plan) -> str:
+    """A short hash of everything a plan says (grid labels, geometry to 1 µm, confidences, transform)."""
+    h = hashlib.sha256()
+    for a in (plan.grid.cells, plan.grid.seg_h, plan.grid.seg_v):
+        h.update(np.ascontiguousarray(a).tobytes())
+    for g in (plan.footprint, *plan.doors, plan.furniture):
+        h.update(np.round(shapely.get_coordinates(g), 6).tobytes())
+    confs = [plan.footprint_confidence, *plan.door_confidences, *plan.furniture_confidences]
+    h.update(np.round(confs, 6).tobytes())
+    h.update(np.round(plan.transform.matrix, 9).tobytes())
+    return h.hexdigest()[:16]
+
+
+# Digests of one-walk heuristic plans, recorded with the code before several walks were supported.
+ONE_WALK_DIGESTS = {
+    "rect": "5c2e0643119139e9",
+    "rect_moved": "696fede8fda09b6f",
+    "l": "8a6d01d8e9b4ed7d",
+}
+
+
+def _one_walk_cases() -> dict[str, Walk]:
+    return {
+        "rect": rectangle_loop(4.0, 3.0),
+        "rect_moved": _move(rectangle_loop(6.0, 2.0), 30.0, (12.0, -3.0)),
+        "l": _l_walk(),
+    }
+
+
+@pytest.mark.parametrize("case", sorted(ONE_WALK_DIGESTS))
+def test_one_walk_plans_are_unchanged(case: str) -> None:
+    walk = _one_walk_cases()[case]
+    plan = plan_walks([walk])
+    assert plan_digest(plan) == ONE_WALK_DIGESTS[case]
+    assert plan.n_walks == 1 and len(plan.walks_grid) == 1 and plan.extra == {}
+    (batched,) = plan_many([[walk]])
+    assert plan_digest(batched) == ONE_WALK_DIGESTS[case]
 
 
 def test_plan_of_rectangle_loop_is_in_the_walk_frame() -> None:
@@ -63,10 +130,117 @@ def test_prepare_walk_centres_the_walk() -> None:
     assert prep.idm.max() == pytest.approx(0.75)
 
 
+def test_prepare_walks_of_one_walk_is_prepare_walk() -> None:
+    w = _l_walk()
+    one, ref = prepare_walks([w]), prepare_walk(w)
+    assert np.array_equal(one.idm, ref.idm) and np.array_equal(one.walk_grid.xy_m, ref.walk_grid.xy_m)
+    assert one.n_walks == 1 and one.walks_grid == (one.walk_grid,)
+    assert np.array_equal(one.idms, one.idm[None])
+    assert not one.idm.flags.writeable
+
+
+def test_prepared_walks_of_a_room_are_consistent() -> None:
+    w = _l_walk()
+    p = prepare_walks([w, _move(w, 90.0, (20.0, 5.0)), _move(w, -20.0, (-3.0, 1.0))])
+    assert p.n_walks == 3 and p.walks_grid[0] is p.walk_grid
+    assert p.idms.shape == (3, 64, 64)
+    assert np.array_equal(p.idm, p.idms.max(axis=0))
+    # the first walk comes back to its own frame through the transform
+    assert np.allclose(p.transform.grid_to_walk(p.walk_grid.xy_m), w.xy_m)
+    # every registered walk lies on the first one
+    for g in p.walks_grid[1:]:
+        assert np.median(np.linalg.norm(g.xy_m - p.walk_grid.xy_m, axis=1)) < 0.1
+
+
+def test_prepared_walk_rejects_mismatched_maps() -> None:
+    p = prepare_walk(rectangle_loop())
+    with pytest.raises(InvalidInputError, match="walk_idms"):
+        PreparedWalk(p.walk_grid, p.transform, p.idm, walks_grid=(p.walk_grid, p.walk_grid))
+    with pytest.raises(InvalidInputError, match="start with walk_grid"):
+        PreparedWalk(p.walk_grid, p.transform, p.idm, walks_grid=(rectangle_loop(),))
+
+
+@pytest.mark.parametrize("walk", [_l_walk(), rectangle_loop(4.0, 3.0)], ids=["l", "rect"])
+def test_a_rotated_and_shifted_second_walk_gives_the_one_walk_plan(walk: Walk) -> None:
+    one = plan_walks([walk])
+    two = plan_walks([walk, _move(walk, 90.0, (30.0, -12.0))])
+    assert two.n_walks == 2 and len(two.walks_grid) == 2
+    assert _iou(one.footprint, two.footprint) > 0.9  # in the first walk's frame
+    assert two.footprint.buffer(0.3).contains(shapely.LineString(walk.xy_m))
+    assert len(two.extra["registration_scores"]) == 2
+
+
+def test_the_plan_of_several_walks_is_in_the_first_walks_frame() -> None:
+    w = _l_walk()
+    moved_first = _move(w, 37.0, (100.0, -50.0))
+    p0 = plan_walks([w, _move(w, 90.0, (5.0, 5.0))])
+    p1 = plan_walks([moved_first, _move(w, 90.0, (5.0, 5.0))])
+    expected = affinity.translate(affinity.rotate(p0.footprint, 37.0, origin=(0, 0)), 100.0, -50.0)
+    assert _iou(p1.footprint, expected) > 0.9
+
+
+def test_walks_sharing_a_frame_skip_registration() -> None:
+    a = _l_walk()
+    b = Walk(a.t_s, a.xy_m[::-1] + np.array([0.1, 0.0]))  # the same loop, walked back, 10 cm to the side
+    p = prepare_walks([a, b], same_frame=True)
+    assert np.allclose(p.walks_grid[1].xy_m - p.walks_grid[0].xy_m[::-1], [0.1, 0.0])
+    assert np.all(p.registration_scores == 1.0)
+
+
+def test_several_walks_cover_more_of_the_room() -> None:
+    """Two halves of a 6 x 3 m loop, in one frame: the fused plan covers both."""
+    full = rectangle_loop(6.0, 3.0)
+    n = full.n_samples // 2
+    left, right = Walk(full.t_s[:n], full.xy_m[:n]), Walk(full.t_s[n:], full.xy_m[n:])
+    fused = plan_walks([left, right], same_frame=True)
+    assert fused.footprint.area > max(plan_walks([left]).footprint.area, plan_walks([right]).footprint.area)
+    assert fused.footprint.buffer(0.3).contains(shapely.LineString(full.xy_m))
+
+
+def test_plan_many_mixes_rooms_of_one_and_several_walks() -> None:
+    calls: list[list[int]] = []
+
+    def counting(prepared, params):  # type: ignore[no-untyped-def]
+        from w2m_core.pipeline import heuristic_method
+
+        calls.append([p.n_walks for p in prepared])
+        return heuristic_method(prepared, params)
+
+    w, r = _l_walk(), rectangle_loop(5.0, 2.0)
+    rooms = [[w], [w, _move(w, 90.0, (3.0, 4.0)), _move(w, 180.0, (-2.0, 0.0))], [r]]
+    plans = plan_many(rooms, counting, "test")
+    assert calls == [[1, 3, 1]]  # the method ran once, on the whole batch
+    assert [p.n_walks for p in plans] == [1, 3, 1]
+    assert plan_digest(plans[0]) == plan_digest(plan_walks([w], counting, "test"))
+    assert plan_digest(plans[2]) == plan_digest(plan_walks([r], counting, "test"))
+    assert _iou(plans[1].footprint, plans[0].footprint) > 0.9
+
+
+def test_merging_a_heuristic_plan_with_itself_gives_it_back() -> None:
+    g = heuristic_plan_grid(prepare_walk(_l_walk()).walk_grid.xy_m)
+    m = merge_heuristic_grids([g, g])
+    for name in ("cells", "seg_h", "seg_v"):
+        assert np.array_equal(getattr(m, name), getattr(g, name))
+    with pytest.raises(InvalidInputError, match="no plan"):
+        merge_heuristic_grids([])
+
+
 def test_bad_inputs() -> None:
     with pytest.raises(InvalidInputError, match="no walk"):
         plan_walks([])
+    with pytest.raises(InvalidInputError, match="room 1: no walk"):
+        plan_many([[rectangle_loop()], []])
     with pytest.raises(WalkTooLargeError):
         plan_walks([straight_walk(30.0)])
-    with pytest.raises(InvalidInputError, match="not supported yet"):
-        plan_walks([rectangle_loop(), rectangle_loop()])
+    with pytest.raises(WalkTooLargeError):
+        plan_walks([rectangle_loop(), straight_walk(30.0)])
+
+
+def test_walks_that_together_do_not_fit_the_grid() -> None:
+    """Two 10 m walks that each fit, but 12 m apart in their shared frame: 22 m do not."""
+    a = straight_walk(10.0)
+    b = Walk(a.t_s, a.xy_m + np.array([12.0, 0.0]))
+    with pytest.raises(WalkTooLargeError, match="together"):
+        plan_walks([a, b], same_frame=True)
+    with pytest.raises(WalkTooLargeError, match="together"):
+        plan_many([[rectangle_loop()], [a, b]], same_frame=True)
