@@ -246,7 +246,7 @@ def plan_many_cmd(
     with _user_errors():
         chosen = _method(method, models)
     from w2m_core.odometry import recording_to_walk
-    from w2m_core.pipeline import plan_prepared, prepare_walk
+    from w2m_core.pipeline import plan_prepared, prepare_walks
 
     with _progress() as bar:
         task = bar.add_task("rooms", total=len(rooms))
@@ -257,11 +257,7 @@ def plan_many_cmd(
                     if not files:
                         raise W2MError(f"{rooms_dir / name}: no walk files inside")
                     walks = [recording_to_walk(p) for p in files]
-                    if len(walks) > 1:
-                        raise W2MError(
-                            f"{rooms_dir / name}: {len(walks)} walks; fusing walks is not supported yet"
-                        )
-                    ready.append((name, prepare_walk(walks[0])))
+                    ready.append((name, prepare_walks(walks)))  # several walks of a room are fused
                 except W2MError as exc:
                     failed.append((name, str(exc)))
                     bar.advance(task)

@@ -159,3 +159,19 @@ def test_odometry_of_a_broken_log_names_file_and_line(tmp_path: Path) -> None:
     r = runner.invoke(app, ["odometry", str(bad), "--out", str(tmp_path / "w.csv")])
     assert r.exit_code == 2
     assert "broken.txt" in r.output and "line 2" in r.output
+
+
+def test_plan_and_plan_many_fuse_several_walks_of_a_room(tmp_path: Path) -> None:
+    first = rectangle_loop(4.0, 3.0)
+    a = np.deg2rad(90.0)
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    second = Walk(first.t_s, first.xy_m @ rot.T + np.array([10.0, -4.0]))  # the same loop in another frame
+    w1, w2 = _walk_file(tmp_path / "room" / "w1.csv", first), _walk_file(tmp_path / "room" / "w2.csv", second)
+    out = tmp_path / "plan.geojson"
+    r = runner.invoke(app, ["plan", str(w1), str(w2), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    plan = read_plan_geojson(out)
+    assert plan.n_walks == 2 and plan.footprint.contains(Point(2.0, 1.5))  # in the first walk's frame
+    r = runner.invoke(app, ["plan-many", str(tmp_path), "--out", str(tmp_path / "many")])
+    assert r.exit_code == 0, r.output
+    assert json.loads((tmp_path / "many" / "room.geojson").read_text())["properties"]["n_walks"] == 2
