@@ -74,3 +74,21 @@ def unsorted_time() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Arrays of a walk whose time goes backwards at sample 3."""
     t = np.array([0.0, 1.0, 2.0, 1.5, 3.0])
     return t, np.c_[t, t]
+
+
+def mutate_lines(lines: list[bytes], edits: list[tuple[int, int, str, bytes]]) -> list[bytes]:
+    """Apply fuzzing edits to the lines of a file: (line, position, delete|insert|truncate|duplicate, bytes)."""
+    lines = list(lines)
+    for k, pos, op, chunk in edits:
+        k %= len(lines)
+        ln = lines[k]
+        pos = min(pos, len(ln))
+        if op == "delete":
+            lines[k] = ln[:pos] + ln[pos + 1 :]
+        elif op == "insert":
+            lines[k] = ln[:pos] + chunk + ln[pos:]
+        elif op == "truncate":
+            lines[k] = ln[:pos]
+        else:
+            lines.insert(k, ln)
+    return lines

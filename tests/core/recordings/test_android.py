@@ -11,6 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from tests.common import mutate_lines
 from w2m_core.errors import RecordingError, RecordingNotFoundError, W2MError
 from w2m_core.recordings._android import ImuLog, read_android_log
 
@@ -179,19 +180,7 @@ def test_fuzz_random_bytes(tmp_path: Path, data: bytes) -> None:
     )
 )
 def test_fuzz_mutated_lines(tmp_path: Path, edits: list[tuple[int, int, str, bytes]]) -> None:
-    lines = [ln.encode() for ln in _LINES]
-    for k, pos, op, chunk in edits:
-        k %= len(lines)
-        ln = lines[k]
-        pos = min(pos, len(ln))
-        if op == "delete":
-            lines[k] = ln[:pos] + ln[pos + 1 :]
-        elif op == "insert":
-            lines[k] = ln[:pos] + chunk + ln[pos:]
-        elif op == "truncate":
-            lines[k] = ln[:pos]
-        else:
-            lines.insert(k, ln)
+    lines = mutate_lines([ln.encode() for ln in _LINES], edits)
     p = _write(tmp_path, b"".join(lines), "fuzz.txt")
     try:
         log = read_android_log(p, on_backwards="sort")

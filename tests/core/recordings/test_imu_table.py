@@ -14,6 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from tests.common import mutate_lines
 from w2m_core.errors import InvalidInputError, RecordingError, RecordingNotFoundError, W2MError
 from w2m_core.odometry._pdr import pdr_walk
 from w2m_core.recordings._android import AndroidLogReport, ImuLog, SensorSeries, Waypoints, read_android_log
@@ -512,19 +513,7 @@ def test_fuzz_random_bytes(tmp_path: Path, data: bytes, name: str) -> None:
     st.booleans(),
 )
 def test_fuzz_mutated_lines(tmp_path: Path, edits: list[tuple[int, int, str, bytes]], gz: bool) -> None:
-    lines = [ln.encode() for ln in _GOOD_LINES]
-    for k, pos, op, chunk in edits:
-        k %= len(lines)
-        ln = lines[k]
-        pos = min(pos, len(ln))
-        if op == "delete":
-            lines[k] = ln[:pos] + ln[pos + 1 :]
-        elif op == "insert":
-            lines[k] = ln[:pos] + chunk + ln[pos:]
-        elif op == "truncate":
-            lines[k] = ln[:pos]
-        else:
-            lines.insert(k, ln)
+    lines = mutate_lines([ln.encode() for ln in _GOOD_LINES], edits)
     p = _csv(tmp_path, b"".join(lines), "fuzz.csv.gz" if gz else "fuzz.csv")
     try:
         log = read_imu_table(p)
