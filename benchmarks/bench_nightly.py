@@ -23,17 +23,13 @@ import numpy as np
 
 def make_inbox(root: Path, n_rooms: int) -> int:
     from w2m_core.recordings import write_imu_table, write_walk_csv
-    from w2m_core.synth.dataset import SampleSpec, make_sample
+    from w2m_core.synth.dataset import SampleSpec, make_sample_with_long_walks
     from w2m_core.synth.imu import ImuSimParams, simulate_imu, write_android_log
 
     n = 0
     spec = SampleSpec(family="complex", seed=31, walks_per_room=3)
     for k in range(n_rooms):
-        j = 0
-        s = make_sample(k, spec)
-        while any(w.duration_s < 20 for w in s.walks):
-            j += 1
-            s = make_sample(k + 1000 * j, spec)
+        s = make_sample_with_long_walks(k, spec, 20.0)
         d = root / f"room-{k:03d}"
         d.mkdir(parents=True)
         write_walk_csv(s.walks[0], d / "1.csv")

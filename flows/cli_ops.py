@@ -20,7 +20,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from w2m_core.errors import W2MError
+from w2m_core.errors import PlanNotFoundError, W2MError
 
 plans_app = typer.Typer(no_args_is_help=True, help="Stored floor plans: list, show, export.")
 _err = Console(stderr=True)
@@ -32,20 +32,17 @@ def _fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
-Counter = Callable[[], tuple[int, int]]
-"""Progress of a stage as (done, total), read from the database while the flow runs."""
+Counter = Callable[[], tuple[int, int | None]]
+"""Progress of a stage as (done, total or None when unknown), read from the database while the flow runs."""
 
 
-def _ingest_counter(inbox: str) -> Counter:
-    from storage.inbox import content_hash, read_bytes, scan_inbox
+def _ingest_counter() -> Counter:
+    """Recordings stored so far; the total of new files is known only to the flow (it hashes them)."""
     from storage.repository import Repository
 
     repo = Repository.open()
-    files = scan_inbox(inbox)
-    hashes = {content_hash(read_bytes(f)) for f in files}
-    total = len(hashes - set(repo.processed_recordings(sorted(hashes))))
     before = repo.counts()["recordings"]
-    return lambda: (repo.counts()["recordings"] - before, total)
+    return lambda: (repo.counts()["recordings"] - before, None)
 
 
 def _reconstruct_counter() -> Counter:
@@ -92,7 +89,7 @@ def _run(fn: Any, *args: Any, bars: Sequence[tuple[str, Callable[[], Counter]]] 
             for t, (_, count) in zip(tasks, counters, strict=True):
                 with contextlib.suppress(Exception):  # a busy database only delays the bar
                     done, total = count()
-                    bar.update(t, completed=done, total=max(total, done))
+                    bar.update(t, completed=done, total=None if total is None else max(total, done))
     err = box.get("error")
     if isinstance(err, W2MError):
         _fail(str(err))
@@ -141,7 +138,7 @@ def ingest_cmd(
     """Ingest the inbox's new recordings (read, validate, trim, walk; bad files quarantined)."""
     from flows.ingest import ingest
 
-    s = _run(ingest, inbox, bars=[("ingesting recordings", lambda: _ingest_counter(inbox))])
+    s = _run(ingest, inbox, bars=[("storing new recordings", _ingest_counter)])
     _out.print(ingest_summary_table(s))
     print_problems(s.quarantined, {}, s.failed)
     if s.n_failed:
@@ -191,7 +188,7 @@ def nightly_cmd(
         executor=executor,
         n_workers=workers,
         bars=[
-            ("ingesting recordings", lambda: _ingest_counter(inbox)),
+            ("storing new recordings", _ingest_counter),
             ("re-planning rooms", _reconstruct_counter),
         ],
     )
@@ -247,13 +244,9 @@ def _load(room: str, version: int | None) -> tuple[Any, Any, Any]:
         info = repo.get_room(room)
         stored = repo.plan_version(room, version) if version is not None else repo.current_plan(room)
         if stored is None:
-            raise _NoPlanError(f"room {room!r} has no plan yet; run `w2m reconstruct` first")
+            raise PlanNotFoundError(f"room {room!r} has no plan yet; run `w2m reconstruct` first")
         walks = repo.walks_of_room(room)
     return info, stored, walks
-
-
-class _NoPlanError(W2MError, LookupError):
-    pass
 
 
 @plans_app.command("show")

@@ -32,7 +32,7 @@ from w2m_core.metrics import aggregate_scores, score_plan
 from w2m_core.pipeline import grid_to_plan
 from w2m_core.planfile import write_plan_geojson
 from w2m_core.recordings import write_imu_table, write_walk_csv
-from w2m_core.synth.dataset import SampleSpec, make_sample
+from w2m_core.synth.dataset import SampleSpec, make_sample_with_long_walks
 from w2m_core.synth.imu import ImuSimParams, simulate_imu, write_android_log
 from w2m_core.synth.real_footprints import load_ilc_footprints
 from w2m_core.types import FloorPlanGrid, GridTransform
@@ -53,12 +53,7 @@ def _rooms(n_rooms: int, seed: int) -> list[tuple[str, Any]]:
     for k in range(n_rooms):
         family = "real" if (k % 3 == 2 and footprints) else "complex"
         spec = SampleSpec(family=family, seed=seed, walks_per_room=3)  # type: ignore[arg-type]
-        j = 0
-        while True:  # skip the rare simulated visit too short to be a walk
-            s = make_sample(k + 1000 * j, spec, footprints if family == "real" else None)
-            if all(w.duration_s >= 20.0 for w in s.walks):
-                break
-            j += 1
+        s = make_sample_with_long_walks(k, spec, 20.0, footprints if family == "real" else None)
         out.append((f"room-{k:02d}-{family}", s))
     return out
 

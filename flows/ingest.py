@@ -18,9 +18,9 @@ from prefect import flow, task
 from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.common import RETRY_DELAYS_S, repository, resolve_inbox, retry_transient, settings_for
+from storage.blobs import sha256_hex
 from storage.inbox import (
     InboxFile,
-    content_hash,
     local_copy,
     read_bytes,
     read_contributor,
@@ -170,7 +170,7 @@ def find_new_files(inbox: str, settings: StorageSettings) -> tuple[list[InboxFil
     copy, in room and name order, is the new one).
     """
     files = scan_inbox(inbox)
-    hashes = {f.url: content_hash(read_bytes(f)) for f in files}
+    hashes = {f.url: sha256_hex(read_bytes(f)) for f in files}
     done = set(repository(settings).processed_recordings(list(hashes.values())))
     new: list[InboxFile] = []
     seen: list[InboxFile] = []

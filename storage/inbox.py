@@ -28,7 +28,6 @@ from typing import Any
 
 import fsspec
 
-from storage.blobs import sha256_hex
 from storage.geo import Georeference
 from w2m_core.errors import InvalidInputError, RecordingError, StorageError
 
@@ -36,7 +35,6 @@ __all__ = [
     "ANONYMOUS",
     "InboxFile",
     "RoomMeta",
-    "content_hash",
     "local_copy",
     "read_bytes",
     "read_contributor",
@@ -207,8 +205,3 @@ def read_room_meta(file: InboxFile) -> RoomMeta:
         building=str(building) if building is not None else None,
         georef=georef,
     )
-
-
-def content_hash(data: bytes) -> str:
-    """The sha256 hex digest that identifies a recording."""
-    return sha256_hex(data)

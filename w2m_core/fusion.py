@@ -86,8 +86,8 @@ class _TurnedMap:
     """A walk's registration map, rasterised once and resampled for any turn about the grid centre.
 
     The map is rasterised at twice the grid's resolution (with a border of one cutoff) and sampled
-    bilinearly: ten times cheaper per angle than rasterising the turned walk, and within 0.07 of it
-    on the 1 m cone (the registration benchmark finds the same poses).
+    bilinearly, instead of rasterising the turned walk at every angle; ``benchmarks/eval_registration.py``
+    finds the same poses both ways (docs/benchmarks.md).
     """
 
     def __init__(self, walk_grid: Walk, params: GridParams, factor: int = 2) -> None:

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from w2m_core.recordings import write_walk_csv
-from w2m_core.synth.dataset import SampleSpec, make_sample
+from w2m_core.synth.dataset import SampleSpec, make_sample_with_long_walks
 from w2m_core.types import Walk
 
 BROKEN: dict[str, bytes] = {
@@ -33,11 +33,7 @@ def room_walks(k: int, n_walks: int = 1, seed: int = 7) -> list[Walk]:
     walks of different phones are.
     """
     spec = SampleSpec(family="complex", seed=seed, walks_per_room=n_walks)
-    s = make_sample(k, spec)
-    j = 1
-    while any(w.duration_s < 10.0 for w in s.walks):  # a few simulated visits are too short to ingest
-        s = make_sample(k + 1000 * j, spec)
-        j += 1
+    s = make_sample_with_long_walks(k, spec, 10.0)  # a few simulated visits are too short to ingest
     out = [s.walks[0]]
     for j, w in enumerate(s.walks[1:], start=1):
         a = 0.7 * j + 0.1 * k

@@ -112,6 +112,21 @@ def make_sample(index: int, spec: SampleSpec, footprints: Sequence[Polygon] | No
 _MAX_ATTEMPTS = 8
 
 
+def make_sample_with_long_walks(
+    index: int, spec: SampleSpec, min_duration_s: float, footprints: Sequence[Polygon] | None = None
+) -> Sample:
+    """Sample ``index``, or the first of ``index + 1000 j`` (j = 1, 2, ...) with long enough walks.
+
+    Every walk of the sample returned lasts at least ``min_duration_s`` seconds. For demos and tests that hand the walks to ingestion, which rejects walks too short to be walks
+    (a few simulated visits last only seconds). Deterministic like :func:`make_sample`.
+    """
+    for j in range(_MAX_ATTEMPTS * 8):
+        s = make_sample(index + 1000 * j, spec, footprints)
+        if all(w.duration_s >= min_duration_s for w in s.walks):
+            return s
+    raise InvalidInputError(f"sample {index}: no draw with walks of at least {min_duration_s} s")
+
+
 def _make_sample(
     index: int, spec: SampleSpec, rng: np.random.Generator, footprints: Sequence[Polygon] | None
 ) -> Sample:
