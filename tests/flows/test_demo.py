@@ -30,8 +30,10 @@ def test_demo_runs_and_reruns_deterministically(
     assert "ingest: 9 files, 8 ingested, 0 seen before, 1 quarantined" in r.output
     assert "4-phone-cut-off.txt" in r.output and "truncated" in r.output
     assert "stored plans" in r.output and "FROM current_floor_plans" in r.output
-    pngs = sorted(p.name for p in (out / "plans").glob("*.png"))
-    assert pngs == ["room-00-complex.png", "room-01-complex.png", "room-02-real.png"]
+    pngs = sorted(p.stem for p in (out / "plans").glob("*.png"))
+    rooms = sorted(d.name for d in (out / "inbox").iterdir() if d.is_dir())
+    # the third room has a real ILC footprint where ../shared/data is present, a synthetic one elsewhere
+    assert pngs == rooms and rooms[:2] == ["room-00-complex", "room-01-complex"] and len(rooms) == 3
     assert db.exists() and any(blobs.rglob("*"))  # W2M_DATABASE_URL and W2M_BLOB_ROOT honoured
     assert not (w2m_env / "walk2map.db").exists()
 
