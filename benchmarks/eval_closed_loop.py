@@ -18,7 +18,10 @@ peaks kept, so ``--pdr-min-peak 1.0`` gives the numbers from before it). The PDR
 the odometry is left) and both walks are planned by the shipped cascade (``storage.models.load_cascade``,
 ``w2m_core.pipeline.plan_many``) and scored with ``w2m_core.metrics.score_plan`` (``align="none"``),
 as ``w2m eval`` does. Printed: precision / recall / F1 per element and footprint IoU for (a) the true
-walk and (b) the IMU -> PDR walk, the odometry RMSE (at the true walk's samples) and path-length
+walk, (b) the same walk "measured-like" (the odometry-error model of the ``measured`` data set the
+cascade issue's measured-like numbers come from, :func:`w2m_core.synth.walks.apply_odometry_error`,
+moved onto the true walk by the same rigid fit), so that the PDR walk is compared with it on the same
+rooms, and (c) the IMU -> PDR walk, the odometry RMSE (at the true walk's samples) and path-length
 ratio, median and 90th percentile, and the steps PDR found more than 0.3 s before the walk starts or
 after it ends (false steps while standing still: hand fiddling, pocket moves).
 """
@@ -26,6 +29,7 @@ after it ends (false steps while standing still: hand fiddling, pocket moves).
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import math
 import sys
@@ -44,7 +48,7 @@ from w2m_core.odometry import PdrParams, pdr_steps, pdr_walk
 from w2m_core.pipeline import plan_many
 from w2m_core.synth.dataset import SampleSpec, make_sample, split_of
 from w2m_core.synth.imu import ImuSimParams, rigid_align_to_truth, simulate_imu, write_android_log
-from w2m_core.synth.walks import WalkSimParams
+from w2m_core.synth.walks import OdometryErrorParams, WalkSimParams, apply_odometry_error
 from w2m_core.types import Walk
 
 
@@ -71,6 +75,19 @@ def varied_params(rng: np.random.Generator, pocket_prob: float) -> ImuSimParams:
         rv_heading_noise_std_rad=0.005 * noise,
         rv_tilt_error_std_rad=0.01 * noise,
     )
+
+
+def measured_like(walk: Walk, rng: np.random.Generator) -> tuple[Walk, float]:
+    """The walk with the data set's odometry-error model, and its clock minus the walk's clock.
+
+    :func:`w2m_core.synth.walks.apply_odometry_error` with its default parameters (those of the
+    ``measured`` data set the cascade is evaluated on) prepends ``n0`` still samples drawn first from
+    ``rng``; the draw is repeated on a copy to know the offset ``n0 dt``.
+    """
+    params = OdometryErrorParams()
+    dt = float(np.median(np.diff(walk.t_s)))
+    n0 = round(float(copy.deepcopy(rng).uniform(*params.still_start_range_s)) / dt)
+    return apply_odometry_error(walk, rng, params), n0 * dt
 
 
 def main() -> None:
@@ -110,7 +127,9 @@ def main() -> None:
     samples = [make_sample(k, spec) for k in indices]
     true_walks: list[Walk] = []
     pdr_walks: list[Walk] = []
+    measured_walks: list[Walk] = []
     rmse: list[float] = []
+    rmse_measured: list[float] = []
     ratio: list[float] = []
     rates: list[float] = []
     outside: list[int] = []
@@ -130,6 +149,10 @@ def main() -> None:
         true_walks.append(walk)
         pdr_walks.append(moved)
         rmse.append(err)
+        measured, offset_s = measured_like(walk, np.random.default_rng([a.seed, k, 11]))
+        moved_m, err_m = rigid_align_to_truth(measured, walk, offset_s)
+        measured_walks.append(moved_m)
+        rmse_measured.append(err_m)
         ratio.append(est.length_m / walk.length_m)
         rates.append(params.rate_hz)
     t_sim = time.perf_counter() - t0
@@ -137,7 +160,11 @@ def main() -> None:
     models = load_cascade()
     method = cascade_method(models)
     tables = []
-    for label, walks in (("true walk", true_walks), ("IMU->PDR", pdr_walks)):
+    for label, walks in (
+        ("true walk", true_walks),
+        ("measured-like", measured_walks),
+        ("IMU->PDR", pdr_walks),
+    ):
         plans = plan_many([[w] for w in walks], method, models.version)
         scores = [score_plan(p, s.grid, align="none") for p, s in zip(plans, samples, strict=True)]
         tables.append(aggregate_scores(scores, label))
@@ -171,6 +198,10 @@ def main() -> None:
         f"odometry after the rigid fit: RMSE median {np.median(r):.3f} m, p90 {np.percentile(r, 90):.3f} m, "
         f"max {r.max():.3f} m; PDR / true path length median {np.median(q):.3f}, "
         f"p10 {np.percentile(q, 10):.3f}, p90 {np.percentile(q, 90):.3f}"
+    )
+    print(
+        f"measured-like walks after the same fit: RMSE median {np.median(rmse_measured):.3f} m, "
+        f"p90 {np.percentile(rmse_measured, 90):.3f} m"
     )
     o = np.asarray(outside)
     print(
