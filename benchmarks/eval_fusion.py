@@ -37,13 +37,14 @@ import torch
 
 from storage.models import load_cascade
 from w2m_core.cascade import CascadeParams, DoorPooling, cascade_method
+from w2m_core.fusion import MIN_MARGIN
 from w2m_core.metrics import aggregate_scores, score_plan
 from w2m_core.pipeline import BASELINE_VERSION, PreparedWalk, heuristic_method, plan_prepared, prepare_walks
 from w2m_core.synth.dataset import Sample, SampleSpec, make_sample
 from w2m_core.types import Walk
 
 WALK_COUNTS = (1, 2, 4)
-SETTINGS = ("oracle", "registered")
+SETTINGS = ("oracle", "registered", "north-up")
 SPLIT_REMAINDER = {"val": 8, "test": 9}
 
 
@@ -53,15 +54,35 @@ def _moved(w: Walk, rng: np.random.Generator) -> Walk:
     return Walk(w.t_s, w.xy_m @ r.T + rng.uniform(-50, 50, 2))
 
 
-def _prepare_room(job: tuple[int, int, str]) -> tuple[Sample, dict[tuple[str, int], PreparedWalk]]:
+def _north_up_moved(w: Walk, turn_rad: float, rng: np.random.Generator) -> Walk:
+    r = np.array([[np.cos(turn_rad), -np.sin(turn_rad)], [np.sin(turn_rad), np.cos(turn_rad)]])
+    return Walk(w.t_s, w.xy_m @ r.T + rng.uniform(-50, 50, 2))
+
+
+def _prepare_room(
+    job: tuple[int, int, str, float],
+) -> tuple[Sample, dict[tuple[str, int], PreparedWalk]]:
     """A room with four walks and its prepared inputs for every setting and walk count."""
-    index, seed, family = job
+    index, seed, family, north_std_deg = job
     s = make_sample(index, SampleSpec(family=family, seed=seed, walks_per_room=max(WALK_COUNTS)))  # type: ignore[arg-type]
     rng = np.random.default_rng([1, index])  # the random frames, the same whatever the worker
     moved = [s.walks[0], *(_moved(w, rng) for w in s.walks[1:])]
     prepared = {("oracle", n): prepare_walks(s.walks[:n], same_frame=True) for n in WALK_COUNTS}
-    prepared |= {("registered", n): prepare_walks(moved[:n]) for n in WALK_COUNTS if n > 1}
+    # registered with every walk fused (min_margin 0), so that --min-margins can gate them afterwards
+    prepared |= {("registered", n): prepare_walks(moved[:n], min_margin=0.0) for n in WALK_COUNTS if n > 1}
     prepared[("registered", 1)] = prepared[("oracle", 1)]  # one walk: nothing to register
+    # north-up: every walk's heading off north by an error drawn with the ILC recordings' spread
+    heading = np.random.default_rng([2, index]).normal(0.0, np.deg2rad(north_std_deg), len(s.walks))
+    north = [
+        s.walks[0],
+        *(_north_up_moved(w, h - heading[0], rng) for w, h in zip(s.walks[1:], heading[1:], strict=True)),
+    ]
+    prepared |= {
+        ("north-up", n): prepare_walks(north[:n], min_margin=0.0, north_up=[True] * n)
+        for n in WALK_COUNTS
+        if n > 1
+    }
+    prepared[("north-up", 1)] = prepared[("oracle", 1)]
     return s, prepared
 
 
@@ -86,6 +107,19 @@ def main() -> None:
         help="comma-separated POOLING:THRESHOLD (door pooling rule, fused interior threshold)",
     )
     ap.add_argument("--heuristic", action="store_true", help="also score the heuristic baseline")
+    ap.add_argument(
+        "--min-margins",
+        default=f"{MIN_MARGIN:g}",
+        help="comma-separated registration margins: a registered walk below one is not fused "
+        "(one 'registered' setting per value; 0 fuses every walk)",
+    )
+    ap.add_argument(
+        "--north-up-std-deg",
+        type=float,
+        default=8.3,
+        help="standard deviation of each walk's heading error from north in the north-up setting "
+        "(8.3: the ILC site-1 recordings, benchmarks/eval_north_up.py)",
+    )
     ap.add_argument("--cache", type=Path, help="pickle of the prepared rooms: read if there, else written")
     a = ap.parse_args()
     torch.set_num_threads(2)
@@ -102,7 +136,11 @@ def main() -> None:
         rooms = pickle.loads(a.cache.read_bytes())
     else:
         with ProcessPoolExecutor(a.workers) as pool:
-            rooms = list(pool.map(_prepare_room, [(i, a.seed, a.family) for i in indices], chunksize=8))
+            rooms = list(
+                pool.map(
+                    _prepare_room, [(i, a.seed, a.family, a.north_up_std_deg) for i in indices], chunksize=8
+                )
+            )
         if a.cache is not None:
             a.cache.write_bytes(pickle.dumps(rooms))
     print(f"{len(rooms)} {a.split} rooms prepared in {time.perf_counter() - t0:.0f} s", flush=True)
@@ -122,17 +160,25 @@ def main() -> None:
         "| method, setting, walks | interior P | R | F1 | doors P | R | F1 | furniture P | R | F1 | IoU |\n"
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     )
+    margins = [float(v) for v in a.min_margins.split(",") if v]
+    settings = [("oracle", None)] + [(kind, m) for kind in ("registered", "north-up") for m in margins]
     for name, method, version in methods:
-        for setting in SETTINGS:
+        for setting, margin in settings:
             for n in WALK_COUNTS:
-                if n == 1 and (
-                    setting == "registered" or (name.startswith("cascade") and name != methods[0][0])
-                ):
+                if n == 1 and (setting != "oracle" or (name.startswith("cascade") and name != methods[0][0])):
                     continue  # one walk: the same plan in both settings and for every pooling rule
                 prepared = [r[(setting, n)] for _, r in rooms]
+                if margin is not None:
+                    prepared = [_gated(p, margin) for p in prepared]
+                    setting_label = f"{setting}, margin >= {margin:g}"
+                else:
+                    setting_label = setting
                 plans = plan_prepared(prepared, method, version)  # type: ignore[arg-type]
                 scores = [score_plan(p, s.grid) for p, s in zip(plans, samples, strict=True)]
-                label = f"{name}, {'any' if n == 1 else setting}, {n}"
+                label = f"{name}, {'any' if n == 1 else setting_label}, {n}"
+                if margin is not None:
+                    left = sum(int((~p.fused_mask).sum()) for p in prepared)
+                    label += f" ({left} of {sum(p.n_walks - 1 for p in prepared)} walks not fused)"
                 print(_row(label, scores), flush=True)
         if name.startswith("cascade"):
             # Reference: one walk at this configuration's fused threshold (a room of two copies of
@@ -143,6 +189,27 @@ def main() -> None:
             ]  # type: ignore[arg-type]
             print(_row(f"{name}, one walk twice (reference), 1", scores), flush=True)
     print(f"total {time.perf_counter() - t0:.0f} s")
+
+
+def _gated(p: PreparedWalk, min_margin: float) -> PreparedWalk:
+    """A room registered with every walk fused, with the walks under ``min_margin`` left out.
+
+    As :func:`w2m_core.fusion.fuse_walks` with ``min_margin`` does, except that the walks stay
+    centred on the union of all walks rather than of the fused ones.
+    """
+    assert p.registration_margins is not None
+    fused = p.registration_margins >= min_margin
+    fused[0] = True
+    return PreparedWalk(
+        p.walk_grid,
+        p.transform,
+        p.idms[fused].max(axis=0),
+        walks_grid=p.walks_grid,
+        walk_idms=p.idms,
+        registration_scores=p.registration_scores,
+        registration_margins=p.registration_margins,
+        fused=fused,
+    )
 
 
 def _twice(p: PreparedWalk) -> PreparedWalk:

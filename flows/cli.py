@@ -118,13 +118,14 @@ def data_make(
 
 # ---------------------------------------------------------------- plan
 def _read_walks(paths: Sequence[Path]) -> list[Any]:
-    from w2m_core.odometry import recording_to_walk
+    """The recordings' :class:`~w2m_core.odometry.RecordingWalk` s, in order."""
+    from w2m_core.odometry import read_recording
 
-    walks = []
+    recordings = []
     for p in paths:
         with _user_errors(str(p)):
-            walks.append(recording_to_walk(p))
-    return walks
+            recordings.append(read_recording(p))
+    return recordings
 
 
 def _write_outputs(plan: Any, out: Path, png: Path | None, title: str) -> None:
@@ -176,10 +177,11 @@ def _method(name: str, models: Path | None = None) -> tuple[Any, str]:
     return cascade_method(loaded), loaded.version
 
 
-def _plan(walks: Sequence[Any], method: tuple[Any, str]) -> Any:
+def _plan(recordings: Sequence[Any], method: tuple[Any, str]) -> Any:
     from w2m_core.pipeline import plan_walks
 
-    return plan_walks(walks, method[0], method[1])
+    walks = [r.walk for r in recordings]
+    return plan_walks(walks, method[0], method[1], north_up=[r.north_up for r in recordings])
 
 
 @app.command("plan")
@@ -245,7 +247,7 @@ def plan_many_cmd(
     failed: list[tuple[str, str]] = []
     with _user_errors():
         chosen = _method(method, models)
-    from w2m_core.odometry import recording_to_walk
+    from w2m_core.odometry import read_recording
     from w2m_core.pipeline import plan_prepared, prepare_walks
 
     with _progress() as bar:
@@ -256,8 +258,11 @@ def plan_many_cmd(
                 try:
                     if not files:
                         raise W2MError(f"{rooms_dir / name}: no walk files inside")
-                    walks = [recording_to_walk(p) for p in files]
-                    ready.append((name, prepare_walks(walks)))  # several walks of a room are fused
+                    recs = [read_recording(p) for p in files]
+                    # several walks of a room are fused
+                    ready.append(
+                        (name, prepare_walks([r.walk for r in recs], north_up=[r.north_up for r in recs]))
+                    )
                 except W2MError as exc:
                     failed.append((name, str(exc)))
                     bar.advance(task)

@@ -130,6 +130,7 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
         "source": file.name,
         "warnings": list(rec.validation.warnings),
         "rate_hz": dict(rec.validation.rate_hz),
+        "north_up": rec.north_up,
     }
     if cut is not None:
         odometry["trimmed_start_s"] = cut.trimmed_start_s

@@ -29,6 +29,7 @@ from storage.repository import hash_params
 from storage.settings import StorageSettings
 from w2m_core.cascade import CascadeParams, cascade_method
 from w2m_core.errors import StorageError, W2MError
+from w2m_core.fusion import MIN_MARGIN, NORTH_UP_TOLERANCE_DEG
 from w2m_core.grid import walks_in_first_frame
 from w2m_core.params import GridParams
 from w2m_core.pipeline import Method, plan_many
@@ -38,8 +39,9 @@ log = logging.getLogger(__name__)
 
 Executor = Literal["threads", "dask"]
 DASK_ADDRESS_ENV = "W2M_DASK_ADDRESS"
-FUSION_RULE = "register-max-v1"
-"""Names the rule that fuses a room's walks (w2m_core.fusion); part of the parameter hash."""
+FUSION_RULE = "register-max-v2"
+"""Names the rule that fuses a room's walks (w2m_core.fusion); part of the parameter hash. v2: walks
+registered ambiguously are not fused, north-up walks are registered within a heading window."""
 
 
 def run_params() -> dict[str, Any]:
@@ -48,6 +50,8 @@ def run_params() -> dict[str, Any]:
         "grid": asdict(GridParams()),
         "cascade": asdict(CascadeParams()),
         "fusion": FUSION_RULE,
+        "fusion_min_margin": MIN_MARGIN,
+        "fusion_north_up_tolerance_deg": NORTH_UP_TOLERANCE_DEG,
     }
 
 
@@ -100,17 +104,22 @@ class ReconstructSummary:
         return asdict(self)
 
 
-def _plan_all(method: Method, version: str, rooms: Sequence[Sequence[Walk]]) -> list[Plan | W2MError]:
+def _plan_all(
+    method: Method,
+    version: str,
+    rooms: Sequence[Sequence[Walk]],
+    north_up: Sequence[Sequence[bool]],
+) -> list[Plan | W2MError]:
     """Plans of a batch in one pass; when the batch fails, room by room so that one bad room is named."""
     try:
-        return list(plan_many(rooms, method, version))
+        return list(plan_many(rooms, method, version, north_up=north_up))
     except StorageError:
         raise
     except W2MError:
         out: list[Plan | W2MError] = []
-        for walks in rooms:
+        for walks, flags in zip(rooms, north_up, strict=True):
             try:
-                out.append(plan_many([walks], method, version)[0])
+                out.append(plan_many([walks], method, version, north_up=[flags])[0])
             except StorageError:
                 raise
             except W2MError as exc:
@@ -134,7 +143,12 @@ def plan_rooms(
     stored = {k: repo.walks_of_room(k) for k in room_keys}
     keys = [k for k in room_keys if stored[k]]
     results = [RoomResult(k, "unchanged") for k in room_keys if not stored[k]]
-    plans = _plan_all(method, version, [[w.walk for w in stored[k]] for k in keys])
+    plans = _plan_all(
+        method,
+        version,
+        [[w.walk for w in stored[k]] for k in keys],
+        [[bool(w.odometry.get("north_up", False)) for w in stored[k]] for k in keys],
+    )
     for key, plan in zip(keys, plans, strict=True):
         walks = stored[key]
         try:

@@ -328,8 +328,8 @@ def cascade_method(
         for k in range(0, len(prepared), batch_size):
             chunk = prepared[k : k + batch_size]
             idm = np.stack([p.idm for p in chunk])
-            ends = [np.concatenate([w.xy_m[[0, -1]] for w in p.walks_grid]) for p in chunk]
-            walk_idms = [p.idms for p in chunk]
+            ends = [np.concatenate([w.xy_m[[0, -1]] for w in p.evidence_walks]) for p in chunk]
+            walk_idms = [p.evidence_idms for p in chunk]
             results.extend(run_cascade(models, idm, params, grid, ends, walk_idms))
         return results
 

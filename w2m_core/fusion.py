@@ -43,11 +43,16 @@ class FusedWalks:
     walks_grid : every walk in the common grid frame.
     transform : the first walk's frame to the common grid frame (results go back through it).
     transforms : each walk's own frame to the common grid frame.
-    idm : (n, n) float32, the fused inverse-distance map (maximum over the walks).
+    idm : (n, n) float32, the fused inverse-distance map: the maximum over the fused walks.
     scores : (w,) normalised correlation of each walk with the first one at the chosen registration
         (1.0 for the first walk, and for every walk when they were not registered).
     idms : (w, n, n) float32, each walk's own inverse-distance map in the common grid frame
-        (``idm == idms.max(axis=0)``).
+        (``idm == idms[fused].max(axis=0)``).
+    margins : (w,) float64, each walk's :attr:`Registration.margin` (``inf`` for the first walk and
+        when the walks were not registered).
+    fused : (w,) bool, the walks whose evidence is in ``idm``: the first one and every walk whose
+        margin reached ``min_margin`` of :func:`fuse_walks`. A walk left out still has its best pose
+        in ``walks_grid`` and ``transforms`` (for drawing); it just does not vote.
     """
 
     walks_grid: tuple[Walk, ...]
@@ -56,6 +61,8 @@ class FusedWalks:
     idm: NDArray[np.float32]
     scores: NDArray[np.float64]
     idms: NDArray[np.float32]
+    margins: NDArray[np.float64]
+    fused: NDArray[np.bool_]
 
     def __post_init__(self) -> None:
         w = len(self.walks_grid)
@@ -65,7 +72,12 @@ class FusedWalks:
             )
         if self.idms.ndim != 3 or self.idms.shape != (w, *self.idm.shape):
             raise InvalidInputError(f"idms has shape {self.idms.shape}, expected ({w}, *{self.idm.shape})")
-        for name in ("idm", "scores", "idms"):
+        if self.margins.shape != (w,) or self.fused.shape != (w,) or not bool(self.fused[0]):
+            raise InvalidInputError(
+                f"{w} walks but margins of shape {self.margins.shape} and fused of shape "
+                f"{self.fused.shape}; the first walk is always fused"
+            )
+        for name in ("idm", "scores", "idms", "margins", "fused"):
             object.__setattr__(self, name, readonly_array(getattr(self, name)))
 
     @property
@@ -114,18 +126,82 @@ class _TurnedMap:
         return out
 
 
-def register_to(ref_walk: Walk, walk_grid: Walk, params: GridParams) -> tuple[GridTransform, float]:
+@dataclass(frozen=True, slots=True)
+class Registration:
+    """Where a walk fits best on another, and how sure that is.
+
+    Attributes
+    ----------
+    transform : grid frame of the moving walk to the grid frame of the reference walk.
+    score : the normalised cross-correlation of the two registration maps at ``transform``, in [0, 1].
+    margin : ``score`` minus the best score of a *different* placement: a pose turned by more than
+        ``AMBIGUITY_ANGLE_DEG`` that puts the walk's map elsewhere (its correlation with the map at
+        ``transform`` under ``SAME_PLACEMENT_NCC``). A symmetric room lets a walk fit turned by 180
+        degrees almost as well, and a short walk fits in many places; the margin is then near 0. A
+        pose that only relabels a symmetric walk (a rectangular loop turned by 180 degrees lies on
+        itself) is the same placement and does not count. ``inf`` when there is no other placement.
+    """
+
+    transform: GridTransform
+    score: float
+    margin: float
+
+
+AMBIGUITY_ANGLE_DEG = 30.0
+SAME_PLACEMENT_NCC = 0.9
+_MAX_ALTERNATIVES = 6
+
+
+def register_to(
+    ref_walk: Walk,
+    walk_grid: Walk,
+    params: GridParams,
+    turn_window_rad: tuple[float, float] | None = None,
+) -> Registration:
     """The rotation and shift (a grid-frame transform) that best lay a walk on another.
 
-    Both walks are rasterised with a 1 m cone (smoother than the 0.5 m network input) and
-    cross-correlated (FFT) for rotations about the grid centre every ``COARSE_STEP_DEG`` of the
-    circle, then every ``FINE_STEP_DEG`` around the best one; the shift is refined below a cell by a
-    parabola through the correlation peak.
+    The best of :func:`register_candidates` (``turn_window_rad`` as there); its margin is its score
+    minus the score of the next distinct placement (``inf`` when there is none).
 
     Returns
     -------
-    transform : grid frame of ``walk_grid`` to the grid frame of ``ref_walk``.
-    score : the normalised cross-correlation at the optimum, in [0, 1].
+    The registration: transform from the grid frame of ``walk_grid`` to the grid frame of
+    ``ref_walk``, its score and its margin.
+    """
+    return register_candidates(ref_walk, walk_grid, params, turn_window_rad=turn_window_rad)[0]
+
+
+def register_candidates(
+    ref_walk: Walk,
+    walk_grid: Walk,
+    params: GridParams,
+    n_candidates: int = 3,
+    turn_window_rad: tuple[float, float] | None = None,
+) -> list[Registration]:
+    """The best few distinct placements of a walk on another, best first.
+
+    Both walks are rasterised with a 1 m cone (smoother than the 0.5 m network input) and
+    cross-correlated (FFT) for rotations about the grid centre every ``COARSE_STEP_DEG`` of the
+    circle. The local maxima over the angle, best first, are candidates when they are more than
+    ``AMBIGUITY_ANGLE_DEG`` from every candidate before them and place the walk's map elsewhere
+    (correlation under ``SAME_PLACEMENT_NCC`` with each earlier candidate's placed map, so a symmetric
+    walk turned onto itself is not a second candidate). Each candidate is refined every
+    ``FINE_STEP_DEG`` around its angle, and its shift below a cell by a parabola through the
+    correlation peak.
+
+    Parameters
+    ----------
+    ref_walk, walk_grid : the two walks, each in its own grid frame.
+    params : the grid.
+    n_candidates : at most this many placements are returned.
+    turn_window_rad : ``(centre, half_width)``: only turns within ``half_width`` of ``centre`` are
+        searched (both walks' headings known, e.g. north-referenced); ``None``: the whole circle.
+
+    Returns
+    -------
+    Between 1 and ``n_candidates`` registrations (transforms from the grid frame of ``walk_grid`` to
+    that of ``ref_walk``), best score first; each margin is the score minus the next one's (``inf``
+    for the last).
     """
     half = params.size_m / 2
     c = params.cell_size_m
@@ -134,26 +210,72 @@ def register_to(ref_walk: Walk, walk_grid: Walk, params: GridParams) -> tuple[Gr
 
     moving = _TurnedMap(walk_grid, params)
 
-    def at(angle_rad: float) -> tuple[float, GridTransform]:
+    def at(angle_rad: float) -> tuple[float, GridTransform, NDArray[np.float64]]:
         turn = GridTransform(angle_rad, (half, half), (half, half))
         idm = moving.turned(angle_rad)
         corr = signal.fftconvolve(ref, idm[::-1, ::-1], mode="full")
         i, j = np.unravel_index(int(np.argmax(corr)), corr.shape)
         norm = np.sqrt(ref_energy * float((idm**2).sum()))
         score = float(corr[i, j] / norm) if norm > 0 else 0.0
-        di = i - (idm.shape[0] - 1) + _subcell(corr[max(i - 1, 0) : i + 2, j])
-        dj = j - (idm.shape[1] - 1) + _subcell(corr[i, max(j - 1, 0) : j + 2])
-        return score, GridTransform(0.0, (0.0, 0.0), (dj * c, di * c)).compose(turn)
+        si, sj = int(i) - (idm.shape[0] - 1), int(j) - (idm.shape[1] - 1)
+        di = si + _subcell(corr[max(i - 1, 0) : i + 2, j])
+        dj = sj + _subcell(corr[i, max(j - 1, 0) : j + 2])
+        tf = GridTransform(0.0, (0.0, 0.0), (dj * c, di * c)).compose(turn)
+        return score, tf, _shifted(idm, si, sj)
 
-    # Coarse search over the whole circle (an axis estimate can be off on a short or diagonal walk),
-    # then a finer one around the best angle.
+    # Coarse search over the whole circle (an axis estimate can be off on a short or diagonal walk).
     coarse = np.deg2rad(np.arange(0.0, 360.0, COARSE_STEP_DEG))
-    scores = [at(a) for a in coarse]
-    k = int(np.argmax([sc for sc, _ in scores]))
-    fine = coarse[k] + np.deg2rad(np.arange(-COARSE_STEP_DEG, COARSE_STEP_DEG + 1e-9, FINE_STEP_DEG))
-    best = max((at(a) for a in fine), key=lambda r: r[0])
-    best = max(best, scores[k], key=lambda r: r[0])
-    return best[1], best[0]
+    if turn_window_rad is not None:
+        centre, half_width = turn_window_rad
+        coarse = coarse[[_angle_between(a, centre) <= half_width for a in coarse]]
+        if coarse.size == 0:
+            coarse = np.array([centre])
+    results = [at(a) for a in coarse]
+    scores = np.array([r[0] for r in results])
+    if turn_window_rad is None:  # a circle: the neighbours wrap around
+        local_max = (scores >= np.roll(scores, 1)) & (scores >= np.roll(scores, -1))
+    else:  # an arc: its ends have one neighbour
+        padded = np.r_[-np.inf, scores, -np.inf]
+        local_max = (scores >= padded[:-2]) & (scores >= padded[2:])
+    order = np.flatnonzero(local_max)[np.argsort(-scores[local_max], kind="stable")]
+    chosen: list[int] = []
+    for m in order[: n_candidates + _MAX_ALTERNATIVES]:
+        far = all(_angle_between(coarse[m], coarse[q]) > np.deg2rad(AMBIGUITY_ANGLE_DEG) for q in chosen)
+        if far and all(_ncc(results[m][2], results[q][2]) < SAME_PLACEMENT_NCC for q in chosen):
+            chosen.append(int(m))
+        if len(chosen) == n_candidates:
+            break
+    steps = np.deg2rad(np.arange(-COARSE_STEP_DEG, COARSE_STEP_DEG + 1e-9, FINE_STEP_DEG))
+    refined = []
+    for m in chosen:
+        best = max((at(coarse[m] + d) for d in steps), key=lambda r: r[0])
+        refined.append(max(best, results[m], key=lambda r: r[0]))
+    refined.sort(key=lambda r: -r[0])
+    out = []
+    for q, (score, tf, _) in enumerate(refined):
+        margin = score - refined[q + 1][0] if q + 1 < len(refined) else np.inf
+        out.append(Registration(tf, score, max(margin, 0.0)))
+    return out
+
+
+def _angle_between(a_rad: float, b_rad: float) -> float:
+    return float(abs((a_rad - b_rad + np.pi) % (2 * np.pi) - np.pi))
+
+
+def _shifted(idm: NDArray[np.float64], di: int, dj: int) -> NDArray[np.float64]:
+    """A map moved by whole cells (rows ``di``, columns ``dj``), zero where it comes from outside."""
+    out = np.zeros_like(idm)
+    n0, n1 = idm.shape
+    out[max(di, 0) : n0 + min(di, 0), max(dj, 0) : n1 + min(dj, 0)] = idm[
+        max(-di, 0) : n0 + min(-di, 0), max(-dj, 0) : n1 + min(-dj, 0)
+    ]
+    return out
+
+
+def _ncc(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    """Normalised correlation (no mean removed) of two maps, 0 if either is empty."""
+    norm = np.sqrt(float((a**2).sum()) * float((b**2).sum()))
+    return float((a * b).sum() / norm) if norm > 0 else 0.0
 
 
 COARSE_STEP_DEG = 3.0
@@ -168,8 +290,19 @@ def _subcell(v: NDArray[np.float64]) -> float:
     return float(np.clip(0.5 * (v[0] - v[2]) / den, -0.5, 0.5)) if den < 0 else 0.0
 
 
+MIN_MARGIN = 0.05
+NORTH_UP_TOLERANCE_DEG = 40.0
+"""Half-width of the turn searched between two north-up walks. The rotation-vector headings of the
+24 ILC site-1 recordings (``benchmarks/eval_north_up.py``) lie within 17.4 degrees of their common
+mean, so two of them differ by at most about 35 degrees."""
+
+
 def fuse_walks(
-    walks: Sequence[Walk], params: GridParams = GridParams(), same_frame: bool = False
+    walks: Sequence[Walk],
+    params: GridParams = GridParams(),
+    same_frame: bool = False,
+    min_margin: float = MIN_MARGIN,
+    north_up: Sequence[bool] | None = None,
 ) -> FusedWalks:
     """Register walks of one room to the first and fuse their inverse-distance maps.
 
@@ -179,6 +312,13 @@ def fuse_walks(
     params : the grid.
     same_frame : the walks already share one frame (recorded against a common map, or simulated in
         the room's frame): skip the registration and move every walk with the first walk's alignment.
+    min_margin : a registered walk whose :attr:`Registration.margin` is below this is left out of
+        the fused map (:attr:`FusedWalks.fused`): its pose is ambiguous, and a walk put in the wrong
+        place puts walls, doors and furniture in the wrong place. 0 fuses every walk.
+    north_up : per walk, whether its frame's y axis points to magnetic north (dead reckoning with the
+        Android rotation vector, x east, y north); ``None``: no walk's. A walk registered onto a first
+        walk that is north-up too is only searched within ``NORTH_UP_TOLERANCE_DEG`` of their
+        relative heading, which rules out the turned fits of symmetric rooms.
 
     Returns
     -------
@@ -194,42 +334,65 @@ def fuse_walks(
     """
     if not walks:
         raise InvalidInputError("no walk given; pass at least one walk of the room")
+    north = [False] * len(walks) if north_up is None else [bool(v) for v in north_up]
+    if len(north) != len(walks):
+        raise InvalidInputError(f"{len(walks)} walks but {len(north)} north_up flags; give one per walk")
     first, tf0 = align_walk(walks[0], params)
-    grid_walks, transforms, scores = [first], [tf0], [1.0]
-    for w in walks[1:]:
-        if same_frame:
+    grid_walks, transforms, scores, margins = [first], [tf0], [1.0], [np.inf]
+    if same_frame:
+        for w in walks[1:]:
             grid_walks.append(Walk(w.t_s, tf0.walk_to_grid(w.xy_m)))
             transforms.append(tf0)
             scores.append(1.0)
-            continue
-        aligned, tf = align_walk(w, params)
-        reg, score = register_to(first, aligned, params)
-        grid_walks.append(Walk(aligned.t_s, reg.walk_to_grid(aligned.xy_m)))
-        transforms.append(reg.compose(tf))
-        scores.append(score)
+            margins.append(np.inf)
+    else:
+        for w, w_north in zip(walks[1:], north[1:], strict=True):
+            aligned, tf = align_walk(w, params)
+            window = None
+            if north[0] and w_north:  # grid k -> grid 0 turns by the difference of the alignments
+                window = (tf0.rotation_rad - tf.rotation_rad, np.deg2rad(NORTH_UP_TOLERANCE_DEG))
+            reg = register_to(first, aligned, params, turn_window_rad=window)
+            grid_walks.append(Walk(aligned.t_s, reg.transform.walk_to_grid(aligned.xy_m)))
+            transforms.append(reg.transform.compose(tf))
+            scores.append(reg.score)
+            margins.append(reg.margin)
+    fused = np.asarray(margins) >= min_margin
+    fused[0] = True
     if len(grid_walks) > 1:
-        grid_walks, transforms = _centre_union(grid_walks, transforms, params)
+        grid_walks, transforms = _centre_union(grid_walks, transforms, params, fused)
     idms = np.stack([walk_idm(g, params) for g in grid_walks]).astype(np.float32)
-    idm = idms.max(axis=0)
-    return FusedWalks(tuple(grid_walks), transforms[0], tuple(transforms), idm, np.asarray(scores), idms)
+    idm = idms[fused].max(axis=0)
+    return FusedWalks(
+        tuple(grid_walks),
+        transforms[0],
+        tuple(transforms),
+        idm,
+        np.asarray(scores),
+        idms,
+        np.asarray(margins, dtype=np.float64),
+        fused,
+    )
 
 
 def _centre_union(
-    grid_walks: list[Walk], transforms: list[GridTransform], params: GridParams
+    grid_walks: list[Walk],
+    transforms: list[GridTransform],
+    params: GridParams,
+    fused: NDArray[np.bool_],
 ) -> tuple[list[Walk], list[GridTransform]]:
-    """Shift registered walks so that their union's bounding box is centred in the grid.
+    """Shift registered walks so that the bounding box of the fused ones is centred in the grid.
 
     Raises
     ------
     WalkTooLargeError
-        If the union (plus the grid margin on each side) does not fit the grid.
+        If the fused walks (plus the grid margin on each side) do not fit the grid.
     """
-    pts = np.concatenate([g.xy_m for g in grid_walks])
+    pts = np.concatenate([g.xy_m for g, f in zip(grid_walks, fused, strict=True) if f])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     usable = params.size_m - 2 * params.margin_cells * params.cell_size_m
     if np.any(hi - lo > usable + 1e-9):
         raise WalkTooLargeError(
-            f"the {len(grid_walks)} registered walks together span {hi[0] - lo[0]:.2f} m x "
+            f"the {int(fused.sum())} registered walks together span {hi[0] - lo[0]:.2f} m x "
             f"{hi[1] - lo[1]:.2f} m, but the grid holds at most {usable:.2f} m; are they of one room? "
             "Plan walks of different rooms on their own"
         )

@@ -38,7 +38,7 @@ from shapely.geometry import LineString, MultiPolygon, Polygon
 
 from w2m_core.baseline import heuristic_plan_grid
 from w2m_core.errors import InvalidInputError
-from w2m_core.fusion import fuse_walks
+from w2m_core.fusion import MIN_MARGIN, FusedWalks, fuse_walks
 from w2m_core.grid import (
     FOUR_CONNECTED,
     align_walk,
@@ -83,6 +83,11 @@ class PreparedWalk:
     registration_scores : (w,) float64, normalised correlation of each walk with the first one at
         its registration (:func:`w2m_core.fusion.register_to`; 1 for the first walk); left ``None``,
         all ones.
+    registration_margins : (w,) float64, each walk's registration margin
+        (:class:`w2m_core.fusion.Registration`; ``inf`` for the first walk); left ``None``, all ``inf``.
+    fused : (w,) bool, the walks whose evidence is in ``idm`` (:attr:`w2m_core.fusion.FusedWalks.fused`;
+        the first is always one); left ``None``, all. Methods read :attr:`evidence_walks` and
+        :attr:`evidence_idms`; the other walks are kept for drawing and for the record.
 
     Arrays are read-only copies.
     """
@@ -93,6 +98,8 @@ class PreparedWalk:
     walks_grid: tuple[Walk, ...] = ()
     walk_idms: NDArray[np.float32] | None = None
     registration_scores: NDArray[np.float64] | None = None
+    registration_margins: NDArray[np.float64] | None = None
+    fused: NDArray[np.bool_] | None = None
 
     def __post_init__(self) -> None:
         idm = np.asarray(self.idm, dtype=np.float32)
@@ -113,6 +120,19 @@ class PreparedWalk:
         )
         if scores.shape != (w,):
             raise InvalidInputError(f"registration_scores has shape {scores.shape}, expected ({w},)")
+        margins = (
+            np.full(w, np.inf)
+            if self.registration_margins is None
+            else np.asarray(self.registration_margins, float)
+        )
+        fused = np.ones(w, bool) if self.fused is None else np.asarray(self.fused, bool)
+        if margins.shape != (w,) or fused.shape != (w,) or not fused[0]:
+            raise InvalidInputError(
+                f"registration_margins has shape {margins.shape} and fused {fused.shape}, expected ({w},) "
+                "each, with the first walk fused"
+            )
+        object.__setattr__(self, "registration_margins", readonly_array(margins))
+        object.__setattr__(self, "fused", readonly_array(fused))
         object.__setattr__(self, "idm", readonly_array(idm))
         object.__setattr__(self, "walks_grid", tuple(walks))
         object.__setattr__(self, "walk_idms", readonly_array(per_walk))
@@ -127,6 +147,22 @@ class PreparedWalk:
     def idms(self) -> NDArray[np.float32]:
         """(w, n, n) float32, the per-walk maps (``walk_idms``, never ``None`` once built)."""
         return cast("NDArray[np.float32]", self.walk_idms)
+
+    @property
+    def fused_mask(self) -> NDArray[np.bool_]:
+        """(w,) bool, ``fused`` (never ``None`` once built)."""
+        return cast("NDArray[np.bool_]", self.fused)
+
+    @property
+    def evidence_walks(self) -> tuple[Walk, ...]:
+        """The walks whose evidence the plan uses (``walks_grid`` where ``fused``), first walk first."""
+        return tuple(w for w, f in zip(self.walks_grid, self.fused_mask, strict=True) if f)
+
+    @property
+    def evidence_idms(self) -> NDArray[np.float32]:
+        """(v, n, n) float32, the maps of :attr:`evidence_walks`; ``idm`` is their maximum."""
+        out: NDArray[np.float32] = self.idms[self.fused_mask]
+        return out
 
 
 MethodResult = tuple[FloorPlanGrid, CellConfidence | None]
@@ -144,7 +180,11 @@ def prepare_walk(
 
 
 def prepare_walks(
-    walks: Sequence[Walk], params: GridParams = GridParams(), same_frame: bool = False
+    walks: Sequence[Walk],
+    params: GridParams = GridParams(),
+    same_frame: bool = False,
+    min_margin: float = MIN_MARGIN,
+    north_up: Sequence[bool] | None = None,
 ) -> PreparedWalk:
     """Prepare a room's walks: one walk as :func:`prepare_walk`, several fused in the first one's frame.
 
@@ -154,6 +194,9 @@ def prepare_walks(
     params : the grid.
     same_frame : the walks already share one frame; skip their registration
         (see :func:`w2m_core.fusion.fuse_walks`).
+    min_margin : walks registered with a smaller margin are not fused
+        (:func:`w2m_core.fusion.fuse_walks`).
+    north_up : per walk, whether its frame is north-up (:func:`w2m_core.fusion.fuse_walks`).
 
     Raises
     ------
@@ -166,7 +209,13 @@ def prepare_walks(
         raise InvalidInputError("no walk given; pass at least one walk of the room")
     if len(walks) == 1:
         return prepare_walk(walks[0], params)
-    fused = fuse_walks(walks, params, same_frame=same_frame)
+    return prepared_from_fused(
+        fuse_walks(walks, params, same_frame=same_frame, min_margin=min_margin, north_up=north_up)
+    )
+
+
+def prepared_from_fused(fused: FusedWalks) -> PreparedWalk:
+    """A room prepared from its fused walks (:func:`w2m_core.fusion.fuse_walks`)."""
     return PreparedWalk(
         fused.walks_grid[0],
         fused.transform,
@@ -174,6 +223,8 @@ def prepare_walks(
         walks_grid=fused.walks_grid,
         walk_idms=fused.idms,
         registration_scores=fused.scores,
+        registration_margins=fused.margins,
+        fused=fused.fused,
     )
 
 
@@ -185,7 +236,7 @@ def heuristic_method(prepared: Sequence[PreparedWalk], params: GridParams) -> li
     """
     out: list[MethodResult] = []
     for p in prepared:
-        grids = [heuristic_plan_grid(w.xy_m, params) for w in p.walks_grid]
+        grids = [heuristic_plan_grid(w.xy_m, params) for w in p.evidence_walks]
         out.append((grids[0] if len(grids) == 1 else merge_heuristic_grids(grids), None))
     return out
 
@@ -389,11 +440,13 @@ def plan_walks(
     model_version: str = BASELINE_VERSION,
     params: GridParams = GridParams(),
     same_frame: bool = False,
+    north_up: Sequence[bool] | None = None,
 ) -> Plan:
     """One room's floor plan from its walk(s), in the frame of the first walk.
 
     Several walks are registered to the first one and fused (:func:`prepare_walks`); the plan says
     how many went in (``n_walks``) and holds them all in the grid frame (``walks_grid``).
+    ``north_up`` says, per walk, whether its frame is north-up (:func:`w2m_core.fusion.fuse_walks`).
 
     Raises
     ------
@@ -404,7 +457,8 @@ def plan_walks(
     """
     if len(walks) == 0:
         raise InvalidInputError("no walk given; pass at least one walk of the room")
-    return plan_many([walks], method, model_version, params, same_frame)[0]
+    flags = None if north_up is None else [north_up]
+    return plan_many([walks], method, model_version, params, same_frame, flags)[0]
 
 
 def plan_prepared(
@@ -415,8 +469,11 @@ def plan_prepared(
 ) -> list[Plan]:
     """Plans of already prepared rooms (one or more walks each), the method called once on the batch.
 
-    A room with several walks gets ``extra["registration_scores"]``, the correlation of each walk
-    with the first one at its registration.
+    A room with several walks gets ``extra["registration_scores"]`` (the correlation of each walk
+    with the first one at its registration), ``extra["registration_margins"]`` (how far ahead of
+    the next placement that was, ``None`` for the first walk and for unambiguous ones) and
+    ``extra["walks_not_fused"]`` (the indices of the walks whose registration was too ambiguous for
+    their evidence to be used; they are still counted in ``n_walks`` and drawn in ``walks_grid``).
     """
     results = method(prepared, params)
     if len(results) != len(prepared):
@@ -425,7 +482,12 @@ def plan_prepared(
     for p, (grid, conf) in zip(prepared, results, strict=True):
         extra = None
         if p.n_walks > 1 and p.registration_scores is not None:
-            extra = {"registration_scores": [round(float(v), 4) for v in p.registration_scores]}
+            margins = p.registration_margins if p.registration_margins is not None else ()
+            extra = {
+                "registration_scores": [round(float(v), 4) for v in p.registration_scores],
+                "registration_margins": [round(float(v), 4) if np.isfinite(v) else None for v in margins],
+                "walks_not_fused": [int(k) for k in np.flatnonzero(~p.fused_mask)],
+            }
         plans.append(
             grid_to_plan(grid, p.transform, p.idm, model_version, conf, p.n_walks, p.walks_grid, extra=extra)
         )
@@ -438,8 +500,11 @@ def plan_many(
     model_version: str = BASELINE_VERSION,
     params: GridParams = GridParams(),
     same_frame: bool = False,
+    north_up: Sequence[Sequence[bool]] | None = None,
 ) -> list[Plan]:
     """Plans of many rooms, one or more walks each, the method called once on the whole batch.
+
+    ``north_up[k]`` flags, per walk of room ``k``, a north-up frame (:func:`prepare_walks`).
 
     Raises
     ------
@@ -448,9 +513,14 @@ def plan_many(
     WalkTooLargeError
         If a room's walk, or its registered walks together, do not fit the grid.
     """
+    if north_up is not None and len(north_up) != len(rooms):
+        raise InvalidInputError(
+            f"{len(rooms)} rooms but north_up flags for {len(north_up)}; give one list per room"
+        )
     prepared = []
     for k, walks in enumerate(rooms):
         if len(walks) == 0:
             raise InvalidInputError(f"room {k}: no walk given; pass at least one walk of every room")
-        prepared.append(prepare_walks(walks, params, same_frame))
+        flags = None if north_up is None else north_up[k]
+        prepared.append(prepare_walks(walks, params, same_frame, north_up=flags))
     return plan_prepared(prepared, method, model_version, params)

@@ -5,8 +5,9 @@ import pytest
 
 from tests.common import rectangle_loop
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
-from w2m_core.fusion import fuse_walks
+from w2m_core.fusion import NORTH_UP_TOLERANCE_DEG, FusedWalks, fuse_walks, register_to
 from w2m_core.grid import align_walk, walk_idm
+from w2m_core.params import GridParams
 from w2m_core.types import Walk
 
 
@@ -81,3 +82,68 @@ def test_walks_that_together_leave_the_grid_are_an_error() -> None:
     b = Walk(a.t_s, a.xy_m + np.array([8.0, 0.0]))
     with pytest.raises(WalkTooLargeError, match=r"together span 16\.00 m"):
         fuse_walks([a, b], same_frame=True)
+
+
+def _segment(length_m: float) -> Walk:
+    pts = np.c_[np.linspace(0.0, length_m, 41), np.zeros(41)]
+    return Walk(np.arange(41) * 0.1, pts)
+
+
+def test_an_asymmetric_walk_registers_with_a_clear_margin() -> None:
+    w = _l_walk()
+    reg = register_to(align_walk(w)[0], align_walk(_move(w, 130.0, (9.0, 2.0)))[0], GridParams())
+    assert reg.score > 0.95 and reg.margin > 0.1
+
+
+def test_a_symmetric_loop_turned_by_half_a_turn_is_the_same_placement() -> None:
+    """A rectangular loop fits turned by 180 degrees just as well, but it lies on itself: no ambiguity."""
+    w = rectangle_loop(5.0, 3.0)
+    f = fuse_walks([w, _move(w, 180.0, (-4.0, 6.0))], min_margin=0.05)
+    assert f.margins[1] > 0.05 and f.fused.all()
+
+
+def test_a_short_walk_that_fits_on_any_side_is_ambiguous_and_not_fused() -> None:
+    """A 2 m straight stretch lies equally well along either long side of a 6 x 3 m loop."""
+    loop = rectangle_loop(6.0, 3.0)
+    f = fuse_walks([loop, _move(_segment(2.0), 10.0, (30.0, 30.0))], min_margin=0.02)
+    assert f.margins[1] < 0.02
+    assert f.fused.tolist() == [True, False]
+    # the loop's evidence only, and the walk left out keeps its best pose for drawing
+    assert np.array_equal(f.idm, f.idms[0])
+    assert f.walks_grid[1].n_samples == 41
+    # with no threshold the same walk is fused
+    assert fuse_walks([loop, _move(_segment(2.0), 10.0, (30.0, 30.0))], min_margin=0.0).fused.all()
+
+
+def _u_of_loop() -> tuple[Walk, Walk]:
+    """A 6 x 3 m loop and its first three sides (bottom, right, top): the U fits the loop two ways."""
+    loop = rectangle_loop(6.0, 3.0)
+    k = int(loop.n_samples * 15 / 18)
+    return loop, Walk(loop.t_s[:k], loop.xy_m[:k])
+
+
+def test_without_headings_a_u_on_a_loop_is_ambiguous() -> None:
+    loop, u = _u_of_loop()
+    f = fuse_walks([loop, _move(u, 10.0, (20.0, -5.0))])
+    assert f.margins[1] < 0.05 and f.fused.tolist() == [True, False]
+
+
+def test_north_up_walks_are_registered_within_their_heading_window() -> None:
+    """An L turned round fits best turned back; said to be north-up, it may only turn 40 degrees."""
+    w = _l_walk()
+    moved = _move(w, 180.0, (20.0, -5.0))
+
+    def error_m(f: FusedWalks) -> float:
+        back = f.transform.grid_to_walk(f.transforms[1].walk_to_grid(moved.xy_m))
+        return float(np.median(np.linalg.norm(back - w.xy_m, axis=1)))
+
+    assert error_m(fuse_walks([w, moved])) < 0.1  # the whole circle is searched
+    f = fuse_walks([w, moved], north_up=[True, True], min_margin=0.0)
+    turn = f.transforms[1].rotation_rad - f.transforms[0].rotation_rad  # walk 2's frame to walk 1's
+    assert abs((np.degrees(turn) + 180.0) % 360.0 - 180.0) <= NORTH_UP_TOLERANCE_DEG + 0.5
+    assert error_m(f) > 1.0
+
+
+def test_north_up_flags_must_match_the_walks() -> None:
+    with pytest.raises(InvalidInputError, match="north_up"):
+        fuse_walks([_l_walk(), _l_walk()], north_up=[True])

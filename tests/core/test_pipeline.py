@@ -15,6 +15,7 @@ from w2m_core.pipeline import (
     PreparedWalk,
     merge_heuristic_grids,
     plan_many,
+    plan_prepared,
     plan_walks,
     prepare_walk,
     prepare_walks,
@@ -244,3 +245,15 @@ def test_walks_that_together_do_not_fit_the_grid() -> None:
         plan_walks([a, b], same_frame=True)
     with pytest.raises(WalkTooLargeError, match="together"):
         plan_many([[rectangle_loop()], [a, b]], same_frame=True)
+
+
+def test_a_walk_that_does_not_register_clearly_is_recorded_but_not_fused() -> None:
+    loop = rectangle_loop(6.0, 3.0)
+    segment = Walk(np.arange(41) * 0.1, np.c_[np.linspace(0.0, 2.0, 41), np.zeros(41)])
+    p = prepare_walks([loop, _move(segment, 10.0, (30.0, 30.0))], min_margin=0.02)
+    assert p.fused_mask.tolist() == [True, False]
+    assert p.evidence_walks == (p.walk_grid,) and p.evidence_idms.shape == (1, 64, 64)
+    plan, alone = plan_prepared([p])[0], plan_walks([loop])
+    assert plan.n_walks == 2 and len(plan.walks_grid) == 2  # both walks are on record
+    assert plan.extra["walks_not_fused"] == [1] and plan.extra["registration_margins"][0] is None
+    assert _iou(plan.footprint, alone.footprint) > 0.99  # the plan is the loop's alone

@@ -148,3 +148,22 @@ def test_ingest_reads_an_fsspec_inbox(w2m_env: Path) -> None:
     assert (s.n_ingested, s.n_quarantined) == (2, 1)
     assert list(s.quarantined) == ["memory:///w2m-inbox/room-a/empty.csv"]
     assert "empty" in s.quarantined["memory:///w2m-inbox/room-a/empty.csv"]
+
+
+def test_ingest_records_which_walks_are_north_up(tmp_path: Path, w2m_env: Path) -> None:
+    """A phone log (rotation-vector headings) is north-up, a trajectory file is not; reconstruct reads it."""
+    import numpy as np
+
+    from w2m_core.synth.imu import simulate_imu, write_android_log
+
+    (walk,) = room_walks(0, 1, 7)
+    room = tmp_path / "inbox" / "room-a"
+    room.mkdir(parents=True)
+    write_android_log(simulate_imu(walk, np.random.default_rng(1)), room / "a-phone.txt.gz")
+    write_walk_csv(walk, room / "b-odometry.csv")
+    s = nightly(str(tmp_path / "inbox"))
+    assert (s.ingest.n_ingested, s.reconstruct.n_planned) == (2, 1)
+    with _repo(w2m_env) as repo:
+        assert [w.odometry["north_up"] for w in repo.walks_of_room("room-a")] == [True, False]
+        plan = repo.current_plan("room-a")
+        assert plan is not None and plan.summary.n_walks == 2

@@ -35,6 +35,10 @@ class RecordingWalk:
     validation : warnings and rates of the raw recording.
     trim : how much standing still was cut at each end (None when trimming was off).
     format : ``"android-log"``, ``"imu-table"`` or ``"walk"``.
+    north_up : the walk's frame has x east and y north (dead reckoning headed by the Android rotation
+        vector or an IMU table's orientation quaternion); its heading is then comparable with other
+        north-up walks' (:func:`w2m_core.fusion.fuse_walks`). ``False`` for walk files and for
+        gyroscope-only headings, whose rotation is arbitrary.
     """
 
     walk: Walk
@@ -42,6 +46,7 @@ class RecordingWalk:
     validation: ValidationReport
     trim: TrimReport | None
     format: str = "walk"
+    north_up: bool = False
 
 
 def read_recording(
@@ -86,7 +91,8 @@ def read_recording(
                 f"{os.fspath(path)}: dead reckoning found {max(walk.n_samples - 1, 0)} steps and {exc}; "
                 "was the phone carried through the room?"
             ) from exc
-        return RecordingWalk(walk, "imu", report, cut, "android-log" if android else "imu-table")
+        north_up = pdr.use_rotation_vector and log.rotation_vector.n_samples >= 2
+        return RecordingWalk(walk, "imu", report, cut, "android-log" if android else "imu-table", north_up)
     walk = read_walk(path)
     report = validate_walk(walk)
     cut = None

@@ -1,0 +1,39 @@
+"""read_recording: which walks come out north-up (their headings comparable between recordings)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.common import rectangle_loop
+from w2m_core.odometry import PdrParams, read_recording
+from w2m_core.recordings import write_walk_csv
+from w2m_core.synth.imu import simulate_imu, write_android_log
+from w2m_core.types import Walk
+
+
+def _slow_loop() -> Walk:
+    """Two laps of a 6 x 4 m loop at 1 m/s, long enough to be a walk."""
+    one = rectangle_loop(6.0, 4.0)
+    xy = np.concatenate([one.xy_m, one.xy_m[1:]])
+    return Walk(np.arange(len(xy)) * 0.05, xy)
+
+
+@pytest.fixture(scope="module")
+def android_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    log = simulate_imu(_slow_loop(), np.random.default_rng(3))
+    return write_android_log(log, tmp_path_factory.mktemp("logs") / "loop.txt.gz")
+
+
+def test_a_phone_log_headed_by_the_rotation_vector_is_north_up(android_log: Path) -> None:
+    rec = read_recording(android_log)
+    assert (rec.kind, rec.format, rec.north_up) == ("imu", "android-log", True)
+
+
+def test_gyroscope_headings_are_not_north_up(android_log: Path) -> None:
+    assert read_recording(android_log, PdrParams(use_rotation_vector=False)).north_up is False
+
+
+def test_a_trajectory_file_is_not_north_up(tmp_path: Path) -> None:
+    rec = read_recording(write_walk_csv(_slow_loop(), tmp_path / "walk.csv"))
+    assert (rec.kind, rec.north_up) == ("trajectory", False)
