@@ -1,18 +1,31 @@
 """Several walks of one room, each in its own frame, fused into one input.
 
 Each walk is aligned to its own dominant axes and centred (:func:`w2m_core.grid.align_walk`); the
-walks are then registered to the first one by maximising the normalised cross-correlation of their
-rasterised paths (a 1 m cone), over rotations (every 3 degrees of the circle, then 0.5 degrees around
-the best) and translations (FFT, refined below a cell by a parabola through the peak). The registered
-walks are then moved together so that the bounding box of their union is centred in the grid (one walk
-is centred on its own, as :func:`~w2m_core.grid.align_walk` does).
+walks are then registered to the first one (:func:`register_to`) by maximising the normalised
+cross-correlation of their rasterised paths (a 1 m cone), over rotations (every 3 degrees of the
+circle, then 0.5 degrees around the best) and translations (FFT, refined below a cell by a parabola
+through the peak), and the chosen pose is polished below the grid (:func:`polish_registration`).
 
-Stacking rule: the fused input is the pixel-wise **maximum** of the registered maps, which is exactly
-the inverse-distance map of the union of the walks (the distance to a union is the minimum of the
-distances), so a cascade trained on single walks takes it as it is for the footprint and the
+- *Headings.* Walks dead-reckoned with the Android rotation vector (or an IMU table's orientation)
+  are north-up (``north_up``); two north-up walks are only searched within
+  ``NORTH_UP_TOLERANCE_DEG`` of their relative heading, which removes the turned fits of symmetric
+  rooms. Other walks (trajectory files, gyroscope-only headings) are searched over the whole circle.
+- *Ambiguity.* Each registration has a margin (:class:`Registration`): how far its score is ahead of
+  the best *different* placement. A walk whose margin is under ``min_margin`` (``MIN_MARGIN``, chosen
+  on the validation rooms) is not fused: it stays in the result with its best pose (for drawing and
+  the record, :attr:`FusedWalks.fused` is ``False``) but adds no evidence, because a walk in the wrong
+  place puts walls, doors and furniture in the wrong place.
+
+The fused walks are then moved together so that the bounding box of their union is centred in the
+grid (one walk is centred on its own, as :func:`~w2m_core.grid.align_walk` does).
+
+Stacking rule: the fused input is the pixel-wise **maximum** of the fused walks' registered maps,
+which is exactly the inverse-distance map of their union (the distance to a union is the minimum of
+the distances), so a cascade trained on single walks takes it as it is for the footprint and the
 furniture. The per-walk registered maps are kept beside it (:attr:`FusedWalks.idms`): the cascade's
-door stage reads them one walk at a time and pools the door probabilities
-(:class:`w2m_core.cascade.CascadeParams`, ``door_pooling``).
+door stage reads the fused walks' maps one at a time and pools the door probabilities
+(:class:`w2m_core.cascade.CascadeParams`, ``door_pooling``). Measured in docs/benchmarks.md
+(``benchmarks/eval_fusion.py``, ``benchmarks/eval_registration.py``, ``benchmarks/eval_north_up.py``).
 
 References
 ----------
@@ -352,6 +365,9 @@ def _subcell(v: NDArray[np.float64]) -> float:
 
 
 MIN_MARGIN = 0.05
+"""Registrations less far ahead of the next placement are not fused (chosen on the validation rooms
+of ``benchmarks/eval_fusion.py`` among 0, 0.01, 0.02, 0.03 and 0.05: the best four-walk door F1 in
+both heading settings)."""
 NORTH_UP_TOLERANCE_DEG = 40.0
 """Half-width of the turn searched between two north-up walks. The rotation-vector headings of the
 24 ILC site-1 recordings (``benchmarks/eval_north_up.py``) lie within 17.4 degrees of their common
