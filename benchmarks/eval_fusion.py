@@ -120,6 +120,9 @@ def main() -> None:
         help="standard deviation of each walk's heading error from north in the north-up setting "
         "(8.3: the ILC site-1 recordings, benchmarks/eval_north_up.py)",
     )
+    ap.add_argument(
+        "--registration-only", action="store_true", help="print how well the walks registered, plan nothing"
+    )
     ap.add_argument("--cache", type=Path, help="pickle of the prepared rooms: read if there, else written")
     a = ap.parse_args()
     torch.set_num_threads(2)
@@ -145,6 +148,9 @@ def main() -> None:
             a.cache.write_bytes(pickle.dumps(rooms))
     print(f"{len(rooms)} {a.split} rooms prepared in {time.perf_counter() - t0:.0f} s", flush=True)
     samples = [s for s, _ in rooms]
+    _print_registration_accuracy(rooms)
+    if a.registration_only:
+        return
 
     methods: list[tuple[str, object, str]] = [
         (
@@ -189,6 +195,38 @@ def main() -> None:
             ]  # type: ignore[arg-type]
             print(_row(f"{name}, one walk twice (reference), 1", scores), flush=True)
     print(f"total {time.perf_counter() - t0:.0f} s")
+
+
+def _print_registration_accuracy(rooms: Sequence[tuple[Sample, dict[tuple[str, int], PreparedWalk]]]) -> None:
+    """How far each registered walk lies from where it belongs (its oracle position), per setting.
+
+    The error of a walk is the median distance of its samples, in the first walk's frame, from the
+    same samples in the oracle setting. Also the share of walks whose margin is under ``MIN_MARGIN``
+    (not fused by default) and how many of those were in fact within 0.5 m.
+    """
+    print(
+        "\n| setting | walks per room | walks registered | within 0.25 m | within 0.5 m | within 1 m | median error | not fused (margin < default) | good among not fused |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for setting in SETTINGS[1:]:
+        for n in WALK_COUNTS[1:]:
+            errs, margins = [], []
+            for _, r in rooms:
+                o, g = r[("oracle", n)], r[(setting, n)]
+                assert g.registration_margins is not None
+                for k in range(1, n):
+                    a = o.transform.grid_to_walk(o.walks_grid[k].xy_m)
+                    b = g.transform.grid_to_walk(g.walks_grid[k].xy_m)
+                    errs.append(float(np.median(np.linalg.norm(a - b, axis=1))))
+                    margins.append(float(g.registration_margins[k]))
+            e, m = np.array(errs), np.array(margins)
+            left = m < MIN_MARGIN
+            good_left = f"{np.mean(e[left] < 0.5):.1%}" if left.any() else "-"
+            print(
+                f"| {setting} | {n} | {e.size} | {np.mean(e < 0.25):.1%} | {np.mean(e < 0.5):.1%} | "
+                f"{np.mean(e < 1.0):.1%} | {np.median(e):.2f} m | {np.mean(left):.1%} | {good_left} |"
+            )
+    print(flush=True)
 
 
 def _gated(p: PreparedWalk, min_margin: float) -> PreparedWalk:

@@ -4,7 +4,7 @@ Each walk is aligned to its own dominant axes and centred (:func:`w2m_core.grid.
 walks are then registered to the first one (:func:`register_to`) by maximising the normalised
 cross-correlation of their rasterised paths (a 1 m cone), over rotations (every 3 degrees of the
 circle, then 0.5 degrees around the best) and translations (FFT, refined below a cell by a parabola
-through the peak), and the chosen pose is polished below the grid (:func:`polish_registration`).
+through the peak).
 
 - *Headings.* Walks dead-reckoned with the Android rotation vector (or an IMU table's orientation)
   are north-up (``north_up``); two north-up walks are only searched within
@@ -39,10 +39,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage, optimize, signal
+from scipy import ndimage, signal
 
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
-from w2m_core.grid import align_walk, inverse_distance_map, resample_polyline, walk_idm
+from w2m_core.grid import align_walk, inverse_distance_map, walk_idm
 from w2m_core.params import GridParams
 from w2m_core.types import GridTransform, Walk, readonly_array
 
@@ -173,76 +173,15 @@ def register_to(
 ) -> Registration:
     """The rotation and shift (a grid-frame transform) that best lay a walk on another.
 
-    The best of :func:`register_candidates` (``turn_window_rad`` as there), polished by
-    :func:`polish_registration`; its score and margin are the candidate's (the margin: its score minus
-    the score of the next distinct placement, ``inf`` when there is none).
+    The best of :func:`register_candidates` (``turn_window_rad`` as there); its margin is its score
+    minus the score of the next distinct placement (``inf`` when there is none).
 
     Returns
     -------
     The registration: transform from the grid frame of ``walk_grid`` to the grid frame of
     ``ref_walk``, its score and its margin.
     """
-    best = register_candidates(ref_walk, walk_grid, params, turn_window_rad=turn_window_rad)[0]
-    polished = polish_registration(ref_walk, walk_grid, best.transform, params)
-    return Registration(polished, best.score, best.margin)
-
-
-POLISH_CELL_M = 0.0625
-POLISH_MAX_TURN_DEG = 3.0
-POLISH_MAX_SHIFT_M = 0.4
-POLISH_MIN_GAIN = 1e-3
-
-
-def polish_registration(
-    ref_walk: Walk, walk_grid: Walk, transform: GridTransform, params: GridParams
-) -> GridTransform:
-    """Refine a registration below the grid's resolution.
-
-    The objective is symmetric: the mean, over the moved walk's samples (every 0.1 m), of the
-    reference walk's 1 m cone map, plus the same for the reference walk's samples on the moved
-    walk's map, both maps rasterised at ``POLISH_CELL_M`` and sampled bilinearly. It is maximised by
-    bounded Powell (:func:`scipy.optimize.minimize`) over a turn about the grid centre within
-    ``POLISH_MAX_TURN_DEG`` and a shift within ``POLISH_MAX_SHIFT_M`` on each axis, after
-    ``transform``. On 80 simulated pairs with headings within about 12 degrees (searched within 40),
-    the median error fell from 0.22 to 0.17 m and the pairs within 0.25 m rose from 54 to 61 %,
-    with the same 82 % within 0.5 m.
-
-    Returns
-    -------
-    The polished transform, grid frame of ``walk_grid`` to grid frame of ``ref_walk``.
-    """
-    n = round(params.size_m / POLISH_CELL_M)
-    ref_map = inverse_distance_map(ref_walk.xy_m, n, POLISH_CELL_M, REGISTRATION_CUTOFF_M).astype(np.float64)
-    mov_map = inverse_distance_map(walk_grid.xy_m, n, POLISH_CELL_M, REGISTRATION_CUTOFF_M).astype(np.float64)
-    ref_pts = resample_polyline(ref_walk.xy_m, 0.1)
-    mov_pts = resample_polyline(walk_grid.xy_m, 0.1)
-    half = params.size_m / 2
-
-    def sample(m: NDArray[np.float64], pts: NDArray[np.float64]) -> float:
-        rows, cols = pts[:, 1] / POLISH_CELL_M - 0.5, pts[:, 0] / POLISH_CELL_M - 0.5
-        return float(ndimage.map_coordinates(m, [rows, cols], order=1, cval=0.0).mean())
-
-    def moved(x: NDArray[np.float64]) -> GridTransform:
-        turn = GridTransform(float(x[0]), (half, half), (half, half))
-        return GridTransform(0.0, (0.0, 0.0), (float(x[1]), float(x[2]))).compose(turn).compose(transform)
-
-    def cost(x: NDArray[np.float64]) -> float:
-        m = moved(x).matrix
-        inv = np.linalg.inv(m)
-        there = mov_pts @ m[:2, :2].T + m[:2, 2]
-        back = ref_pts @ inv[:2, :2].T + inv[:2, 2]
-        return -(sample(ref_map, there) + sample(mov_map, back)) / 2
-
-    turn, shift = np.deg2rad(POLISH_MAX_TURN_DEG), POLISH_MAX_SHIFT_M
-    res = optimize.minimize(
-        cost,
-        np.zeros(3),
-        method="Powell",
-        bounds=[(-turn, turn), (-shift, shift), (-shift, shift)],
-        options={"xtol": 1e-3, "ftol": 1e-5, "maxfev": 400},
-    )
-    # only a real gain moves the walk (the objective is flat to a few centimetres at its peak)
-    return moved(res.x) if float(res.fun) < cost(np.zeros(3)) - POLISH_MIN_GAIN else transform
+    return register_candidates(ref_walk, walk_grid, params, turn_window_rad=turn_window_rad)[0]
 
 
 def register_candidates(
@@ -365,9 +304,10 @@ def _subcell(v: NDArray[np.float64]) -> float:
 
 
 MIN_MARGIN = 0.05
-"""Registrations less far ahead of the next placement are not fused (chosen on the validation rooms
-of ``benchmarks/eval_fusion.py`` among 0, 0.01, 0.02, 0.03 and 0.05: the best four-walk door F1 in
-both heading settings)."""
+"""Registrations less far ahead of the next placement are not fused. Chosen on the validation rooms of
+``benchmarks/eval_fusion.py`` among 0, 0.01, 0.02, 0.03, 0.05, 0.08 and 0.12 (docs/benchmarks.md):
+the best four-walk door F1 for north-up walks, and within 0.02 of the best (0.08) for walks of any
+heading, whose furniture F1 it keeps."""
 NORTH_UP_TOLERANCE_DEG = 40.0
 """Half-width of the turn searched between two north-up walks. The rotation-vector headings of the
 24 ILC site-1 recordings (``benchmarks/eval_north_up.py``) lie within 17.4 degrees of their common
