@@ -2,7 +2,10 @@
 
 SQLite (the embedded default): WAL journal, a 30 s busy timeout, foreign keys on, and write
 transactions opened with ``BEGIN IMMEDIATE`` so two writers queue instead of failing. PostgreSQL:
-``postgresql+psycopg`` (psycopg 3) with pre-ping.
+``postgresql+psycopg`` (psycopg 3) with pre-ping, a 10 s connect timeout, TCP keepalives and a TCP
+user timeout (``POSTGRES_CONNECT_ARGS``), so that a server that vanishes without closing the
+connection (a network partition, a dropped NAT entry) fails the query within about a minute, and the
+flows' retries take over, instead of hanging it forever.
 """
 
 from __future__ import annotations
@@ -23,6 +26,16 @@ WRITE = {"w2m_write": True}
 """Execution options of a connection that writes (``BEGIN IMMEDIATE`` on SQLite)."""
 
 SQLITE_BUSY_TIMEOUT_MS = 30_000
+
+POSTGRES_CONNECT_ARGS: dict[str, int] = {
+    "connect_timeout": 10,  # s
+    "keepalives": 1,
+    "keepalives_idle": 30,  # s of silence before the first probe
+    "keepalives_interval": 10,  # s between probes
+    "keepalives_count": 3,
+    "tcp_user_timeout": 60_000,  # ms that sent data may stay unacknowledged
+}
+"""libpq connection parameters for every PostgreSQL engine (overridable with ``connect_args``)."""
 
 
 def normalise_url(url: str | URL) -> URL:
@@ -80,4 +93,5 @@ def make_engine(url: str | URL, **kwargs: Any) -> Engine:
         event.listen(engine, "begin", _sqlite_begin)
         return engine
     kwargs.setdefault("pool_pre_ping", True)
+    kwargs.setdefault("connect_args", dict(POSTGRES_CONNECT_ARGS))
     return create_engine(u, **kwargs)

@@ -89,9 +89,7 @@ class TcpProxy:
             self._listener = None
             self._conns = []
         for s in socks:
-            with contextlib.suppress(OSError):
-                s.shutdown(socket.SHUT_RDWR)
-            s.close()
+            _hang_up(s)
 
     def _accept(self, listener: socket.socket) -> None:
         while True:
@@ -102,10 +100,16 @@ class TcpProxy:
             try:
                 server = socket.create_connection(self.target)
             except OSError:
-                client.close()
+                _hang_up(client)
                 continue
             with self._lock:
-                self._conns += [client, server]
+                current = self._listener is listener
+                if current:
+                    self._conns += [client, server]
+            if not current:  # taken down while this connection was being set up: it breaks too
+                _hang_up(client)
+                _hang_up(server)
+                return
             for a, b in ((client, server), (server, client)):
                 threading.Thread(target=self._pipe, args=(a, b), daemon=True).start()
 
@@ -117,6 +121,15 @@ class TcpProxy:
         except OSError:
             pass
         finally:
-            for s in (a, b):
-                with contextlib.suppress(OSError):
-                    s.close()
+            # shut down before closing: a bare close() neither wakes the other pipe's recv() nor
+            # tells the far end, which would then wait for an answer forever
+            _hang_up(a)
+            _hang_up(b)
+
+
+def _hang_up(s: socket.socket) -> None:
+    """Shut a socket down both ways (waking any thread blocked on it, telling its peer) and close it."""
+    with contextlib.suppress(OSError):
+        s.shutdown(socket.SHUT_RDWR)
+    with contextlib.suppress(OSError):
+        s.close()

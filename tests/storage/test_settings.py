@@ -61,3 +61,24 @@ def test_blob_store_is_content_addressed(tmp_path: Path) -> None:
     assert store.delete(sha) and not store.exists(sha) and not store.delete(sha)
     with pytest.raises(StorageError, match="sha256"):
         store.path_of("../../etc/passwd")
+
+
+@pytest.mark.postgres
+def test_postgres_connections_time_out_instead_of_hanging(db_url: str, backend: str) -> None:
+    """Keepalives and a TCP user timeout reach libpq, so a vanished server fails a query, not hangs it."""
+    from storage.engine import POSTGRES_CONNECT_ARGS, make_engine
+
+    if backend != "postgres":
+        pytest.skip("libpq settings: PostgreSQL only")
+    eng = make_engine(db_url)
+    try:
+        raw = eng.raw_connection()
+        try:
+            params = raw.driver_connection.info.get_parameters()  # type: ignore[union-attr]
+        finally:
+            raw.close()
+    finally:
+        eng.dispose()
+    assert {k: params.get(k) for k in POSTGRES_CONNECT_ARGS} == {
+        k: str(v) for k, v in POSTGRES_CONNECT_ARGS.items()
+    }
