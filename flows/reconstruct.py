@@ -33,7 +33,7 @@ from w2m_core.fusion import MIN_MARGIN, NORTH_UP_TOLERANCE_DEG
 from w2m_core.grid import walks_in_first_frame
 from w2m_core.params import GridParams
 from w2m_core.pipeline import Method, plan_many
-from w2m_core.types import Plan, Walk
+from w2m_core.types import GridTransform, Plan, Walk
 
 log = logging.getLogger(__name__)
 
@@ -154,9 +154,12 @@ def plan_rooms(
         try:
             if isinstance(plan, W2MError):
                 raise plan
-            frames = None
+            frames: list[GridTransform | None] | None = None
             if len(plan.walks_grid) == len(walks) > 1:
-                frames = walks_in_first_frame(plan.transform, [w.walk for w in walks], plan.walks_grid)
+                # a walk the plan did not fuse keeps its stored frame: its registered pose is a guess
+                left_out = set(plan.extra.get("walks_not_fused", []))
+                fitted = walks_in_first_frame(plan.transform, [w.walk for w in walks], plan.walks_grid)
+                frames = [None if k in left_out else f for k, f in enumerate(fitted)]
             saved = repo.save_plan(
                 key, plan, walk_ids=[w.walk_id for w in walks], param_hash=PARAM_HASH, walk_frames=frames
             )

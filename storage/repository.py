@@ -754,7 +754,7 @@ class Repository:
         *,
         walk_ids: Sequence[int],
         param_hash: str,
-        walk_frames: Sequence[GridTransform] | None = None,
+        walk_frames: Sequence[GridTransform | None] | None = None,
     ) -> SavedPlan:
         """Store ``plan`` as the room's next version, unless the current version has the same inputs.
 
@@ -766,7 +766,9 @@ class Repository:
         param_hash : :func:`hash_params` of the run parameters.
         walk_frames : optionally, each walk's frame to the first walk's frame as the plan registered
             them (:func:`w2m_core.grid.walks_in_first_frame`); the walks' ``to_room`` transforms are
-            updated from them in the same transaction, so a stored walk can be drawn in its room.
+            updated from them in the same transaction, so a stored walk can be drawn in its room. A
+            ``None`` leaves that walk's ``to_room`` as it was (a walk the plan did not fuse, whose
+            pose is only a guess).
 
         Returns
         -------
@@ -819,7 +821,7 @@ class Repository:
             if len(walk_frames) != len(ids):
                 raise InvalidInputError(f"{len(walk_frames)} walk frames for {len(ids)} walks")
             prepared["walk_to_room"] = {
-                w: to_room.compose(f) for w, f in zip(ids[1:], walk_frames[1:], strict=True)
+                w: to_room.compose(f) for w, f in zip(ids[1:], walk_frames[1:], strict=True) if f is not None
             }
         delay = 0.01
         for attempt in range(self.max_retries):

@@ -249,3 +249,16 @@ def test_damaged_arrays_raise_storage_error() -> None:
         decode_array(blob[:-3])
     with pytest.raises(StorageError, match="dtype"):
         encode_array(np.array([object()]))
+
+
+def test_a_walk_frame_left_as_none_keeps_the_walks_stored_frame(repo: Repository) -> None:
+    """A walk the plan did not fuse (its pose only a guess) keeps its to_room; the others are updated."""
+    kept = GridTransform(0.3, (1.0, 1.0), (5.0, 5.0))
+    ids = [add_walk(repo, "r1", salt=str(k), to_room=kept) for k in range(3)]
+    moved = GridTransform(0.5, (0.0, 0.0), (2.0, -1.0))
+    repo.save_plan(
+        "r1", box_plan(n_walks=3), walk_ids=ids, param_hash=P, walk_frames=[GridTransform(), moved, None]
+    )
+    got = {w.walk_id: w.to_room for w in repo.walks_of_room("r1")}
+    assert got[ids[2]] == kept
+    assert np.allclose(got[ids[1]].matrix, kept.matrix @ moved.matrix)
