@@ -100,6 +100,9 @@ def test_deploy_and_run_ingest_on_a_real_server(prefect_server: dict[str, str], 
     for name in ("ingest/inbox", "reconstruct/changed-rooms", "nightly/nightly"):
         assert name in listed
     assert "0 2 * * *" in _prefect(env, "deployment", "inspect", "nightly/nightly")
+    # A test that runs across 02:00 UTC would otherwise also hand the worker the nightly run the
+    # scheduler created: clear the schedule, which deletes its scheduled runs, due ones included.
+    _prefect(env, "--no-prompt", "deployment", "schedule", "clear", "nightly/nightly", "-y")
 
     _prefect(env, "deployment", "run", "ingest/inbox")
     elsewhere = tmp_path / "worker-cwd"  # the worker runs the installed package, not this checkout
