@@ -23,6 +23,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from w2m_core.grid import fit_rigid_transform
 from w2m_core.odometry import pdr_walk
 from w2m_core.recordings import read_android_log
 
@@ -31,10 +32,8 @@ DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "ilc-si
 
 def fitted_turn_deg(t_s: np.ndarray, xy_m: np.ndarray, walk_t_s: np.ndarray, walk_xy_m: np.ndarray) -> float:
     """The turn (degrees) of the least-squares rigid fit of a walk at the waypoint times onto the waypoints."""
-    p = np.c_[np.interp(t_s, walk_t_s, walk_xy_m[:, 0]), np.interp(t_s, walk_t_s, walk_xy_m[:, 1])]
-    a, b = p - p.mean(axis=0), xy_m - xy_m.mean(axis=0)
-    h = a.T @ b
-    return float(np.degrees(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1])))
+    at_waypoints = np.c_[np.interp(t_s, walk_t_s, walk_xy_m[:, 0]), np.interp(t_s, walk_t_s, walk_xy_m[:, 1])]
+    return float(np.degrees(fit_rigid_transform(at_waypoints, xy_m).rotation_rad))
 
 
 def main() -> None:
