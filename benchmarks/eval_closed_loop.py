@@ -3,7 +3,7 @@
 Usage::
 
     .venv/bin/python benchmarks/eval_closed_loop.py [--rooms 100] [--seed 0] [--speed-range LO HI]
-        [--pdr-min-peak X] [--pocket-prob 0.25] [--write-logs DIR]
+        [--pdr-min-peak X] [--per-step] [--pocket-prob 0.25] [--write-logs DIR]
 
 Rooms: the first ``--rooms`` test rooms (index % 10 == 9, see ``w2m_core.synth.dataset.split_of``) of
 the ``complex`` family with ``--seed`` (seed 0 is the shipped ``data/complex`` set), one simulated walk
@@ -13,7 +13,8 @@ For each room: :func:`w2m_core.synth.imu.simulate_imu` with parameters drawn per
 noise, biases, tilt, heading drift, still durations, pocketing with ``--pocket-prob``), then
 :func:`w2m_core.odometry.pdr_walk` (default ``PdrParams``: the adaptive step detector; ``--pdr-min-peak X``
 uses the fixed-threshold detector it replaced instead, height and prominence at least X m/s^2 and lone
-peaks kept, so ``--pdr-min-peak 1.0`` gives the numbers from before it). The PDR walk is moved onto the true walk by the least-squares rigid fit
+peaks kept, so ``--pdr-min-peak 1.0`` gives the numbers from before it; ``--per-step`` integrates one
+sample per step at its peak instead of the dense track, ``PdrParams.dense_track``). The PDR walk is moved onto the true walk by the least-squares rigid fit
 (:func:`w2m_core.synth.imu.rigid_align_to_truth`, i.e. perfect registration: only the shape error of
 the odometry is left) and both walks are planned by the shipped cascade (``storage.models.load_cascade``,
 ``w2m_core.pipeline.plan_many``) and scored with ``w2m_core.metrics.score_plan`` (``align="none"``),
@@ -102,6 +103,11 @@ def main() -> None:
         metavar="X",
         help="the former fixed-threshold step detector at X m/s^2 (1.0: before the adaptive detector)",
     )
+    ap.add_argument(
+        "--per-step",
+        action="store_true",
+        help="PDR with one sample per step at its peak (PdrParams(dense_track=False)), as before the dense track",
+    )
     ap.add_argument("--pocket-prob", type=float, default=0.25)
     ap.add_argument("--write-logs", type=Path, default=None, help="also write each log (.txt.gz) here")
     a = ap.parse_args()
@@ -110,7 +116,7 @@ def main() -> None:
     if a.speed_range is not None:
         walk_params = dataclasses.replace(walk_params, speed_range_mps=tuple(a.speed_range))
     spec = SampleSpec(family="complex", seed=a.seed, walk=walk_params)
-    pdr = PdrParams()
+    pdr = PdrParams(dense_track=not a.per_step)
     if a.pdr_min_peak is not None:
         x = a.pdr_min_peak
         pdr = dataclasses.replace(

@@ -14,7 +14,9 @@ regularisation), (b) the same without Manhattan regularisation, (c) the fixed-st
 the sum of Weinberg factors between the first and the last waypoint, median over files) and reports
 F1 (train) and F2 (held out) medians separately. ``--fixed-threshold X`` replaces the adaptive step
 detector by the fixed-threshold one it replaced (height and prominence at least X m/s^2, lone peaks
-kept; X = 1.0 gives the numbers from before the adaptive detector). Waypoints never feed the odometry.
+kept; X = 1.0 gives the numbers from before the adaptive detector). ``--per-step`` integrates one sample
+per step at its peak instead of the dense track (``PdrParams.dense_track``). Waypoints never feed the
+odometry.
 """
 
 from __future__ import annotations
@@ -76,13 +78,18 @@ def main() -> None:
         metavar="X",
         help="the former fixed-threshold step detector at X m/s^2 (1.0: before the adaptive detector)",
     )
+    ap.add_argument(
+        "--per-step",
+        action="store_true",
+        help="one sample per step at its peak (PdrParams(dense_track=False), the integration before the dense track)",
+    )
     args = ap.parse_args()
     files = sorted(args.data.glob("*/path_data_files/*.txt*"))
     if not files:
         raise SystemExit(f"no recordings under {args.data}")
     logs = {f: read_android_log(f) for f in files}
     logs = {f: log for f, log in logs.items() if log.waypoints.n_points >= 3}
-    params = PdrParams()
+    params = PdrParams(dense_track=not args.per_step)
     if args.threshold_deg is not None:
         params = dataclasses.replace(params, manhattan_threshold_deg=args.threshold_deg)
     if args.fixed_threshold is not None:

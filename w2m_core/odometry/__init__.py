@@ -15,6 +15,7 @@ from w2m_core.odometry._pdr import (
     pdr_steps,
     pdr_walk,
     regularize_headings,
+    steps_to_track,
     steps_to_walk,
     weinberg_step_length,
 )
@@ -32,6 +33,7 @@ __all__ = [
     "read_recording",
     "recording_to_walk",
     "regularize_headings",
+    "steps_to_track",
     "steps_to_walk",
     "weinberg_step_length",
 ]

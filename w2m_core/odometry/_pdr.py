@@ -47,8 +47,14 @@ The pipeline of :func:`pdr_walk`:
    ``manhattan_threshold_deg`` of one of the walk's dominant axes (estimated from the walk itself,
    modulo 90 degrees) is pulled toward it by ``manhattan_strength`` (1 snaps), a heuristic drift
    elimination in the spirit of Borenstein et al. (2009).
-7. Steps are integrated into a :class:`~w2m_core.types.Walk`: the start at the origin at the first
-   accelerometer time, one sample per step at its peak time, and the end of the recording.
+7. **Track** (:func:`steps_to_track`): each step's length is spread evenly over the time since the
+   previous step (at most ``max_step_interval_s``, the longest step of a bout, before the step's peak),
+   and integrated along the heading of every instant, so that the walk turns where the walker turned
+   rather than in a chord from one step to the next; the Manhattan pull of step 6 is applied to
+   those instantaneous headings. The walk starts at the origin at the first accelerometer time and
+   is sampled at ``track_rate_hz``. ``dense_track=False`` keeps the older integration, one sample
+   per step at its peak time (:func:`steps_to_walk`). On simulated rooms the dense track lifts the
+   closed-loop plan (doors most); ``docs/benchmarks.md`` has the numbers.
 
 Calibration of ``K`` (``PdrParams.weinberg_k``): fitted on the 13 F1 recordings of the Indoor
 Location Competition site-1 sample only (``benchmarks/eval_ilc_odometry.py --fit-k``): for each
@@ -106,6 +112,7 @@ __all__ = [
     "pdr_walk",
     "regularize_headings",
     "running_std",
+    "steps_to_track",
     "steps_to_walk",
     "weinberg_step_length",
 ]
@@ -147,6 +154,9 @@ class PdrParams:
     use_rotation_vector : use the Android rotation vector when present; ``False`` forces the
         gyroscope fallback.
     gravity_lowpass_hz : cut-off of the low-pass that estimates gravity in the gyroscope fallback.
+    dense_track : integrate each step along the instantaneous heading over the time before it
+        (:func:`steps_to_track`); ``False``: one sample per step at its peak (:func:`steps_to_walk`).
+    track_rate_hz : sampling rate of the dense track, Hz.
     """
 
     lowpass_hz: float = 2.5
@@ -169,6 +179,8 @@ class PdrParams:
     manhattan_strength: float = 1.0
     use_rotation_vector: bool = True
     gravity_lowpass_hz: float = 0.3
+    dense_track: bool = True
+    track_rate_hz: float = 10.0
 
     def __post_init__(self) -> None:
         if not self.lowpass_hz > 0 or self.lowpass_order < 1:
@@ -206,6 +218,8 @@ class PdrParams:
             raise InvalidInputError(f"manhattan_strength={self.manhattan_strength}; use a value in [0, 1]")
         if not 0.0 <= self.manhattan_threshold_deg <= 45.0:
             raise InvalidInputError(f"manhattan_threshold_deg={self.manhattan_threshold_deg}; use 0..45")
+        if not self.track_rate_hz > 0:
+            raise InvalidInputError(f"track_rate_hz={self.track_rate_hz}; it must be positive")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -594,6 +608,13 @@ def pdr_steps(log: ImuLog, params: PdrParams = PdrParams()) -> Steps:
     InvalidInputError
         Fewer than two accelerometer events, or neither rotation vector nor gyroscope.
     """
+    return _steps_and_heading(log, params)[0]
+
+
+def _steps_and_heading(
+    log: ImuLog, params: PdrParams
+) -> tuple[Steps, NDArray[np.float64], NDArray[np.float64]]:
+    """The steps, and the (n,) uniform time grid (seconds) with the (n,) heading on it (radians)."""
     acc = log.accelerometer
     if acc.n_samples < 2:
         raise InvalidInputError(f"{log.path}: {acc.n_samples} accelerometer event(s); PDR needs a recording")
@@ -604,7 +625,7 @@ def pdr_steps(log: ImuLog, params: PdrParams = PdrParams()) -> Steps:
     t0, t1 = float(acc.t_s[0]), float(acc.t_s[-1])
     if peaks.size == 0:
         z = np.zeros(0)
-        return Steps(z, z, z, t0, t1)
+        return Steps(z, z, z, t0, t1), t_s, heading
     f = lowpass(acc_up, rate_hz, params.lowpass_hz, params.lowpass_order)
     mid = (peaks[1:] + peaks[:-1]) // 2
     half = max(1, round(0.5 * params.min_step_interval_s * rate_hz))
@@ -621,7 +642,7 @@ def pdr_steps(log: ImuLog, params: PdrParams = PdrParams()) -> Steps:
     cos_c = np.r_[0.0, np.cumsum(np.cos(heading))]
     h_hi = peaks + 1
     step_heading = np.arctan2(sin_c[h_hi] - sin_c[h_lo], cos_c[h_hi] - cos_c[h_lo])
-    return Steps(t_s[peaks], length, step_heading, t0, t1)
+    return Steps(t_s[peaks], length, step_heading, t0, t1), t_s, heading
 
 
 def steps_to_walk(steps: Steps, heading_rad: NDArray[np.float64] | None = None) -> Walk:
@@ -649,6 +670,90 @@ def steps_to_walk(steps: Steps, heading_rad: NDArray[np.float64] | None = None) 
     return Walk(t, xy)
 
 
+def steps_to_track(
+    steps: Steps,
+    t_s: NDArray[np.float64],
+    heading_rad: NDArray[np.float64],
+    spread_s: float,
+    rate_hz: float = 10.0,
+) -> Walk:
+    """Integrate steps into a walk along a heading that changes within each step.
+
+    Step ``i`` (peak at ``t_i``) moves the walker by its length, spread evenly over the samples of
+    ``t_s`` in ``(max(t_{i-1}, t_i - spread_s), t_i]`` (the first step: ``(t_0 - spread_s, t_0]``),
+    each sample's share in the direction ``heading_rad`` has at that sample. A turn taken during a
+    step, or during steps the detector missed, is then followed instead of cut by a chord; a pause
+    longer than ``spread_s`` stays still. On the full grid the path length is the sum of the step
+    lengths (the chords of a coarser ``rate_hz`` cut it a little on turns).
+
+    Parameters
+    ----------
+    steps : the steps; every ``steps.t_s`` must be one of ``t_s``.
+    t_s : (n,) increasing uniform time grid, seconds.
+    heading_rad : (n,) heading at each time of ``t_s``, radians counter-clockwise from x.
+    spread_s : the longest time a step's displacement is spread over, seconds (> 0).
+    rate_hz : sampling rate of the returned walk, Hz.
+
+    Returns
+    -------
+    :class:`~w2m_core.types.Walk` from the origin at ``t_s[0]``: every
+    ``max(1, round(grid rate / rate_hz))``-th grid sample, the last one, and the last position again
+    at ``steps.t_end_s`` when that is later.
+
+    Raises
+    ------
+    InvalidInputError
+        Shapes differ, ``spread_s`` or ``rate_hz`` is not positive, or a step time is not on the grid.
+
+    Examples
+    --------
+    A step of 1 m while the heading turns from east to north, on a 10 Hz grid (one sample per step
+    would put its end at ``(0.707, 0.707)``):
+
+    >>> t = np.arange(11) / 10.0
+    >>> h = np.linspace(0.0, np.pi / 2, 11)
+    >>> s = Steps(np.array([1.0]), np.array([1.0]), np.array([np.pi / 4]), 0.0, 1.0)
+    >>> w = steps_to_track(s, t, h, spread_s=1.0)
+    >>> round(w.length_m, 6), np.round(w.xy_m[-1], 3).tolist()
+    (1.0, [0.585, 0.685])
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    h = np.asarray(heading_rad, dtype=np.float64)
+    if t.ndim != 1 or h.shape != t.shape or t.shape[0] < 2:
+        raise InvalidInputError(f"t_s {t.shape} and heading_rad {h.shape} must be the same (n,) with n >= 2")
+    if not (spread_s > 0 and rate_hz > 0):
+        raise InvalidInputError(f"spread_s={spread_s}, rate_hz={rate_hz}; both must be positive")
+    dt = float(np.median(np.diff(t)))
+    speed = np.zeros_like(t)  # metres per grid sample
+    if steps.n_steps:
+        peaks = np.searchsorted(t, steps.t_s)
+        if np.any(peaks >= t.shape[0]) or not np.allclose(t[np.minimum(peaks, t.shape[0] - 1)], steps.t_s):
+            raise InvalidInputError(
+                "every step time must be a time of t_s (steps from pdr_steps on this grid)"
+            )
+        width = max(1, round(spread_s / dt))
+        prev = np.r_[peaks[0] - width, peaks[:-1]]
+        start = np.maximum(np.maximum(prev, peaks - width), -1) + 1  # first sample of each step
+        count = peaks - start + 1
+        owner = np.repeat(np.arange(steps.n_steps), count)
+        index = np.concatenate(
+            [np.arange(a, b + 1) for a, b in zip(start.tolist(), peaks.tolist(), strict=True)]
+        )
+        speed[index] = (steps.length_m / count)[owner]
+    d = speed[:, None] * np.c_[np.cos(h), np.sin(h)]
+    xy = np.vstack([np.zeros((1, 2)), np.cumsum(d[1:], axis=0)])  # sample 0 is the origin
+    xy[1:] += d[0]
+    xy -= xy[0]
+    k = max(1, round(1.0 / (dt * rate_hz)))
+    keep = np.arange(0, t.shape[0], k)
+    if keep[-1] != t.shape[0] - 1:
+        keep = np.r_[keep, t.shape[0] - 1]
+    t_out, xy_out = t[keep], xy[keep]
+    if steps.t_end_s > t_out[-1]:  # the recording goes on past the grid's last sample: standing there
+        t_out, xy_out = np.r_[t_out, steps.t_end_s], np.vstack([xy_out, xy_out[-1:]])
+    return Walk(t_out, xy_out)
+
+
 def pdr_walk(log: ImuLog, params: PdrParams = PdrParams()) -> Walk:
     """Pedestrian dead reckoning: a recording to a walk (Weinberg step length, rotation-vector heading).
 
@@ -663,16 +768,30 @@ def pdr_walk(log: ImuLog, params: PdrParams = PdrParams()) -> Walk:
     metres, x east and y north with the rotation vector (an arbitrary rotation with the gyroscope
     fallback), starting at the origin.
     """
-    steps = pdr_steps(log, params)
-    heading = steps.heading_rad
+    steps, t_s, heading = _steps_and_heading(log, params)
+    if not params.dense_track:
+        step_heading = steps.heading_rad
+        if params.manhattan and steps.n_steps:
+            step_heading = regularize_headings(
+                step_heading,
+                threshold_deg=params.manhattan_threshold_deg,
+                strength=params.manhattan_strength,
+                weight=steps.length_m,
+            )
+        return steps_to_walk(steps, step_heading)
     if params.manhattan and steps.n_steps:
+        # the axes come from the steps (their length-weighted headings), as without the dense track
+        axis = dominant_axis_rad(steps.heading_rad, steps.length_m)
         heading = regularize_headings(
-            heading,
-            threshold_deg=params.manhattan_threshold_deg,
-            strength=params.manhattan_strength,
-            weight=steps.length_m,
+            heading, axis, threshold_deg=params.manhattan_threshold_deg, strength=params.manhattan_strength
         )
-    return steps_to_walk(steps, heading)
+    return _track(steps, t_s, heading, params)
+
+
+def _track(steps: Steps, t_s: NDArray[np.float64], heading: NDArray[np.float64], params: PdrParams) -> Walk:
+    if t_s.shape[0] < 2:
+        return steps_to_walk(steps)
+    return steps_to_track(steps, t_s, heading, params.max_step_interval_s, params.track_rate_hz)
 
 
 def fixed_stride_walk(log: ImuLog, stride_m: float = 0.7, params: PdrParams = PdrParams()) -> Walk:
@@ -690,8 +809,10 @@ def fixed_stride_walk(log: ImuLog, stride_m: float = 0.7, params: PdrParams = Pd
     """
     if not stride_m > 0:
         raise InvalidInputError(f"stride_m={stride_m}; it must be positive")
-    steps = pdr_steps(log, params)
+    steps, t_s, heading = _steps_and_heading(log, params)
     fixed = Steps(
         steps.t_s, np.full(steps.n_steps, float(stride_m)), steps.heading_rad, steps.t_start_s, steps.t_end_s
     )
-    return steps_to_walk(fixed)
+    if not params.dense_track:
+        return steps_to_walk(fixed)
+    return _track(fixed, t_s, heading, params)

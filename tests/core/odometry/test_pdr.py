@@ -14,12 +14,15 @@ from numpy.typing import NDArray
 from w2m_core.errors import InvalidInputError
 from w2m_core.odometry import (
     PdrParams,
+    Steps,
     detect_steps,
     dominant_axis_rad,
     fixed_stride_walk,
     pdr_steps,
     pdr_walk,
     regularize_headings,
+    steps_to_track,
+    steps_to_walk,
     weinberg_step_length,
 )
 from w2m_core.odometry._pdr import gait_periodicity, running_std
@@ -70,10 +73,13 @@ def test_zero_motion_gives_no_steps(tmp_path: Path) -> None:
     assert len(detect_steps(np.zeros(500), RATE_HZ)) == 0
     log = _synthetic_log(tmp_path, amplitude_mps2=0.0)
     assert pdr_steps(log).n_steps == 0
-    walk = pdr_walk(log)
-    assert walk.n_samples == 2
-    assert walk.length_m == 0.0
-    assert walk.t_s[0] == pytest.approx(log.accelerometer.t_s[0])
+    for dense in (True, False):
+        walk = pdr_walk(log, PdrParams(dense_track=dense))
+        assert walk.n_samples == 2 or dense
+        assert walk.length_m == 0.0
+        assert not np.any(walk.xy_m)
+        assert walk.t_s[0] == log.accelerometer.t_s[0]
+        assert walk.t_s[-1] == log.accelerometer.t_s[-1]
 
 
 def test_cadence_cap() -> None:
@@ -109,6 +115,64 @@ def test_constant_heading_gives_a_straight_walk(tmp_path: Path, rotation_vector:
     span = (inner[0] / params.weinberg_k) ** 4
     assert 4.0 < span < 6.5  # a 2 Hz sine of amplitude 3 after the 2.5 Hz low-pass
     assert walk.t_s[-1] == pytest.approx(log.accelerometer.t_s[-1])
+
+
+def test_track_follows_a_turn_within_a_step() -> None:
+    """One 1 m step while the heading sweeps east to north: the track bends, the chord does not."""
+    t = np.arange(11) / 10.0
+    h = np.linspace(0.0, np.pi / 2, 11)
+    steps = Steps(np.array([1.0]), np.array([1.0]), np.array([np.pi / 4]), 0.0, 1.0)
+    track = steps_to_track(steps, t, h, spread_s=1.0)
+    # ten shares of 0.1 m, at the headings of samples 1..10
+    expected = 0.1 * np.array([np.cos(h[1:]).sum(), np.sin(h[1:]).sum()])
+    np.testing.assert_allclose(track.xy_m[-1], expected, atol=1e-12)
+    assert track.length_m == pytest.approx(1.0)
+    np.testing.assert_allclose(steps_to_walk(steps).xy_m[-1], [np.sqrt(0.5), np.sqrt(0.5)], atol=1e-12)
+
+
+def test_track_keeps_still_through_a_pause() -> None:
+    """Two steps 3 s apart, spread over at most 0.5 s: still until 0.5 s before the second."""
+    t = np.arange(0, 51) / 10.0  # 0..5 s at 10 Hz
+    steps = Steps(np.array([1.0, 4.0]), np.array([0.6, 0.8]), np.zeros(2), 0.0, 5.2)
+    track = steps_to_track(steps, t, np.zeros(51), spread_s=0.5, rate_hz=10.0)
+    x = track.xy_m[:, 0]
+    np.testing.assert_allclose(x[(track.t_s >= 1.0) & (track.t_s <= 3.5 + 1e-9)], 0.6, atol=1e-12)
+    assert x[track.t_s == 0.5][0] == pytest.approx(0.0)  # the first step starts 0.5 s before its peak
+    np.testing.assert_allclose(x[track.t_s >= 4.0], 1.4, atol=1e-12)
+    assert track.t_s[-1] == 5.2  # the recording's end, standing
+    # at the step times the track is where one sample per step puts the walker
+    per_step = steps_to_walk(steps)
+    np.testing.assert_allclose(
+        np.interp([1.0, 4.0], track.t_s, x), np.interp([1.0, 4.0], per_step.t_s, per_step.xy_m[:, 0])
+    )
+
+
+def test_track_rejects_bad_input() -> None:
+    t = np.arange(10) / 10.0
+    steps = Steps(np.array([0.55]), np.array([0.5]), np.zeros(1), 0.0, 0.9)  # not a grid time
+    with pytest.raises(InvalidInputError, match="time of t_s"):
+        steps_to_track(steps, t, np.zeros(10), spread_s=1.0)
+    ok = Steps(np.array([0.5]), np.array([0.5]), np.zeros(1), 0.0, 0.9)
+    with pytest.raises(InvalidInputError, match="positive"):
+        steps_to_track(ok, t, np.zeros(10), spread_s=0.0)
+    with pytest.raises(InvalidInputError, match="same"):
+        steps_to_track(ok, t, np.zeros(9), spread_s=1.0)
+
+
+def test_dense_track_agrees_with_steps_on_a_straight_walk(tmp_path: Path) -> None:
+    log = _synthetic_log(tmp_path, yaw_rad=0.3)
+    params = PdrParams(manhattan=False)
+    dense = pdr_walk(log, replace(params, track_rate_hz=RATE_HZ))  # every grid sample kept
+    sparse = pdr_walk(log, replace(params, dense_track=False))
+    steps = pdr_steps(log, params)
+    assert dense.n_samples > sparse.n_samples
+    assert dense.length_m == pytest.approx(sparse.length_m, rel=1e-9)
+    for k in range(2):
+        np.testing.assert_allclose(
+            np.interp(steps.t_s, dense.t_s, dense.xy_m[:, k]),
+            np.interp(steps.t_s, sparse.t_s, sparse.xy_m[:, k]),
+            atol=1e-9,
+        )
 
 
 def test_fixed_stride_walk(tmp_path: Path) -> None:
@@ -330,6 +394,7 @@ def test_ilc_recordings_keep_their_accuracy() -> None:
         n_fixed += pdr_steps(log, FIXED).n_steps
     assert len(rmse["F1"]) == 13 and len(rmse["F2"]) == 11
     assert abs(n_new - n_fixed) <= 0.01 * n_fixed
-    # medians measured: 1.14 m (F1) and 1.14 m (F2, held out); the fixed detector 1.14 and 1.15 m
-    assert float(np.median(rmse["F1"])) < 1.2
-    assert float(np.median(rmse["F2"])) < 1.2
+    # medians measured with the dense track: 1.16 m (F1) and 1.20 m (F2, held out); with one sample
+    # per step 1.14 and 1.14 m (means over the 24 files 1.276 and 1.275 m); the issue's target: 2.0 m
+    assert float(np.median(rmse["F1"])) < 1.25
+    assert float(np.median(rmse["F2"])) < 1.3
