@@ -6,7 +6,7 @@ import os
 from dataclasses import dataclass
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.odometry._pdr import PdrParams, pdr_walk
+from w2m_core.odometry._pdr import PdrParams, pdr_steps, pdr_walk
 from w2m_core.recordings import (
     TrimParams,
     TrimReport,
@@ -88,7 +88,7 @@ def read_recording(
             validate_walk(walk)
         except InvalidInputError as exc:
             raise InvalidInputError(
-                f"{os.fspath(path)}: dead reckoning found {max(walk.n_samples - 1, 0)} steps and {exc}; "
+                f"{os.fspath(path)}: dead reckoning found {pdr_steps(log, pdr).n_steps} steps and {exc}; "
                 "was the phone carried through the room?"
             ) from exc
         north_up = pdr.use_rotation_vector and log.rotation_vector.n_samples >= 2

@@ -37,3 +37,17 @@ def test_gyroscope_headings_are_not_north_up(android_log: Path) -> None:
 def test_a_trajectory_file_is_not_north_up(tmp_path: Path) -> None:
     rec = read_recording(write_walk_csv(_slow_loop(), tmp_path / "walk.csv"))
     assert (rec.kind, rec.north_up) == ("trajectory", False)
+
+
+def test_a_log_too_short_for_a_walk_names_its_step_count(tmp_path: Path) -> None:
+    """A metre and a half of walking: dead reckoning finds a few steps, too few for a walk, and says how many."""
+    from w2m_core.errors import InvalidInputError
+    from w2m_core.odometry import pdr_steps
+    from w2m_core.recordings import read_android_log
+
+    xy = np.c_[np.linspace(0.0, 1.5, 31), np.zeros(31)]
+    log = simulate_imu(Walk(np.arange(31) * 0.05, xy), np.random.default_rng(5))
+    path = write_android_log(log, tmp_path / "short.txt")
+    n = pdr_steps(read_android_log(path)).n_steps
+    with pytest.raises(InvalidInputError, match=rf"short\.txt: dead reckoning found {n} steps and "):
+        read_recording(path)
