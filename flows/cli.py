@@ -181,7 +181,13 @@ def _plan(recordings: Sequence[Any], method: tuple[Any, str]) -> Any:
     from w2m_core.pipeline import plan_walks
 
     walks = [r.walk for r in recordings]
-    return plan_walks(walks, method[0], method[1], north_up=[r.north_up for r in recordings])
+    return plan_walks(
+        walks,
+        method[0],
+        method[1],
+        north_up=[r.north_up for r in recordings],
+        anchors=[r.anchor for r in recordings],
+    )
 
 
 @app.command("plan")
@@ -261,7 +267,14 @@ def plan_many_cmd(
                     recs = [read_recording(p) for p in files]
                     # several walks of a room are fused
                     ready.append(
-                        (name, prepare_walks([r.walk for r in recs], north_up=[r.north_up for r in recs]))
+                        (
+                            name,
+                            prepare_walks(
+                                [r.walk for r in recs],
+                                north_up=[r.north_up for r in recs],
+                                anchors=[r.anchor for r in recs],
+                            ),
+                        )
                     )
                 except W2MError as exc:
                     failed.append((name, str(exc)))

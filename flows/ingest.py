@@ -132,6 +132,9 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
         "rate_hz": dict(rec.validation.rate_hz),
         "north_up": rec.north_up,
     }
+    if rec.anchor is not None:  # a georeferenced trajectory: where its frame's origin lies (WGS84)
+        odometry["anchor_lon_deg"] = rec.anchor.lon_deg
+        odometry["anchor_lat_deg"] = rec.anchor.lat_deg
     if cut is not None:
         odometry["trimmed_start_s"] = cut.trimmed_start_s
         odometry["trimmed_end_s"] = cut.trimmed_end_s

@@ -29,7 +29,8 @@ from storage.repository import hash_params
 from storage.settings import StorageSettings
 from w2m_core.cascade import CascadeParams, cascade_method
 from w2m_core.errors import StorageError, W2MError
-from w2m_core.fusion import MIN_MARGIN, NORTH_UP_TOLERANCE_DEG
+from w2m_core.fusion import GEO_TOLERANCE_M, MIN_MARGIN, NORTH_UP_TOLERANCE_DEG
+from w2m_core.geo import GeoAnchor
 from w2m_core.grid import walks_in_first_frame
 from w2m_core.params import GridParams
 from w2m_core.pipeline import Method, plan_many
@@ -39,9 +40,10 @@ log = logging.getLogger(__name__)
 
 Executor = Literal["threads", "dask"]
 DASK_ADDRESS_ENV = "W2M_DASK_ADDRESS"
-FUSION_RULE = "register-max-v2"
+FUSION_RULE = "register-max-v3"
 """Names the rule that fuses a room's walks (w2m_core.fusion); part of the parameter hash. v2: walks
-registered ambiguously are not fused, north-up walks are registered within a heading window."""
+registered ambiguously are not fused, north-up walks are registered within a heading window; v3:
+georeferenced walks are placed through WGS84 and registered within a window around that pose."""
 
 
 def run_params() -> dict[str, Any]:
@@ -52,6 +54,7 @@ def run_params() -> dict[str, Any]:
         "fusion": FUSION_RULE,
         "fusion_min_margin": MIN_MARGIN,
         "fusion_north_up_tolerance_deg": NORTH_UP_TOLERANCE_DEG,
+        "fusion_geo_tolerance_m": GEO_TOLERANCE_M,
     }
 
 
@@ -109,22 +112,29 @@ def _plan_all(
     version: str,
     rooms: Sequence[Sequence[Walk]],
     north_up: Sequence[Sequence[bool]],
+    anchors: Sequence[Sequence[GeoAnchor | None]],
 ) -> list[Plan | W2MError]:
     """Plans of a batch in one pass; when the batch fails, room by room so that one bad room is named."""
     try:
-        return list(plan_many(rooms, method, version, north_up=north_up))
+        return list(plan_many(rooms, method, version, north_up=north_up, anchors=anchors))
     except StorageError:
         raise
     except W2MError:
         out: list[Plan | W2MError] = []
-        for walks, flags in zip(rooms, north_up, strict=True):
+        for walks, flags, geo in zip(rooms, north_up, anchors, strict=True):
             try:
-                out.append(plan_many([walks], method, version, north_up=[flags])[0])
+                out.append(plan_many([walks], method, version, north_up=[flags], anchors=[geo])[0])
             except StorageError:
                 raise
             except W2MError as exc:
                 out.append(exc)
         return out
+
+
+def _anchor(odometry: dict[str, Any]) -> GeoAnchor | None:
+    """The georeference ingest stored with a walk (``anchor_lon_deg``, ``anchor_lat_deg``), if any."""
+    lon, lat = odometry.get("anchor_lon_deg"), odometry.get("anchor_lat_deg")
+    return None if lon is None or lat is None else GeoAnchor(float(lon), float(lat))
 
 
 @task(
@@ -148,6 +158,7 @@ def plan_rooms(
         version,
         [[w.walk for w in stored[k]] for k in keys],
         [[bool(w.odometry.get("north_up", False)) for w in stored[k]] for k in keys],
+        [[_anchor(w.odometry) for w in stored[k]] for k in keys],
     )
     for key, plan in zip(keys, plans, strict=True):
         walks = stored[key]

@@ -10,6 +10,11 @@ through the peak).
   are north-up (``north_up``); two north-up walks are only searched within
   ``NORTH_UP_TOLERANCE_DEG`` of their relative heading, which removes the turned fits of symmetric
   rooms. Other walks (trajectory files, gyroscope-only headings) are searched over the whole circle.
+- *Georeference.* Walks read from ``lon_deg, lat_deg`` trajectories carry a
+  :class:`~w2m_core.geo.GeoAnchor` (``anchors``): two anchored walks are put in one frame through
+  WGS84 (:func:`w2m_core.geo.relative_transform`), and the registration then only refines that pose,
+  within ``NORTH_UP_TOLERANCE_DEG`` of its turn and ``geo_tolerance_m`` (``GEO_TOLERANCE_M``) of its
+  position, so a position fix settles the turned and shifted fits that a symmetric room allows.
 - *Ambiguity.* Each registration has a margin (:class:`Registration`): how far its score is ahead of
   the best *different* placement. A walk whose margin is under ``min_margin`` (``MIN_MARGIN``, chosen
   on the validation rooms) is not fused: it stays in the result with its best pose (for drawing and
@@ -42,6 +47,7 @@ from numpy.typing import NDArray
 from scipy import ndimage, signal
 
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
+from w2m_core.geo import GeoAnchor, relative_transform
 from w2m_core.grid import align_walk, inverse_distance_map, walk_idm
 from w2m_core.params import GridParams
 from w2m_core.types import GridTransform, Walk, readonly_array
@@ -170,18 +176,21 @@ def register_to(
     walk_grid: Walk,
     params: GridParams,
     turn_window_rad: tuple[float, float] | None = None,
+    shift_window_m: tuple[tuple[float, float], float] | None = None,
 ) -> Registration:
     """The rotation and shift (a grid-frame transform) that best lay a walk on another.
 
-    The best of :func:`register_candidates` (``turn_window_rad`` as there); its margin is its score
-    minus the score of the next distinct placement (``inf`` when there is none).
+    The best of :func:`register_candidates` (``turn_window_rad`` and ``shift_window_m`` as there); its
+    margin is its score minus the score of the next distinct placement (``inf`` when there is none).
 
     Returns
     -------
     The registration: transform from the grid frame of ``walk_grid`` to the grid frame of
     ``ref_walk``, its score and its margin.
     """
-    return register_candidates(ref_walk, walk_grid, params, turn_window_rad=turn_window_rad)[0]
+    return register_candidates(
+        ref_walk, walk_grid, params, turn_window_rad=turn_window_rad, shift_window_m=shift_window_m
+    )[0]
 
 
 def register_candidates(
@@ -190,6 +199,7 @@ def register_candidates(
     params: GridParams,
     n_candidates: int = 3,
     turn_window_rad: tuple[float, float] | None = None,
+    shift_window_m: tuple[tuple[float, float], float] | None = None,
 ) -> list[Registration]:
     """The best few distinct placements of a walk on another, best first.
 
@@ -209,6 +219,9 @@ def register_candidates(
     n_candidates : at most this many placements are returned.
     turn_window_rad : ``(centre, half_width)``: only turns within ``half_width`` of ``centre`` are
         searched (both walks' headings known, e.g. north-referenced); ``None``: the whole circle.
+    shift_window_m : ``((dx, dy), radius)``: only shifts (after the turn about the grid centre)
+        within ``radius`` metres of ``(dx, dy)`` are searched (the walks' positions known, e.g.
+        georeferenced); ``None``, or a window that holds no shift of the grid: every shift.
 
     Returns
     -------
@@ -222,12 +235,20 @@ def register_candidates(
     ref_energy = float((ref**2).sum())
 
     moving = _TurnedMap(walk_grid, params)
+    n_cells = params.n_cells
+    allowed = None
+    if shift_window_m is not None:
+        (cx, cy), radius = shift_window_m
+        shift_m = (np.arange(2 * n_cells - 1) - (n_cells - 1)) * c  # of the full correlation
+        inside = np.hypot(shift_m[None, :] - cx, shift_m[:, None] - cy) <= radius
+        allowed = inside if inside.any() else None
 
     def at(angle_rad: float) -> tuple[float, GridTransform, NDArray[np.float64]]:
         turn = GridTransform(angle_rad, (half, half), (half, half))
         idm = moving.turned(angle_rad)
         corr = signal.fftconvolve(ref, idm[::-1, ::-1], mode="full")
-        i, j = np.unravel_index(int(np.argmax(corr)), corr.shape)
+        search = corr if allowed is None else np.where(allowed, corr, -np.inf)
+        i, j = np.unravel_index(int(np.argmax(search)), corr.shape)
         norm = np.sqrt(ref_energy * float((idm**2).sum()))
         score = float(corr[i, j] / norm) if norm > 0 else 0.0
         si, sj = int(i) - (idm.shape[0] - 1), int(j) - (idm.shape[1] - 1)
@@ -308,6 +329,10 @@ MIN_MARGIN = 0.05
 ``benchmarks/eval_fusion.py`` among 0, 0.01, 0.02, 0.03, 0.05, 0.08 and 0.12 (docs/benchmarks.md):
 the best four-walk door F1 for north-up walks, and within 0.02 of the best (0.08) for walks of any
 heading, whose furniture F1 it keeps."""
+GEO_TOLERANCE_M = 3.0
+"""How far the registration may move a georeferenced walk from where its anchor puts it, metres: the
+error of a position fix indoors, a few metres for fused GNSS and geospatial AR sessions (a room is
+about 4-6 m across, so a looser window is no prior at all)."""
 NORTH_UP_TOLERANCE_DEG = 40.0
 """Half-width of the turn searched between two north-up walks. The rotation-vector headings of the
 24 ILC site-1 recordings (``benchmarks/eval_north_up.py``) lie within 17.4 degrees of their common
@@ -320,6 +345,8 @@ def fuse_walks(
     same_frame: bool = False,
     min_margin: float = MIN_MARGIN,
     north_up: Sequence[bool] | None = None,
+    anchors: Sequence[GeoAnchor | None] | None = None,
+    geo_tolerance_m: float = GEO_TOLERANCE_M,
 ) -> FusedWalks:
     """Register walks of one room to the first and fuse their inverse-distance maps.
 
@@ -336,6 +363,13 @@ def fuse_walks(
         Android rotation vector, x east, y north); ``None``: no walk's. A walk registered onto a first
         walk that is north-up too is only searched within ``NORTH_UP_TOLERANCE_DEG`` of their
         relative heading, which rules out the turned fits of symmetric rooms.
+    anchors : per walk, the WGS84 point at its frame's origin when the walk is georeferenced (its
+        frame x east, y north; :attr:`w2m_core.odometry.RecordingWalk.anchor`), else ``None``;
+        ``None``: no walk is. A walk anchored like the first is placed through WGS84, and the
+        registration searches only within ``NORTH_UP_TOLERANCE_DEG`` and ``geo_tolerance_m`` of that
+        pose.
+    geo_tolerance_m : how far, metres, the registration may move an anchored walk from where its
+        georeference puts it (the position error of the fixes).
 
     Returns
     -------
@@ -354,6 +388,11 @@ def fuse_walks(
     north = [False] * len(walks) if north_up is None else [bool(v) for v in north_up]
     if len(north) != len(walks):
         raise InvalidInputError(f"{len(walks)} walks but {len(north)} north_up flags; give one per walk")
+    geo = [None] * len(walks) if anchors is None else list(anchors)
+    if len(geo) != len(walks):
+        raise InvalidInputError(f"{len(walks)} walks but {len(geo)} anchors; give one (or None) per walk")
+    if not geo_tolerance_m > 0:
+        raise InvalidInputError(f"geo_tolerance_m={geo_tolerance_m}; it must be positive")
     first, tf0 = align_walk(walks[0], params)
     grid_walks, transforms, scores, margins = [first], [tf0], [1.0], [np.inf]
     if same_frame:
@@ -363,12 +402,19 @@ def fuse_walks(
             scores.append(1.0)
             margins.append(np.inf)
     else:
-        for w, w_north in zip(walks[1:], north[1:], strict=True):
+        half = params.size_m / 2
+        for w, w_north, w_geo in zip(walks[1:], north[1:], geo[1:], strict=True):
             aligned, tf = align_walk(w, params)
-            window = None
+            window = shift = None
             if north[0] and w_north:  # grid k -> grid 0 turns by the difference of the alignments
                 window = (tf0.rotation_rad - tf.rotation_rad, np.deg2rad(NORTH_UP_TOLERANCE_DEG))
-            reg = register_to(first, aligned, params, turn_window_rad=window)
+            g0 = geo[0]
+            if g0 is not None and w_geo is not None:  # where the georeference puts grid k in grid 0
+                prior = tf0.compose(relative_transform(w_geo, g0)).compose(_inverse(tf))
+                window = (prior.rotation_rad, np.deg2rad(NORTH_UP_TOLERANCE_DEG))
+                centre = prior.walk_to_grid(np.array([[half, half]]))[0] - half
+                shift = ((float(centre[0]), float(centre[1])), float(geo_tolerance_m))
+            reg = register_to(first, aligned, params, turn_window_rad=window, shift_window_m=shift)
             grid_walks.append(Walk(aligned.t_s, reg.transform.walk_to_grid(aligned.xy_m)))
             transforms.append(reg.transform.compose(tf))
             scores.append(reg.score)
@@ -389,6 +435,11 @@ def fuse_walks(
         np.asarray(margins, dtype=np.float64),
         fused,
     )
+
+
+def _inverse(t: GridTransform) -> GridTransform:
+    """The inverse of a rigid grid transform."""
+    return GridTransform(-t.rotation_rad, t.pivot_grid_m, t.pivot_walk_m)
 
 
 def _centre_union(

@@ -39,6 +39,7 @@ from shapely.geometry import LineString, MultiPolygon, Polygon
 from w2m_core.baseline import heuristic_plan_grid
 from w2m_core.errors import InvalidInputError
 from w2m_core.fusion import MIN_MARGIN, FusedWalks, fuse_walks
+from w2m_core.geo import GeoAnchor
 from w2m_core.grid import (
     FOUR_CONNECTED,
     align_walk,
@@ -185,6 +186,7 @@ def prepare_walks(
     same_frame: bool = False,
     min_margin: float = MIN_MARGIN,
     north_up: Sequence[bool] | None = None,
+    anchors: Sequence[GeoAnchor | None] | None = None,
 ) -> PreparedWalk:
     """Prepare a room's walks: one walk as :func:`prepare_walk`, several fused in the first one's frame.
 
@@ -197,6 +199,7 @@ def prepare_walks(
     min_margin : walks registered with a smaller margin are not fused
         (:func:`w2m_core.fusion.fuse_walks`).
     north_up : per walk, whether its frame is north-up (:func:`w2m_core.fusion.fuse_walks`).
+    anchors : per walk, its georeference or ``None`` (:func:`w2m_core.fusion.fuse_walks`).
 
     Raises
     ------
@@ -210,7 +213,9 @@ def prepare_walks(
     if len(walks) == 1:
         return prepare_walk(walks[0], params)
     return prepared_from_fused(
-        fuse_walks(walks, params, same_frame=same_frame, min_margin=min_margin, north_up=north_up)
+        fuse_walks(
+            walks, params, same_frame=same_frame, min_margin=min_margin, north_up=north_up, anchors=anchors
+        )
     )
 
 
@@ -441,12 +446,14 @@ def plan_walks(
     params: GridParams = GridParams(),
     same_frame: bool = False,
     north_up: Sequence[bool] | None = None,
+    anchors: Sequence[GeoAnchor | None] | None = None,
 ) -> Plan:
     """One room's floor plan from its walk(s), in the frame of the first walk.
 
     Several walks are registered to the first one and fused (:func:`prepare_walks`); the plan says
     how many went in (``n_walks``) and holds them all in the grid frame (``walks_grid``).
-    ``north_up`` says, per walk, whether its frame is north-up (:func:`w2m_core.fusion.fuse_walks`).
+    ``north_up`` says, per walk, whether its frame is north-up, and ``anchors`` gives its georeference
+    (or ``None``), see :func:`w2m_core.fusion.fuse_walks`.
 
     Raises
     ------
@@ -458,7 +465,8 @@ def plan_walks(
     if len(walks) == 0:
         raise InvalidInputError("no walk given; pass at least one walk of the room")
     flags = None if north_up is None else [north_up]
-    return plan_many([walks], method, model_version, params, same_frame, flags)[0]
+    geo = None if anchors is None else [anchors]
+    return plan_many([walks], method, model_version, params, same_frame, flags, geo)[0]
 
 
 def plan_prepared(
@@ -501,10 +509,12 @@ def plan_many(
     params: GridParams = GridParams(),
     same_frame: bool = False,
     north_up: Sequence[Sequence[bool]] | None = None,
+    anchors: Sequence[Sequence[GeoAnchor | None]] | None = None,
 ) -> list[Plan]:
     """Plans of many rooms, one or more walks each, the method called once on the whole batch.
 
-    ``north_up[k]`` flags, per walk of room ``k``, a north-up frame (:func:`prepare_walks`).
+    ``north_up[k]`` flags, per walk of room ``k``, a north-up frame, and ``anchors[k]`` gives each
+    walk's georeference or ``None`` (:func:`prepare_walks`).
 
     Raises
     ------
@@ -517,10 +527,13 @@ def plan_many(
         raise InvalidInputError(
             f"{len(rooms)} rooms but north_up flags for {len(north_up)}; give one list per room"
         )
+    if anchors is not None and len(anchors) != len(rooms):
+        raise InvalidInputError(f"{len(rooms)} rooms but anchors for {len(anchors)}; give one list per room")
     prepared = []
     for k, walks in enumerate(rooms):
         if len(walks) == 0:
             raise InvalidInputError(f"room {k}: no walk given; pass at least one walk of every room")
         flags = None if north_up is None else north_up[k]
-        prepared.append(prepare_walks(walks, params, same_frame, north_up=flags))
+        geo = None if anchors is None else anchors[k]
+        prepared.append(prepare_walks(walks, params, same_frame, north_up=flags, anchors=geo))
     return plan_prepared(prepared, method, model_version, params)

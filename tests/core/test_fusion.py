@@ -6,6 +6,7 @@ import pytest
 from tests.common import rectangle_loop
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
 from w2m_core.fusion import NORTH_UP_TOLERANCE_DEG, FusedWalks, fuse_walks, register_to
+from w2m_core.geo import GeoAnchor, local_m_to_lonlat, lonlat_to_local_m
 from w2m_core.grid import align_walk, walk_idm
 from w2m_core.params import GridParams
 from w2m_core.types import Walk
@@ -147,3 +148,51 @@ def test_north_up_walks_are_registered_within_their_heading_window() -> None:
 def test_north_up_flags_must_match_the_walks() -> None:
     with pytest.raises(InvalidInputError, match="north_up"):
         fuse_walks([_l_walk(), _l_walk()], north_up=[True])
+
+
+# georeferenced walks: placed through WGS84, then refined within a window
+
+ANCHOR = GeoAnchor(8.5417, 47.3769)
+
+
+def _anchored_elsewhere(w: Walk, east_north_m: tuple[float, float]) -> tuple[Walk, GeoAnchor]:
+    """``w`` (in ANCHOR's frame) re-expressed in the frame of an anchor ``east_north_m`` away."""
+    lon, lat = local_m_to_lonlat(ANCHOR, np.array([east_north_m]))[0]
+    other = GeoAnchor(float(lon), float(lat))
+    xy = lonlat_to_local_m(other, *local_m_to_lonlat(ANCHOR, w.xy_m).T)
+    return Walk(w.t_s, xy), other
+
+
+def _error_m(f: FusedWalks, moved: Walk, truth: Walk) -> float:
+    back = f.transform.grid_to_walk(f.transforms[1].walk_to_grid(moved.xy_m))
+    return float(np.median(np.linalg.norm(back - truth.xy_m, axis=1)))
+
+
+def test_a_georeference_settles_the_fit_a_symmetric_loop_allows() -> None:
+    """The U fits the loop two ways (previous tests); anchored, it lands in its one true place."""
+    loop, u = _u_of_loop()
+    moved, anchor = _anchored_elsewhere(u, (30.0, 12.0))
+    assert fuse_walks([loop, moved]).fused.tolist() == [True, False]  # ambiguous without it
+    f = fuse_walks([loop, moved], anchors=[ANCHOR, anchor])
+    assert f.fused.all()
+    assert _error_m(f, moved, u) < 0.1
+
+
+def test_the_registration_refines_a_georeference_within_its_tolerance() -> None:
+    """Fixes 2 m off: a 3 m window lets the shape pull the walk back, a 1 m window does not."""
+    w = _l_walk()
+    moved, anchor = _anchored_elsewhere(w, (25.0, -8.0))
+    lon, lat = local_m_to_lonlat(anchor, np.array([[2.0, 0.0]]))[0]
+    off = GeoAnchor(float(lon), float(lat))  # says the walk lies 2 m further east than it does
+    assert _error_m(fuse_walks([w, moved], anchors=[ANCHOR, off], geo_tolerance_m=3.0), moved, w) < 0.1
+    held = _error_m(fuse_walks([w, moved], anchors=[ANCHOR, off], geo_tolerance_m=1.0), moved, w)
+    assert 0.9 < held < 1.2
+    # only a pair of anchors is used: the first walk without one leaves the search open
+    assert _error_m(fuse_walks([w, moved], anchors=[None, off]), moved, w) < 0.1
+
+
+def test_anchors_and_tolerance_are_checked() -> None:
+    with pytest.raises(InvalidInputError, match="anchors"):
+        fuse_walks([_l_walk(), _l_walk()], anchors=[ANCHOR])
+    with pytest.raises(InvalidInputError, match="geo_tolerance_m"):
+        fuse_walks([_l_walk(), _l_walk()], anchors=[ANCHOR, ANCHOR], geo_tolerance_m=0.0)

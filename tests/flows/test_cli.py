@@ -175,3 +175,25 @@ def test_plan_and_plan_many_fuse_several_walks_of_a_room(tmp_path: Path) -> None
     r = runner.invoke(app, ["plan-many", str(tmp_path), "--out", str(tmp_path / "many")])
     assert r.exit_code == 0, r.output
     assert json.loads((tmp_path / "many" / "room.geojson").read_text())["properties"]["n_walks"] == 2
+
+
+def test_plan_fuses_lonlat_trajectories_through_their_georeference(tmp_path: Path) -> None:
+    """The U of a loop fits it two ways; given as lon/lat, ``w2m plan`` and ``plan-many`` fuse it."""
+    from w2m_core.geo import GeoAnchor, local_m_to_lonlat
+
+    loop = rectangle_loop(6.0, 3.0)
+    k = int(loop.n_samples * 15 / 18)
+    room = tmp_path / "rooms" / "geo"
+    room.mkdir(parents=True)
+    for name, w in (("a-loop", loop), ("b-u", Walk(loop.t_s[:k], loop.xy_m[:k]))):
+        lonlat = local_m_to_lonlat(GeoAnchor(8.5417, 47.3769), w.xy_m).tolist()
+        rows = "".join(f"{t!r},{lo!r},{la!r}\n" for t, (lo, la) in zip(w.t_s.tolist(), lonlat, strict=True))
+        (room / f"{name}.csv").write_text("t_s,lon_deg,lat_deg\n" + rows)
+    out = tmp_path / "plan.geojson"
+    r = runner.invoke(app, ["plan", str(room / "a-loop.csv"), str(room / "b-u.csv"), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    props = json.loads(out.read_text())["properties"]
+    assert props["n_walks"] == 2 and props["walks_not_fused"] == []
+    r = runner.invoke(app, ["plan-many", str(tmp_path / "rooms"), "--out", str(tmp_path / "many")])
+    assert r.exit_code == 0, r.output
+    assert json.loads((tmp_path / "many" / "geo.geojson").read_text())["properties"]["walks_not_fused"] == []

@@ -167,3 +167,39 @@ def test_ingest_records_which_walks_are_north_up(tmp_path: Path, w2m_env: Path) 
         assert [w.odometry["north_up"] for w in repo.walks_of_room("room-a")] == [True, False]
         plan = repo.current_plan("room-a")
         assert plan is not None and plan.summary.n_walks == 2
+
+
+def test_georeferenced_trajectories_are_fused_through_their_anchors(tmp_path: Path, w2m_env: Path) -> None:
+    """A loop and its first three sides, as lon/lat trajectories: the U fits the loop two ways, so
+    only its georeference lets reconstruct fuse it; ingest keeps each walk's anchor."""
+
+    from tests.common import rectangle_loop
+    from w2m_core.geo import GeoAnchor, local_m_to_lonlat
+    from w2m_core.types import Walk
+
+    loop = rectangle_loop(6.0, 3.0)
+    k = int(loop.n_samples * 15 / 18)
+    u = Walk(loop.t_s[:k], loop.xy_m[:k])
+    anchor = GeoAnchor(8.5417, 47.3769)
+    room = tmp_path / "inbox" / "room-geo"
+    room.mkdir(parents=True)
+    for name, w in (("a-loop", loop), ("b-u", u)):
+        lonlat = local_m_to_lonlat(anchor, w.xy_m).tolist()
+        rows = "".join(f"{t!r},{lo!r},{la!r}\n" for t, (lo, la) in zip(w.t_s.tolist(), lonlat, strict=True))
+        (room / f"{name}.csv").write_text("t_s,lon_deg,lat_deg\n" + rows)
+    # the same two walks in local metres, each in a frame of its own (no georeference)
+    plain = tmp_path / "inbox" / "room-plain"
+    plain.mkdir()
+    write_walk_csv(loop, plain / "a-loop.csv")
+    write_walk_csv(Walk(u.t_s, u.xy_m[:, ::-1] * [1.0, -1.0] + 40.0), plain / "b-u.csv")  # turned, moved
+    s = nightly(str(tmp_path / "inbox"))
+    assert (s.ingest.n_ingested, s.reconstruct.n_planned) == (4, 2)
+    with _repo(w2m_env) as repo:
+        odo = [w.odometry for w in repo.walks_of_room("room-geo")]
+        assert [o["north_up"] for o in odo] == [True, True]
+        assert odo[0]["anchor_lon_deg"] == pytest.approx(anchor.lon_deg)  # the loop starts at the origin
+        assert odo[1]["anchor_lat_deg"] == pytest.approx(anchor.lat_deg)
+        geo, flat = repo.current_plan("room-geo"), repo.current_plan("room-plain")
+        assert geo is not None and flat is not None
+        assert geo.plan.extra["walks_not_fused"] == []
+        assert flat.plan.extra["walks_not_fused"] == [1]

@@ -6,6 +6,7 @@ import os
 from dataclasses import dataclass
 
 from w2m_core.errors import InvalidInputError
+from w2m_core.geo import GeoAnchor
 from w2m_core.odometry._pdr import PdrParams, pdr_steps, pdr_walk
 from w2m_core.recordings import (
     TrimParams,
@@ -37,8 +38,12 @@ class RecordingWalk:
     format : ``"android-log"``, ``"imu-table"`` or ``"walk"``.
     north_up : the walk's frame has x east and y north (dead reckoning headed by the Android rotation
         vector or an IMU table's orientation quaternion); its heading is then comparable with other
-        north-up walks' (:func:`w2m_core.fusion.fuse_walks`). ``False`` for walk files and for
-        gyroscope-only headings, whose rotation is arbitrary.
+        north-up walks' (:func:`w2m_core.fusion.fuse_walks`). ``False`` for walk files in local
+        metres and for gyroscope-only headings, whose rotation is arbitrary; ``True`` for walk files
+        of ``lon_deg, lat_deg``.
+    anchor : for a walk file of ``lon_deg, lat_deg``, the WGS84 point at the walk frame's origin
+        (x east, y north; :mod:`w2m_core.geo`); ``None`` otherwise. Anchored walks of one room are
+        put in one frame before they are registered (:func:`w2m_core.fusion.fuse_walks`).
     """
 
     walk: Walk
@@ -47,6 +52,7 @@ class RecordingWalk:
     trim: TrimReport | None
     format: str = "walk"
     north_up: bool = False
+    anchor: GeoAnchor | None = None
 
 
 def read_recording(
@@ -93,12 +99,13 @@ def read_recording(
             ) from exc
         north_up = pdr.use_rotation_vector and log.rotation_vector.n_samples >= 2
         return RecordingWalk(walk, "imu", report, cut, "android-log" if android else "imu-table", north_up)
-    walk = read_walk(path)
+    walk, read_report = read_walk(path, return_report=True)
     report = validate_walk(walk)
     cut = None
     if trim is not None and trim_trajectory:
         walk, cut = trim_walk(walk, trim)
-    return RecordingWalk(walk, "trajectory", report, cut, "walk")
+    anchor = read_report.anchor
+    return RecordingWalk(walk, "trajectory", report, cut, "walk", anchor is not None, anchor)
 
 
 def recording_to_walk(

@@ -25,6 +25,7 @@ from w2m_core.recordings._imu_table import (
 from w2m_core.recordings._trim import TrimParams, TrimReport, trim_imu, trim_walk
 from w2m_core.recordings._validate import ValidationParams, ValidationReport, validate_imu, validate_walk
 from w2m_core.recordings._walk_files import (
+    GEO_WALK_COLUMNS,
     WALK_COLUMNS,
     RecordingNotFoundError,
     WalkReadReport,
@@ -37,6 +38,7 @@ from w2m_core.recordings._walk_files import (
 )
 
 __all__ = [
+    "GEO_WALK_COLUMNS",
     "IMU_COLUMNS",
     "IMU_REQUIRED_COLUMNS",
     "WALK_COLUMNS",

@@ -5,6 +5,11 @@ The format is a public interface (``docs/contracts.md``, "Walk (trajectory) CSV"
 - a header naming at least ``t_s``, ``x_m`` and ``y_m``, in any order; other columns are ignored;
 - one row per sample; ``t_s`` in seconds on the recording's own clock, ``x_m, y_m`` in metres in a
   local planar frame;
+- a georeferenced walk (a trajectory from GNSS or a geospatial AR session) may give ``lon_deg,
+  lat_deg`` (WGS84 degrees) instead of ``x_m, y_m``: it is read into metres, x east and y north of its
+  first position, and the report's :attr:`WalkReadReport.anchor` says where that origin lies
+  (:mod:`w2m_core.geo`), so that several such walks of a room can be put in one frame before they are
+  fused. A file with both pairs is read by ``x_m, y_m``;
 - readers reject missing columns, non-numeric values, NaN/inf, fewer than two samples and time going
   backwards with a :class:`~w2m_core.errors.RecordingError` naming the file and the line (CSV) or row
   (Parquet); samples sharing a timestamp are merged into one at their mean position.
@@ -33,9 +38,11 @@ import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
 from w2m_core.errors import RecordingError, RecordingNotFoundError
+from w2m_core.geo import GeoAnchor, check_lonlat, lonlat_to_local_m
 from w2m_core.types import Walk
 
 __all__ = [
+    "GEO_WALK_COLUMNS",
     "WALK_COLUMNS",
     "RecordingNotFoundError",
     "WalkReadReport",
@@ -49,6 +56,8 @@ __all__ = [
 
 WALK_COLUMNS: tuple[str, str, str] = ("t_s", "x_m", "y_m")
 """The required columns of a walk file, in the order writers use."""
+GEO_WALK_COLUMNS: tuple[str, str, str] = ("t_s", "lon_deg", "lat_deg")
+"""The columns of a georeferenced walk file (WGS84 degrees instead of local metres)."""
 
 _CSV_SUFFIXES = (".csv", ".csv.gz")
 _PARQUET_SUFFIXES = (".parquet", ".pq")
@@ -67,7 +76,9 @@ class WalkReadReport:
     n_samples : samples in the returned walk (``n_rows - n_duplicates_merged``).
     n_duplicates_merged : rows dropped because they shared their timestamp with the row before;
         each group of equal timestamps became one sample at the group's mean position.
-    extra_columns : columns other than ``t_s, x_m, y_m``, in file order; they were ignored.
+    extra_columns : columns other than the three read, in file order; they were ignored.
+    anchor : for a file of ``lon_deg, lat_deg``, the WGS84 position of the walk frame's origin (its
+        first sample); the frame has x east and y north. ``None`` for local metres.
     """
 
     path: Path
@@ -75,6 +86,7 @@ class WalkReadReport:
     n_samples: int
     n_duplicates_merged: int
     extra_columns: tuple[str, ...]
+    anchor: GeoAnchor | None = None
 
 
 # --------------------------------------------------------------------------------------------------
@@ -203,34 +215,45 @@ def _first_ragged_record(path: Path, n_fields: int) -> tuple[int, int] | None:
     return None
 
 
-def _read_csv_columns(path: Path, raw: dict[str, str], typ: pa.DataType) -> pa.Table:
-    """The walk columns (raw header names in ``raw``) of a CSV file, parsed as ``typ``."""
+def _read_csv_columns(
+    path: Path, raw: dict[str, str], typ: pa.DataType, columns: tuple[str, ...]
+) -> pa.Table:
+    """The walk ``columns`` (raw header names in ``raw``) of a CSV file, parsed as ``typ``."""
     gz = path.name.lower().endswith(".gz")
     with pa.input_stream(str(path), compression="gzip" if gz else None) as src:
         return pa_csv.read_csv(
             src,
             read_options=pa_csv.ReadOptions(encoding="utf8"),
             convert_options=pa_csv.ConvertOptions(
-                include_columns=[raw[c] for c in WALK_COLUMNS],
-                column_types={raw[c]: typ for c in WALK_COLUMNS},
+                include_columns=[raw[c] for c in columns],
+                column_types={raw[c]: typ for c in columns},
                 null_values=[],
                 strings_can_be_null=False,
             ),
         )
 
 
-def _check_columns(path: Path, names: list[str], where: str) -> tuple[str, ...]:
-    """Check the required columns are present once each; return the extra columns."""
-    missing = [c for c in WALK_COLUMNS if c not in names]
+def _check_columns(path: Path, names: list[str], where: str) -> tuple[tuple[str, str, str], tuple[str, ...]]:
+    """The three columns to read (local metres, else lon/lat) and the extra columns.
+
+    Raises
+    ------
+    RecordingError
+        A required column is missing or appears twice.
+    """
+    columns = WALK_COLUMNS
+    if not {"x_m", "y_m"} <= set(names) and {"lon_deg", "lat_deg"} <= set(names):
+        columns = GEO_WALK_COLUMNS
+    missing = [c for c in columns if c not in names]
     if missing:
         raise RecordingError(
             f"{path}{where}: missing column(s) {', '.join(missing)}; the header must name "
-            f"t_s,x_m,y_m (found: {','.join(names) or 'nothing'})"
+            f"t_s,x_m,y_m (or t_s,lon_deg,lat_deg for a georeferenced walk; found: {','.join(names) or 'nothing'})"
         )
-    doubled = [c for c in WALK_COLUMNS if names.count(c) > 1]
+    doubled = [c for c in columns if names.count(c) > 1]
     if doubled:
         raise RecordingError(f"{path}{where}: column(s) {', '.join(doubled)} appear more than once; keep one")
-    return tuple(n for n in names if n not in WALK_COLUMNS)
+    return columns, tuple(n for n in names if n not in columns)
 
 
 @overload
@@ -242,8 +265,9 @@ def read_walk_csv(path: PathLike, *, return_report: bool) -> Walk | tuple[Walk, 
 def read_walk_csv(path: PathLike, *, return_report: bool = False) -> Walk | tuple[Walk, WalkReadReport]:
     r"""Read a walk CSV (plain, or gzipped when the name ends in ``.gz``).
 
-    The header must name ``t_s``, ``x_m`` and ``y_m`` (any order, surrounding spaces ignored); other
-    columns are ignored and listed in the report. Values may carry surrounding spaces. Empty lines are
+    The header must name ``t_s``, ``x_m`` and ``y_m`` (any order, surrounding spaces ignored), or
+    ``t_s``, ``lon_deg`` and ``lat_deg`` for a georeferenced walk (module docstring); other columns
+    are ignored and listed in the report. Values may carry surrounding spaces. Empty lines are
     skipped. Rows sharing a timestamp are merged into one sample at their mean position.
 
     Parameters
@@ -261,8 +285,9 @@ def read_walk_csv(path: PathLike, *, return_report: bool = False) -> Walk | tupl
     RecordingNotFoundError
         The file does not exist.
     RecordingError
-        Empty file, missing columns, ragged rows, non-numeric values, NaN/inf, fewer than two samples,
-        time going backwards. The message names the file and the line (the header is line 1).
+        Empty file, missing columns, ragged rows, non-numeric values, NaN/inf, a position that is not
+        lon/lat degrees, fewer than two samples, time going backwards. The message names the file and
+        the line (the header is line 1).
 
     Examples
     --------
@@ -277,13 +302,13 @@ def read_walk_csv(path: PathLike, *, return_report: bool = False) -> Walk | tupl
     _check_file(p)
     raw_header = _read_csv_header(p)
     header = [name.strip() for name in raw_header]
-    extra = _check_columns(p, header, " line 1")
-    raw = {name: raw_header[header.index(name)] for name in WALK_COLUMNS}
+    columns, extra = _check_columns(p, header, " line 1")
+    raw = {name: raw_header[header.index(name)] for name in columns}
     try:
         try:  # fast path: let the CSV parser convert; any failure is located on the string path
-            table = _read_csv_columns(p, raw, pa.float64())
+            table = _read_csv_columns(p, raw, pa.float64(), columns)
         except pa.ArrowInvalid:
-            table = _read_csv_columns(p, raw, pa.string())
+            table = _read_csv_columns(p, raw, pa.string(), columns)
     except (pa.ArrowInvalid, pa.ArrowKeyError, OSError, EOFError) as exc:
         ragged = _first_ragged_record(p, len(header))
         if ragged is not None:
@@ -300,7 +325,7 @@ def read_walk_csv(path: PathLike, *, return_report: bool = False) -> Walk | tupl
         return f" line {line}" if line is not None else f" data row {row + 1}"
 
     table = table.rename_columns([header[raw_header.index(n)] for n in table.column_names])
-    return _finish(p, table, extra, where, return_report)
+    return _finish(p, table, columns, extra, where, return_report)
 
 
 def _write_atomically(path: Path, write: Callable[[Path], None]) -> Path:
@@ -370,7 +395,7 @@ def read_walk_parquet(path: PathLike, *, return_report: Literal[True]) -> tuple[
 @overload
 def read_walk_parquet(path: PathLike, *, return_report: bool) -> Walk | tuple[Walk, WalkReadReport]: ...
 def read_walk_parquet(path: PathLike, *, return_report: bool = False) -> Walk | tuple[Walk, WalkReadReport]:
-    """Read a walk Parquet file with columns ``t_s``, ``x_m``, ``y_m``.
+    """Read a walk Parquet file with columns ``t_s``, ``x_m``, ``y_m`` (or ``t_s, lon_deg, lat_deg``).
 
     Columns may be integers, floats, or strings holding numbers; a ``t_s`` column of Arrow timestamps
     is converted to Unix seconds. Other columns are ignored and listed in the report.
@@ -401,16 +426,16 @@ def read_walk_parquet(path: PathLike, *, return_report: bool = False) -> Walk | 
         names = list(pq.read_schema(p).names)
     except (pa.ArrowInvalid, OSError) as exc:
         raise RecordingError(f"{p}: not a readable Parquet file ({exc})") from exc
-    extra = _check_columns(p, names, "")
+    columns, extra = _check_columns(p, names, "")
     try:
-        table = pq.read_table(p, columns=list(WALK_COLUMNS))
+        table = pq.read_table(p, columns=list(columns))
     except (pa.ArrowInvalid, OSError) as exc:
         raise RecordingError(f"{p}: cannot read the walk columns ({exc})") from exc
 
     def where(row: int) -> str:
         return f" row {row + 1}"
 
-    return _finish(p, table, extra, where, return_report)
+    return _finish(p, table, columns, extra, where, return_report)
 
 
 def write_walk_parquet(walk: Walk, path: PathLike) -> Path:
@@ -473,17 +498,28 @@ def _column_to_float(
 def _finish(
     path: Path,
     table: pa.Table,
+    columns: tuple[str, str, str],
     extra: tuple[str, ...],
     where: Callable[[int], str],
     return_report: bool,
 ) -> Walk | tuple[Walk, WalkReadReport]:
-    t, x, y = (_column_to_float(path, table.column(c), c, where) for c in WALK_COLUMNS)
+    t, x, y = (_column_to_float(path, table.column(c), c, where) for c in columns)
     n_rows = int(t.shape[0])
-    for name, a in (("t_s", t), ("x_m", x), ("y_m", y)):
+    for name, a in zip(columns, (t, x, y), strict=True):
         bad = ~np.isfinite(a)
         if bad.any():
             k = int(np.argmax(bad))
             raise RecordingError(f"{path}{where(k)}: {name} is {a[k]}; drop or interpolate that sample")
+    anchor = None
+    if columns == GEO_WALK_COLUMNS:
+        k_bad = check_lonlat(x, y)
+        if k_bad is not None:
+            raise RecordingError(
+                f"{path}{where(k_bad)}: (lon_deg, lat_deg) = ({x[k_bad]}, {y[k_bad]}) is not a WGS84 "
+                "longitude in [-180, 180] and latitude in (-90, 90); are the columns swapped, or in radians?"
+            )
+        anchor = GeoAnchor(float(x[0]), float(y[0]))
+        x, y = lonlat_to_local_m(anchor, x, y).T
     if n_rows < 2:
         raise RecordingError(f"{path}: {n_rows} sample(s); a walk needs at least two")
     dt = np.diff(t)
@@ -509,4 +545,4 @@ def _finish(
     walk = Walk(t, xy)
     if not return_report:
         return walk
-    return walk, WalkReadReport(path, n_rows, walk.n_samples, n_dup, extra)
+    return walk, WalkReadReport(path, n_rows, walk.n_samples, n_dup, extra, anchor)

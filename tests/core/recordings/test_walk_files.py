@@ -220,3 +220,64 @@ def test_not_a_parquet_file(tmp_path: Path, content: bytes) -> None:
     p = tmp_path / "w.parquet"
     p.write_bytes(content)
     _error(p)
+
+
+# --------------------------------------------------------------------------------------------------
+# georeferenced walks (lon_deg, lat_deg)
+
+ZURICH = (8.5417, 47.3769)
+
+
+def _geo_csv(
+    tmp_path: Path, xy_m: np.ndarray, name: str = "geo.csv", anchor: tuple[float, float] = ZURICH
+) -> Path:
+    from w2m_core.geo import GeoAnchor, local_m_to_lonlat
+
+    lonlat = local_m_to_lonlat(GeoAnchor(*anchor), xy_m)
+    rows = "".join(f"{0.5 * k},{float(lo)!r},{float(la)!r}\n" for k, (lo, la) in enumerate(lonlat))
+    return _csv(tmp_path, "t_s,lon_deg,lat_deg\n" + rows, name)
+
+
+def test_lonlat_walk_is_read_into_metres_east_and_north_of_its_first_fix(tmp_path: Path) -> None:
+    xy = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 4.0], [0.0, 4.0]])
+    walk, report = read_walk(_geo_csv(tmp_path, xy), return_report=True)
+    np.testing.assert_allclose(walk.xy_m, xy, atol=1e-6)  # a round trip through WGS84
+    assert report.anchor is not None
+    assert (report.anchor.lon_deg, report.anchor.lat_deg) == pytest.approx(ZURICH, abs=1e-12)
+    assert report.extra_columns == ()
+
+
+def test_lonlat_parquet_and_local_metres_win(tmp_path: Path) -> None:
+    from w2m_core.geo import GeoAnchor, local_m_to_lonlat
+
+    xy = np.array([[1.0, 2.0], [4.0, 2.0], [4.0, 6.0]])
+    lonlat = local_m_to_lonlat(GeoAnchor(*ZURICH), xy)
+    p = tmp_path / "geo.parquet"
+    pq.write_table(pa.table({"t_s": [0.0, 1.0, 2.0], "lon_deg": lonlat[:, 0], "lat_deg": lonlat[:, 1]}), p)
+    walk, report = read_walk(p, return_report=True)
+    np.testing.assert_allclose(walk.xy_m, xy - xy[0], atol=1e-6)  # the origin is the first fix
+    assert report.anchor is not None and report.anchor.lon_deg == pytest.approx(lonlat[0, 0])
+    # a file with both pairs is read in its local metres; lon/lat are extra columns
+    both = tmp_path / "both.csv"
+    both.write_text("t_s,x_m,y_m,lon_deg,lat_deg\n0,0,0,8.5,47.3\n1,1,0,8.6,47.3\n")
+    walk2, report2 = read_walk(both, return_report=True)
+    assert report2.anchor is None and report2.extra_columns == ("lon_deg", "lat_deg")
+    np.testing.assert_allclose(walk2.xy_m, [[0, 0], [1, 0]])
+
+
+@pytest.mark.parametrize(
+    ("body", "match"),
+    [
+        (
+            "t_s,lon_deg,lat_deg\n0,8.5,47.3\n1,8.5,147.3\n",
+            r"geo\.csv line 3: \(lon_deg, lat_deg\) = \(8\.5, 147\.3\).*swapped",
+        ),
+        ("t_s,lon_deg,lat_deg\n0,8.5,47.3\n1,200,47.3\n", r"line 3: .*not a WGS84"),
+        ("t_s,lon_deg\n0,8.5\n1,8.6\n", r"missing column\(s\) x_m, y_m.*t_s,lon_deg,lat_deg"),
+        ("t_s,lon_deg,lat_deg\n0,8.5,47.3\n1,8.5,north\n", r"line 3: lat_deg is 'north', not a number"),
+    ],
+)
+def test_bad_lonlat_walks_name_the_line(tmp_path: Path, body: str, match: str) -> None:
+    p = _csv(tmp_path, body, "geo.csv")
+    with pytest.raises(RecordingError, match=match):
+        read_walk(p)
