@@ -9,7 +9,12 @@ and its first walk are those of the stored data set, walks 2-4 are new draws. Tw
 - *oracle*: the walks share the room frame and are fused without registration
   (``prepare_walks(..., same_frame=True)``), what perfect registration would give;
 - *registered*: walks 2-4 are moved into random frames (rotation, translation up to 50 m) and
-  registered back by :func:`w2m_core.fusion.fuse_walks`.
+  registered back by :func:`w2m_core.fusion.fuse_walks`;
+- *north-up*: as *registered*, but each walk's heading is off north only by a normal error of
+  ``--north-up-std-deg`` and the walks are flagged north-up;
+- *georeferenced*: as *north-up*, but each walk's frame starts at its first sample (as a lon/lat
+  trajectory is read) and carries an anchor (:mod:`w2m_core.geo`) that puts that first fix off by a
+  normal error of ``--geo-std-m`` per axis.
 
 Every room goes through :func:`w2m_core.pipeline.plan_prepared` with the shipped cascade, once per
 configuration ``POOLING:THRESHOLD`` of ``--configs`` (``CascadeParams.door_pooling`` and
@@ -38,13 +43,15 @@ import torch
 from storage.models import load_cascade
 from w2m_core.cascade import CascadeParams, DoorPooling, cascade_method
 from w2m_core.fusion import MIN_MARGIN
+from w2m_core.geo import GeoAnchor, local_m_to_lonlat
 from w2m_core.metrics import aggregate_scores, score_plan
 from w2m_core.pipeline import BASELINE_VERSION, PreparedWalk, heuristic_method, plan_prepared, prepare_walks
 from w2m_core.synth.dataset import Sample, SampleSpec, make_sample
 from w2m_core.types import Walk
 
 WALK_COUNTS = (1, 2, 4)
-SETTINGS = ("oracle", "registered", "north-up")
+SETTINGS = ("oracle", "registered", "north-up", "georeferenced")
+GEO_ANCHOR = GeoAnchor(8.5417, 47.3769)  # where the first walk's frame lies; any point would do
 SPLIT_REMAINDER = {"val": 8, "test": 9}
 
 
@@ -60,10 +67,10 @@ def _north_up_moved(w: Walk, turn_rad: float, rng: np.random.Generator) -> Walk:
 
 
 def _prepare_room(
-    job: tuple[int, int, str, float],
+    job: tuple[int, int, str, float, float],
 ) -> tuple[Sample, dict[tuple[str, int], PreparedWalk]]:
     """A room with four walks and its prepared inputs for every setting and walk count."""
-    index, seed, family, north_std_deg = job
+    index, seed, family, north_std_deg, geo_std_m = job
     s = make_sample(index, SampleSpec(family=family, seed=seed, walks_per_room=max(WALK_COUNTS)))  # type: ignore[arg-type]
     rng = np.random.default_rng([1, index])  # the random frames, the same whatever the worker
     moved = [s.walks[0], *(_moved(w, rng) for w in s.walks[1:])]
@@ -83,6 +90,26 @@ def _prepare_room(
         if n > 1
     }
     prepared[("north-up", 1)] = prepared[("oracle", 1)]
+    # georeferenced: each walk in metres east and north of its first fix, as read from lon/lat, with
+    # the north-up walks' heading errors and an anchor (that first fix) off by a normal position error
+    # of geo_std_m per axis
+    geo_rng = np.random.default_rng([3, index])
+    geo_walks, anchors = [s.walks[0]], [GEO_ANCHOR]
+    for w, h in zip(s.walks[1:], heading[1:], strict=True):
+        origin = w.xy_m[0]
+        turn = h - heading[0]
+        r = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
+        geo_walks.append(Walk(w.t_s, (w.xy_m - origin) @ r.T))
+        lon, lat = local_m_to_lonlat(GEO_ANCHOR, (origin + geo_rng.normal(0.0, geo_std_m, 2))[None])[0]
+        anchors.append(GeoAnchor(float(lon), float(lat)))
+    prepared |= {
+        ("georeferenced", n): prepare_walks(
+            geo_walks[:n], min_margin=0.0, north_up=[True] * n, anchors=anchors[:n]
+        )
+        for n in WALK_COUNTS
+        if n > 1
+    }
+    prepared[("georeferenced", 1)] = prepared[("oracle", 1)]
     return s, prepared
 
 
@@ -121,6 +148,13 @@ def main() -> None:
         "(8.3: the ILC site-1 recordings, benchmarks/eval_north_up.py)",
     )
     ap.add_argument(
+        "--geo-std-m",
+        type=float,
+        default=1.0,
+        help="standard deviation, per axis, of the position error of each walk's anchor in the "
+        "georeferenced setting (metres)",
+    )
+    ap.add_argument(
         "--registration-only", action="store_true", help="print how well the walks registered, plan nothing"
     )
     ap.add_argument("--cache", type=Path, help="pickle of the prepared rooms: read if there, else written")
@@ -141,7 +175,9 @@ def main() -> None:
         with ProcessPoolExecutor(a.workers) as pool:
             rooms = list(
                 pool.map(
-                    _prepare_room, [(i, a.seed, a.family, a.north_up_std_deg) for i in indices], chunksize=8
+                    _prepare_room,
+                    [(i, a.seed, a.family, a.north_up_std_deg, a.geo_std_m) for i in indices],
+                    chunksize=8,
                 )
             )
         if a.cache is not None:
@@ -167,7 +203,9 @@ def main() -> None:
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     )
     margins = [float(v) for v in a.min_margins.split(",") if v]
-    settings = [("oracle", None)] + [(kind, m) for kind in ("registered", "north-up") for m in margins]
+    settings = [("oracle", None)] + [
+        (kind, m) for kind in ("registered", "north-up", "georeferenced") for m in margins
+    ]
     for name, method, version in methods:
         for setting, margin in settings:
             for n in WALK_COUNTS:

@@ -70,7 +70,8 @@ class FusedWalks:
     margins : (w,) float64, each walk's :attr:`Registration.margin` (``inf`` for the first walk and
         when the walks were not registered).
     fused : (w,) bool, the walks whose evidence is in ``idm``: the first one and every walk whose
-        margin reached ``min_margin`` of :func:`fuse_walks`. A walk left out still has its best pose
+        margin reached ``min_margin`` of :func:`fuse_walks` and whose pose keeps the fused walks
+        within one grid. A walk left out still has its best pose
         in ``walks_grid`` and ``transforms`` (for drawing); it just does not vote.
     """
 
@@ -381,7 +382,9 @@ def fuse_walks(
     InvalidInputError
         If no walk is given.
     WalkTooLargeError
-        If a walk, or the registered walks together, do not fit the grid.
+        If a walk does not fit the grid, or (``same_frame``) the walks together do not. A registered
+        walk whose pose would take the fused walks beyond the grid is left out instead (least sure
+        first, :attr:`FusedWalks.fused`).
     """
     if not walks:
         raise InvalidInputError("no walk given; pass at least one walk of the room")
@@ -421,6 +424,8 @@ def fuse_walks(
             margins.append(reg.margin)
     fused = np.asarray(margins) >= min_margin
     fused[0] = True
+    if not same_frame:
+        _leave_out_overflow(grid_walks, np.asarray(margins, dtype=np.float64), params, fused)
     if len(grid_walks) > 1:
         grid_walks, transforms = _centre_union(grid_walks, transforms, params, fused)
     idms = np.stack([walk_idm(g, params) for g in grid_walks]).astype(np.float32)
@@ -435,6 +440,23 @@ def fuse_walks(
         np.asarray(margins, dtype=np.float64),
         fused,
     )
+
+
+def _leave_out_overflow(
+    grid_walks: Sequence[Walk], margins: NDArray[np.float64], params: GridParams, fused: NDArray[np.bool_]
+) -> None:
+    """Unfuse registered walks, least sure first, until the fused ones fit the grid together (in place).
+
+    A registration that puts a walk where the walks no longer fit one grid has gone wrong (or the walk
+    is of another room); the walk is left out as an ambiguous one would be, rather than the room lost.
+    """
+    usable = params.size_m - 2 * params.margin_cells * params.cell_size_m
+    while fused[1:].any():
+        pts = np.concatenate([g.xy_m for g, f in zip(grid_walks, fused, strict=True) if f])
+        if np.all(pts.max(axis=0) - pts.min(axis=0) <= usable + 1e-9):
+            return
+        candidates = np.flatnonzero(fused[1:]) + 1
+        fused[candidates[np.argmin(margins[candidates])]] = False
 
 
 def _inverse(t: GridTransform) -> GridTransform:

@@ -196,3 +196,17 @@ def test_anchors_and_tolerance_are_checked() -> None:
         fuse_walks([_l_walk(), _l_walk()], anchors=[ANCHOR])
     with pytest.raises(InvalidInputError, match="geo_tolerance_m"):
         fuse_walks([_l_walk(), _l_walk()], anchors=[ANCHOR, ANCHOR], geo_tolerance_m=0.0)
+
+
+def test_a_registered_walk_that_would_overflow_the_grid_is_left_out() -> None:
+    """A georeference 10 m off, held to 0.5 m, puts a copy of the loop beside it: the two no longer
+    fit one grid, so the copy is left out (not fused) rather than the room lost."""
+    loop = rectangle_loop(8.0, 3.0)
+    moved, anchor = _anchored_elsewhere(loop, (30.0, 12.0))
+    lon, lat = local_m_to_lonlat(anchor, np.array([[10.0, 0.0]]))[0]
+    f = fuse_walks([loop, moved], anchors=[ANCHOR, GeoAnchor(float(lon), float(lat))], geo_tolerance_m=0.5)
+    assert f.fused.tolist() == [True, False]
+    assert np.array_equal(f.idm, f.idms[0])
+    # told they share a frame, walks that do not fit together are still an error
+    with pytest.raises(WalkTooLargeError):
+        fuse_walks([loop, Walk(loop.t_s, loop.xy_m + np.array([10.0, 0.0]))], same_frame=True)
