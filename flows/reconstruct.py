@@ -131,12 +131,6 @@ def _plan_all(
         return out
 
 
-def _anchor(odometry: dict[str, Any]) -> GeoAnchor | None:
-    """The georeference ingest stored with a walk (``anchor_lon_deg``, ``anchor_lat_deg``), if any."""
-    lon, lat = odometry.get("anchor_lon_deg"), odometry.get("anchor_lat_deg")
-    return None if lon is None or lat is None else GeoAnchor(float(lon), float(lat))
-
-
 @task(
     name="plan-rooms",
     retries=len(RETRY_DELAYS_S),
@@ -158,7 +152,7 @@ def plan_rooms(
         version,
         [[w.walk for w in stored[k]] for k in keys],
         [[bool(w.odometry.get("north_up", False)) for w in stored[k]] for k in keys],
-        [[_anchor(w.odometry) for w in stored[k]] for k in keys],
+        [[w.anchor for w in stored[k]] for k in keys],
     )
     for key, plan in zip(keys, plans, strict=True):
         walks = stored[key]

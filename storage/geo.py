@@ -19,6 +19,8 @@ from pyproj import Geod
 from shapely.geometry.base import BaseGeometry
 
 from w2m_core.errors import InvalidInputError
+from w2m_core.geo import GeoAnchor, relative_transform
+from w2m_core.types import GridTransform
 
 __all__ = ["Georeference", "to_geojson_text", "to_wkt_text"]
 
@@ -67,6 +69,15 @@ class Georeference:
 
         out: BaseGeometry = shapely.transform(geom, to_lonlat)
         return out
+
+    def frame_of(self, anchor: GeoAnchor) -> GridTransform:
+        """The transform from a walk frame anchored at ``anchor`` (x east, y north) to the room frame.
+
+        A georeferenced walk (a lon/lat trajectory, :mod:`w2m_core.geo`) lies in metres east and north
+        of its anchor; the room frame is east/north of the room's anchor turned by its heading.
+        """
+        east_north = relative_transform(anchor, GeoAnchor(self.anchor_lon_deg, self.anchor_lat_deg))
+        return GridTransform(math.radians(self.heading_deg), (0.0, 0.0), (0.0, 0.0)).compose(east_north)
 
 
 _GEOD = Geod(ellps="WGS84")

@@ -6,6 +6,7 @@ import datetime as dt
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from w2m_core.geo import GeoAnchor
 from w2m_core.types import GridTransform, Plan, Walk
 
 __all__ = [
@@ -81,6 +82,18 @@ class StoredWalk:
     trim_start_s: float | None = None
     trim_end_s: float | None = None
     odometry: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def anchor(self) -> GeoAnchor | None:
+        """The WGS84 origin of the walk's frame, for a georeferenced (lon/lat) walk; else ``None``."""
+        return walk_anchor(self.odometry)
+
+
+def walk_anchor(odometry: dict[str, Any] | None) -> GeoAnchor | None:
+    """The anchor ingest records in a walk's odometry (``anchor_lon_deg``, ``anchor_lat_deg``), if any."""
+    odo = odometry or {}
+    lon, lat = odo.get("anchor_lon_deg"), odo.get("anchor_lat_deg")
+    return None if lon is None or lat is None else GeoAnchor(float(lon), float(lat))
 
 
 @dataclass(frozen=True, slots=True)

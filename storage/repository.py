@@ -52,6 +52,7 @@ from storage.records import (
     SavedPlan,
     StoredPlan,
     StoredWalk,
+    walk_anchor,
 )
 from storage.schema import (
     Building,
@@ -768,7 +769,10 @@ class Repository:
             them (:func:`w2m_core.grid.walks_in_first_frame`); the walks' ``to_room`` transforms are
             updated from them in the same transaction, so a stored walk can be drawn in its room. A
             ``None`` leaves that walk's ``to_room`` as it was (a walk the plan did not fuse, whose
-            pose is only a guess).
+            pose is only a guess). In a georeferenced room, a first walk that carries an anchor (a
+            lon/lat trajectory, ``odometry["anchor_lon_deg"]`` / ``["anchor_lat_deg"]``) is placed in
+            the room frame by it (:meth:`storage.geo.Georeference.frame_of`), and its ``to_room``
+            updated.
 
         Returns
         -------
@@ -804,6 +808,7 @@ class Repository:
                         WalkRow.to_room_pivot_walk_y_m,
                         WalkRow.to_room_pivot_room_x_m,
                         WalkRow.to_room_pivot_room_y_m,
+                        WalkRow.odometry,
                     ).where(WalkRow.id.in_(ids))
                 ).all()
             }
@@ -816,13 +821,23 @@ class Repository:
                 (first.to_room_pivot_walk_x_m, first.to_room_pivot_walk_y_m),
                 (first.to_room_pivot_room_x_m, first.to_room_pivot_room_y_m),
             )
+            anchor = walk_anchor(first.odometry)
+            anchored = georef is not None and anchor is not None
+            if georef is not None and anchor is not None:  # a lon/lat walk in a georeferenced room
+                to_room = georef.frame_of(anchor)
         prepared = self._prepare(plan, to_room, georef)
+        if anchored:
+            prepared["walk_to_room"] = {ids[0]: to_room}
         if walk_frames is not None:
             if len(walk_frames) != len(ids):
                 raise InvalidInputError(f"{len(walk_frames)} walk frames for {len(ids)} walks")
-            prepared["walk_to_room"] = {
-                w: to_room.compose(f) for w, f in zip(ids[1:], walk_frames[1:], strict=True) if f is not None
-            }
+            prepared.setdefault("walk_to_room", {}).update(
+                {
+                    w: to_room.compose(f)
+                    for w, f in zip(ids[1:], walk_frames[1:], strict=True)
+                    if f is not None
+                }
+            )
         delay = 0.01
         for attempt in range(self.max_retries):
             try:

@@ -203,3 +203,38 @@ def test_georeferenced_trajectories_are_fused_through_their_anchors(tmp_path: Pa
         assert geo is not None and flat is not None
         assert geo.plan.extra["walks_not_fused"] == []
         assert flat.plan.extra["walks_not_fused"] == [1]
+
+
+def test_a_lonlat_walk_in_a_georeferenced_room_is_placed_by_its_anchor(tmp_path: Path, w2m_env: Path) -> None:
+    """The room's frame: east/north of its anchor turned by its heading; a lon/lat walk starting 5 m
+    east and 2 m north of that anchor lands there, and its plan with it."""
+    import numpy as np
+    from shapely.geometry import Point
+
+    from tests.common import rectangle_loop
+    from w2m_core.geo import GeoAnchor, local_m_to_lonlat
+
+    anchor, heading_deg = GeoAnchor(8.5417, 47.3769), 30.0
+    loop = rectangle_loop(5.0, 3.0)
+    room = tmp_path / "inbox" / "room-anchored"
+    room.mkdir(parents=True)
+    (room / "room.json").write_text(
+        json.dumps(
+            {"anchor_lon_deg": anchor.lon_deg, "anchor_lat_deg": anchor.lat_deg, "heading_deg": heading_deg}
+        )
+    )
+    lonlat = local_m_to_lonlat(anchor, loop.xy_m + np.array([5.0, 2.0])).tolist()
+    rows = "".join(f"{t!r},{lo!r},{la!r}\n" for t, (lo, la) in zip(loop.t_s.tolist(), lonlat, strict=True))
+    (room / "loop.csv").write_text("t_s,lon_deg,lat_deg\n" + rows)
+    s = nightly(str(tmp_path / "inbox"))
+    assert (s.ingest.n_ingested, s.reconstruct.n_planned) == (1, 1)
+    b = np.radians(heading_deg)
+    turn = np.array([[np.cos(b), -np.sin(b)], [np.sin(b), np.cos(b)]])  # east/north -> room frame
+    with _repo(w2m_env) as repo:
+        (walk,) = repo.walks_of_room("room-anchored")
+        np.testing.assert_allclose(
+            walk.to_room.walk_to_grid(np.zeros((1, 2)))[0], turn @ [5.0, 2.0], atol=1e-3
+        )
+        plan = repo.current_plan("room-anchored")
+        assert plan is not None
+        assert plan.plan.footprint.contains(Point(*(turn @ [7.5, 3.5])))  # the loop's centre, room frame
