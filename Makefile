@@ -48,13 +48,15 @@ data/measured/manifest.json: | $(STAMP)
 
 data: $(DATASETS)
 
-# The shipped models, one thread per process: the pix2pix-like baseline beside the footprint U-Net;
-# then the door GCN (it learns on the footprint U-Net's predicted loops) beside the furniture U-Net;
+# The shipped models, one thread per process: the pix2pix-like baseline beside the footprint U-Net
+# and its fine-tuning for several walks (fused maps, registered in two processes); then the door GCN
+# (it learns on the footprint U-Net's predicted loops) beside the furniture U-Net;
 # then one temperature per stage is fitted on the validation split and the model card is written.
 train: $(DATASETS)
 	mkdir -p logs
 	$(BIN)/w2m train --stage pix2pix --threads 1 > logs/train-pix2pix.log 2>&1 & pid=$$!; \
 	$(BIN)/w2m train --stage footprint --threads 1 > logs/train-footprint.log 2>&1 && \
+	$(BIN)/w2m train --stage footprint-fused --threads 1 > logs/train-footprint-fused.log 2>&1 && \
 	{ $(BIN)/w2m train --stage doors --threads 1 > logs/train-doors.log 2>&1 & dpid=$$!; \
 	  $(BIN)/w2m train --stage furniture --threads 1 > logs/train-furniture.log 2>&1; f=$$?; \
 	  wait $$dpid && [ $$f = 0 ]; }; s=$$?; \

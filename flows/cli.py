@@ -440,7 +440,10 @@ def eval_cmd(
 @app.command("train")
 def train_cmd(
     stage: Annotated[
-        str, typer.Option(help="footprint, doors, furniture, calibrate (after the three), or all")
+        str,
+        typer.Option(
+            help="footprint, footprint-fused (after footprint), doors, furniture, calibrate (after the others), or all"
+        ),
     ] = "all",
     data: Annotated[
         Path, typer.Option(help="folder with the simple/, complex/ and measured/ data sets")
@@ -459,9 +462,9 @@ def train_cmd(
     from storage.models import DEFAULT_MODEL_DIR
 
     torch.set_num_threads(threads)
-    names = ["footprint", "doors", "furniture", "calibrate"] if stage == "all" else [stage]
+    names = ["footprint", "footprint-fused", "doors", "furniture", "calibrate"] if stage == "all" else [stage]
     if any(n not in STAGES for n in names):
-        _fail(f"--stage {stage!r}: use footprint, doors, furniture, calibrate or all")
+        _fail(f"--stage {stage!r}: use footprint, footprint-fused, doors, furniture, calibrate or all")
     budget = TrainBudget(width=width)
     if quick:
         budget = TrainBudget(
@@ -476,6 +479,9 @@ def train_cmd(
             n_door_graphs=32,
             n_val=32,
             n_val_graphs=16,
+            n_fused=16,
+            n_fused_val=8,
+            fused_epochs=1,
         )
     with _user_errors("train"):
         for name in names:

@@ -1,8 +1,11 @@
-"""``w2m train`` / ``make train``: train the cascade's three networks, calibrate them, ship them.
+"""``w2m train`` / ``make train``: train the cascade's networks, calibrate them, ship them.
 
 Data: ``data/simple`` (curriculum pre-training of the footprint network), ``data/complex`` and
 ``data/measured`` (odometry errors, start/stop delays) for the main training of every stage;
-validation on the ``complex`` validation split (temperatures and "best epoch" choice).
+validation on the ``complex`` validation split (temperatures and "best epoch" choice). The footprint
+network for rooms with several walks (stage ``footprint-fused``) is the footprint network fine-tuned
+on fused maps generated on the fly (:func:`w2m_core.synth.fused.fused_training_sample`, rooms of the
+``complex`` family's training split, registered as at inference).
 Everything is seeded; the same command on the same data gives the same weights on this CPU.
 """
 
@@ -36,7 +39,8 @@ from w2m_core.training import (
 )
 from w2m_core.types import Cell
 
-VERSION = "w2m-cascade-1"
+VERSION = "w2m-cascade-1.1"
+"""1: footprint, doors, furniture; 1.1: the same three and a footprint network for several walks."""
 
 
 @dataclass(frozen=True)
@@ -56,6 +60,10 @@ class TrainBudget:
     n_door_graphs: int = 3000
     n_val: int = 1000
     n_val_graphs: int = 500
+    n_fused: int = 1600
+    n_fused_val: int = 200
+    fused_epochs: int = 4
+    fused_lr: float = 3e-4
     seed: int = 0
 
 
@@ -99,6 +107,7 @@ def _furniture_arrays(d: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray,
 
 
 STAGE_FILES = {"footprint": "footprint.pt", "doors": "doors.pt", "furniture": "furniture.pt"}
+FUSED_FILE = "footprint_fused.pt"
 
 
 def _load(data_root: Path, budget: TrainBudget) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
@@ -205,6 +214,118 @@ def train_furniture(data_root: Path, out: Path, budget: TrainBudget, log: Callab
     _save_stage(out, "furniture", furn, {"main": h, "seconds": time.perf_counter() - t0})
 
 
+def _fused_job(job: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    from w2m_core.synth.dataset import SampleSpec
+    from w2m_core.synth.fused import fused_training_sample
+
+    index, seed = job
+    fs = fused_training_sample(
+        index, SampleSpec(family="complex", seed=0), np.random.default_rng([seed, 9, index])
+    )
+    return fs.idm, (fs.sample.grid.cells != Cell.OUT).astype(np.int64)
+
+
+def fused_arrays(budget: TrainBudget, split: str, n: int, workers: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 1, n, n) fused maps and (N, n, n) interior labels of the first ``n`` rooms of a split.
+
+    Rooms of the ``complex`` family (seed 0, the rooms of ``data/complex``) with four walks each, 2-4
+    of them registered and fused as at inference; deterministic in ``budget.seed`` and the room index.
+    """
+    from concurrent.futures import ProcessPoolExecutor
+
+    from w2m_core.synth.dataset import split_of
+
+    indices = [k for k in range(20 * n + 20) if split_of(k) == split][:n]
+    jobs = [(k, budget.seed) for k in indices]
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            res = list(pool.map(_fused_job, jobs, chunksize=8))
+    else:
+        res = [_fused_job(j) for j in jobs]
+    return np.stack([r[0] for r in res])[:, None], np.stack([r[1] for r in res])
+
+
+def train_fused_footprint(
+    data_root: Path, out: Path, budget: TrainBudget, log: Callable[[str], None]
+) -> None:
+    """The footprint network for several walks: stage 1's network fine-tuned on fused maps."""
+    t0 = time.perf_counter()
+    x, y = fused_arrays(budget, "train", budget.n_fused)
+    vx, vy = fused_arrays(budget, "val", budget.n_fused_val)
+    log(f"{len(x)} fused training maps, {len(vx)} validation maps ({time.perf_counter() - t0:.0f} s)")
+    fp = UNet(1, 2, width=budget.width, levels=budget.levels)
+    fp.load_state_dict(torch.load(out / STAGE_FILES["footprint"], map_location="cpu", weights_only=True))
+    h = train_unet(
+        fp,
+        x,
+        y,
+        vx,
+        vy,
+        TrainParams(epochs=budget.fused_epochs, lr=budget.fused_lr, seed=budget.seed + 5),
+        log=log,
+    )
+    torch.save(fp.state_dict(), out / FUSED_FILE)
+    (out / "footprint_fused.history.json").write_text(
+        json.dumps({"main": h, "seconds": time.perf_counter() - t0}, indent=2) + "\n"
+    )
+
+
+def calibrate_fused(
+    out: Path, budget: TrainBudget, log: Callable[[str], None]
+) -> tuple[UNet, float, dict[str, Any]]:
+    """The fused footprint network of ``out``, its temperature and ECE on the fused validation maps."""
+    fp = UNet(1, 2, width=budget.width, levels=budget.levels)
+    fp.load_state_dict(torch.load(out / FUSED_FILE, map_location="cpu", weights_only=True))
+    fp.eval()
+    vx, vy = fused_arrays(budget, "val", budget.n_fused_val)
+    near = torch.from_numpy(_near_walk(vx[:, 0]))
+    logit = unet_logits(fp, vx).permute(0, 2, 3, 1)[near]
+    yy = torch.from_numpy(vy)[near]
+    before = expected_calibration_error(torch.softmax(logit, 1)[:, 1].numpy(), yy.numpy())
+    t = fit_temperature(logit, yy)
+    after = expected_calibration_error(torch.softmax(logit / t, 1)[:, 1].numpy(), yy.numpy())
+    log(f"interior_fused: T = {t:.3f}, ECE {before:.4f} -> {after:.4f} on {yy.numel()} validation items")
+    return fp, t, {"before": before, "after": after, "n": int(yy.numel())}
+
+
+def _fused_card(budget: TrainBudget) -> dict[str, Any]:
+    return {
+        "family": "complex",
+        "seed": 0,
+        "rooms": {"train": budget.n_fused, "val": budget.n_fused_val},
+        "walks_per_room": "2-4 of 4, registered (north-up with an 8.3 degree heading error, or any heading)",
+        "generator": "w2m_core.synth.fused.fused_training_sample",
+        "init": "footprint.pt",
+        "epochs": budget.fused_epochs,
+        "lr": budget.fused_lr,
+    }
+
+
+def add_fused_footprint(out: Path, budget: TrainBudget, log: Callable[[str], None]) -> dict[str, Any]:
+    """Train and calibrate the fused footprint network into an existing model folder, and amend its card.
+
+    What ``make train`` does for this network (stage ``footprint-fused`` then ``calibrate``), for a
+    folder whose other networks are already trained: they are not touched.
+    """
+    from storage.models import read_card, sha256_of
+
+    train_fused_footprint(out, out, budget, log)
+    _, t, ece = calibrate_fused(out, budget, log)
+    card = read_card(out)
+    card["temperatures"]["interior_fused"] = t
+    card["calibration_ece_val"]["interior_fused"] = ece
+    card["sha256"][FUSED_FILE] = sha256_of(out / FUSED_FILE)
+    card["history"]["footprint_fused"] = json.loads((out / "footprint_fused.history.json").read_text())
+    card["budget"] = {
+        **card["budget"],
+        **{k: v for k, v in asdict(budget).items() if k.startswith(("n_fused", "fused"))},
+    }
+    card["data"]["fused"] = _fused_card(budget)
+    card["version"] = VERSION
+    (out / "card.json").write_text(json.dumps(card, indent=2, sort_keys=True) + "\n")
+    return card
+
+
 def train_pix2pix(data_root: Path, out: Path, budget: TrainBudget, log: Callable[[str], None]) -> None:
     """The pix2pix-like baseline: one U-Net from the walk to five labels (paper Sec. 7.3)."""
     from w2m_core.baseline.pix2pix import pix2pix_targets
@@ -250,6 +371,11 @@ def calibrate_and_ship(
     for name, net in (("footprint", fp), ("doors", gcn), ("furniture", furn)):
         net.load_state_dict(torch.load(out / STAGE_FILES[name], map_location="cpu", weights_only=True))
         net.eval()
+    fused: UNet | None = None
+    fused_calibration: tuple[float, dict[str, Any]] | None = None
+    if (out / FUSED_FILE).is_file():
+        fused, t_fused, ece_fused = calibrate_fused(out, budget, log)
+        fused_calibration = (t_fused, ece_fused)
     val_x = val["idm"][:, None].astype(np.float32)
     val_in = torch.from_numpy((val["cells"] != Cell.OUT).astype(np.int64))
     # interior: every cell within 1.5 m of the walk (cells far from it are trivially outside)
@@ -273,9 +399,11 @@ def calibrate_and_ship(
         temps[name] = t
         ece[name] = {"before": before, "after": after, "n": int(yy.numel())}
         log(f"{name}: T = {t:.3f}, ECE {before:.4f} -> {after:.4f} on {yy.numel()} validation items")
+    if fused_calibration is not None:
+        temps["interior_fused"], ece["interior_fused"] = fused_calibration
     history = {
         name: json.loads((out / f"{name}.history.json").read_text())
-        for name in (*STAGE_FILES, "pix2pix")
+        for name in (*STAGE_FILES, "footprint_fused", "pix2pix")
         if (out / f"{name}.history.json").is_file()
     }
     card = {
@@ -289,10 +417,13 @@ def calibrate_and_ship(
         "budget": asdict(budget),
         "history": history,
         "calibration_ece_val": ece,
-        "data": {name: read_manifest(data_root / name)["spec"] for name in ("simple", "complex", "measured")},
+        "data": {
+            **{name: read_manifest(data_root / name)["spec"] for name in ("simple", "complex", "measured")},
+            **({"fused": _fused_card(budget)} if fused is not None else {}),
+        },
         "trained_on": {"machine": platform.machine(), "torch": torch.__version__},
     }
-    models = CascadeModels(fp, gcn, furn, VERSION, temps)
+    models = CascadeModels(fp, gcn, furn, VERSION, temps, footprint_fused=fused)
     return save_cascade(models, out, card)
 
 
@@ -306,6 +437,7 @@ def _near_walk(idm: np.ndarray, radius_cells: int = 6) -> np.ndarray:
 
 STAGES: dict[str, Callable[[Path, Path, TrainBudget, Callable[[str], None]], Any]] = {
     "footprint": train_footprint,
+    "footprint-fused": train_fused_footprint,
     "doors": train_doors,
     "furniture": train_furniture,
     "pix2pix": train_pix2pix,

@@ -22,6 +22,7 @@ from w2m_core.nn import DoorGCN, UNet
 DEFAULT_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v1"
 FILES = {"footprint": "footprint.pt", "doors": "doors.pt", "furniture": "furniture.pt"}
 EXTRA_FILES = ("pix2pix.pt",)  # the pix2pix-like baseline, shipped beside the cascade
+FUSED_FILE = "footprint_fused.pt"  # the footprint network for rooms with several walks (optional)
 
 
 def sha256_of(path: Path) -> str:
@@ -42,6 +43,9 @@ def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict
         path = out / FILES[name]
         torch.save(net.state_dict(), path)
         sums[FILES[name]] = sha256_of(path)
+    if models.footprint_fused is not None:
+        torch.save(models.footprint_fused.state_dict(), out / FUSED_FILE)
+        sums[FUSED_FILE] = sha256_of(out / FUSED_FILE)
     for extra in EXTRA_FILES:
         if (out / extra).is_file():
             sums[extra] = sha256_of(out / extra)
@@ -72,12 +76,17 @@ def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
     }
     for name, net in nets.items():
         _load_checked(net, model_dir / FILES[name], card)
+    fused = None
+    if FUSED_FILE in card["sha256"]:
+        fused = UNet(1, 2, width=arch["footprint_width"], levels=arch["levels"])
+        _load_checked(fused, model_dir / FUSED_FILE, card)
     return CascadeModels(
         footprint=nets["footprint"],  # type: ignore[arg-type]
         doors=nets["doors"],  # type: ignore[arg-type]
         furniture=nets["furniture"],  # type: ignore[arg-type]
         version=str(card["version"]),
         temperatures={k: float(v) for k, v in card["temperatures"].items()},
+        footprint_fused=fused,
     ).eval()
 
 

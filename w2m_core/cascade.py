@@ -10,10 +10,14 @@ The networks were trained on single walks. A room with several registered walks 
 :mod:`w2m_core.fusion`) is planned as follows:
 
 - footprint and furniture read the fused inverse-distance map, the pixel-wise maximum of the walks'
-  maps (the map of the walks' union, a map of the kind they were trained on). The footprint U-Net
-  pushes walls outward on such a map (it learnt how far walls lie beyond *one* walk), which leaves
-  doors off the true walls, so a cell is inside from a calibrated probability of
-  ``CascadeParams.fused_interior_threshold`` (0.7, chosen on the validation rooms) instead of 0.5;
+  maps (the map of the walks' union). The single-walk footprint U-Net pushes walls outward on such a
+  map (it learnt how far walls lie beyond *one* walk), which leaves doors off the true walls, so such
+  rooms have a footprint network of their own, ``CascadeModels.footprint_fused``: the single-walk
+  network fine-tuned on fused maps of training rooms whose walks were registered as at inference,
+  misplacements included (:mod:`w2m_core.synth.fused`), with its own temperature
+  (``"interior_fused"``); a cell is inside from a calibrated probability of
+  ``CascadeParams.fused_interior_threshold``. A model set without that network (older folders)
+  uses the single-walk one with the threshold ``SINGLE_NETWORK_FUSED_THRESHOLD`` (0.7);
 - doors are classified on the boundary loop of that footprint **once per walk**, the node features
   reading that walk's own map (so each graph looks like a single-walk graph), and the calibrated
   per-segment probabilities ``p_1 .. p_w`` are pooled (``CascadeParams.door_pooling``):
@@ -80,9 +84,8 @@ class CascadeParams:
         module docstring); no effect on one walk. ``"mean"`` was best on the validation rooms
         (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
     fused_interior_threshold : interior probability from which a cell is inside, for a room with
-        several walks (one walk: 0.5, the paper's cascade). The footprint U-Net, trained on single
-        walks, pushes walls outward on a fused map; this threshold, chosen on the validation rooms,
-        pulls them back.
+        several walks, read from ``CascadeModels.footprint_fused`` (one walk: 0.5 from the single-walk
+        network, the paper's cascade); chosen on the validation rooms (docs/benchmarks.md).
     """
 
     door_threshold: float = 0.5
@@ -91,7 +94,7 @@ class CascadeParams:
     footprint: FootprintRegParams = FootprintRegParams()
     endpoint_door_radius_m: float = 0.0
     door_pooling: DoorPooling = "mean"
-    fused_interior_threshold: float = 0.7
+    fused_interior_threshold: float = 0.5
 
     def __post_init__(self) -> None:
         if not 0.0 < self.fused_interior_threshold < 1.0:
@@ -104,21 +107,34 @@ class CascadeParams:
             )
 
 
+SINGLE_NETWORK_FUSED_THRESHOLD = 0.7
+"""Interior threshold for a room with several walks when the model set has no ``footprint_fused``:
+the single-walk network's probabilities on a fused map, pulled back (chosen on the validation rooms
+before the fused network existed, docs/benchmarks.md)."""
+
+
 @dataclass(eq=False)
 class CascadeModels:
-    """The three trained networks, their calibration temperatures and a version string."""
+    """The trained networks, their calibration temperatures and a version string.
+
+    ``footprint_fused`` (optional) is the footprint network for rooms with several walks (module
+    docstring), calibrated by ``temperatures["interior_fused"]``.
+    """
 
     footprint: UNet
     doors: DoorGCN
     furniture: UNet
     version: str
     temperatures: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 1.0))
+    footprint_fused: UNet | None = None
 
     def eval(self) -> CascadeModels:
         """Put every network in inference mode."""
         self.footprint.eval()
         self.doors.eval()
         self.furniture.eval()
+        if self.footprint_fused is not None:
+            self.footprint_fused.eval()
         return self
 
 
@@ -230,12 +246,24 @@ def run_cascade(
     models.eval()
     n = grid.n_cells
     t = models.temperatures
-    p_in = _softmax1(models.footprint(torch.from_numpy(x[:, None])), t["interior"]).numpy()
+    several = np.asarray(n_walks) > 1
+    own_net = models.footprint_fused is not None
+    p_in = np.zeros((x.shape[0], n, n), np.float32)
+    single = ~several if own_net else np.ones(x.shape[0], bool)
+    if single.any():
+        p_in[single] = _softmax1(
+            models.footprint(torch.from_numpy(x[single][:, None])), t["interior"]
+        ).numpy()
+    if own_net and several.any():
+        assert models.footprint_fused is not None
+        fused_logits = models.footprint_fused(torch.from_numpy(x[several][:, None]))
+        p_in[several] = _softmax1(fused_logits, t.get("interior_fused", 1.0)).numpy()
+    fused_threshold = params.fused_interior_threshold if own_net else SINGLE_NETWORK_FUSED_THRESHOLD
     interiors = []
     for b in range(x.shape[0]):
         # The MRF regularises the predicted *labels* (paper Sec. 6); on raw probabilities the
         # asymmetric data term would move the decision boundary to p = 0.2.
-        predicted = p_in[b] >= (0.5 if n_walks[b] == 1 else params.fused_interior_threshold)
+        predicted = p_in[b] >= (0.5 if n_walks[b] == 1 else fused_threshold)
         if not predicted.any():
             # Nothing predicted inside: the walk's own cells are the only safe interior.
             predicted = x[b] > 0

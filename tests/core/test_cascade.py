@@ -178,7 +178,13 @@ class _SpreadWalk(torch.nn.Module):
 
 
 def test_the_fused_interior_threshold_applies_to_several_walks(models: CascadeModels) -> None:
-    m = CascadeModels(_SpreadWalk(), models.doors, models.furniture, "test-spread").eval()  # type: ignore[arg-type]
+    m = CascadeModels(
+        _SpreadWalk(),  # type: ignore[arg-type]
+        models.doors,
+        models.furniture,
+        "test-spread",
+        footprint_fused=_SpreadWalk(),  # type: ignore[arg-type]
+    ).eval()
     idm = _idm_batch()[:1]
     ((single, c1),) = run_cascade(m, idm)
     twice = [np.stack([idm[0], idm[0]])]
@@ -189,6 +195,36 @@ def test_the_fused_interior_threshold_applies_to_several_walks(models: CascadeMo
     ((tight, c2),) = run_cascade(m, idm, CascadeParams(fused_interior_threshold=0.9), walk_idms=twice)
     assert 0 < tight.interior.sum() < single.interior.sum()
     assert np.array_equal(c1.interior_prob, c2.interior_prob)
+
+
+class _Everywhere(torch.nn.Module):
+    """A stand-in footprint network that puts every cell inside."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.cat([torch.zeros_like(x), torch.full_like(x, 5.0)], dim=1)
+
+
+def test_rooms_with_several_walks_read_the_fused_footprint_network(models: CascadeModels) -> None:
+    """One walk reads ``footprint``, several read ``footprint_fused``; without one, several walks
+    read ``footprint`` at the fixed legacy threshold, whatever ``fused_interior_threshold`` says."""
+    idm = _idm_batch()[:1]
+    twice = [np.stack([idm[0], idm[0]])]
+    m = CascadeModels(
+        _SpreadWalk(),  # type: ignore[arg-type]
+        models.doors,
+        models.furniture,
+        "test",
+        footprint_fused=_Everywhere(),  # type: ignore[arg-type]
+    ).eval()
+    ((one, c1),) = run_cascade(m, idm)
+    ((two, c2),) = run_cascade(m, idm, walk_idms=twice)
+    assert bool(c2.interior_prob.min() > 0.99) and float(c1.interior_prob.min()) < 0.5
+    assert two.interior.sum() > one.interior.sum()
+    legacy = CascadeModels(_SpreadWalk(), models.doors, models.furniture, "test").eval()  # type: ignore[arg-type]
+    ((at_07, _),) = run_cascade(legacy, idm, CascadeParams(fused_interior_threshold=0.7), walk_idms=twice)
+    ((at_05, _),) = run_cascade(legacy, idm, CascadeParams(fused_interior_threshold=0.5), walk_idms=twice)
+    assert np.array_equal(at_05.cells, at_07.cells)
+    assert at_07.interior.sum() < one.interior.sum()  # 0.7 is tighter than the one-walk 0.5
 
 
 def test_pool_door_probabilities_known_values() -> None:

@@ -46,3 +46,30 @@ def test_tampered_weights_are_refused(tmp_path: Path) -> None:
 def test_missing_model_folder_says_what_to_do(tmp_path: Path) -> None:
     with pytest.raises(ModelNotFoundError, match="make train"):
         read_card(tmp_path)
+
+
+def test_the_fused_footprint_network_round_trips_and_is_checked(tmp_path: Path) -> None:
+    m = _models()
+    torch.manual_seed(2)
+    m.footprint_fused = UNet(1, 2, width=4)
+    m.temperatures["interior_fused"] = 1.2
+    card = save_cascade(m.eval(), tmp_path, CARD)
+    assert "footprint_fused.pt" in card["sha256"]
+    loaded = load_cascade(tmp_path)
+    assert loaded.footprint_fused is not None and loaded.temperatures["interior_fused"] == 1.2
+    idm = np.zeros((1, 64, 64), np.float32)
+    idm[0, 30:34, 20:40] = 1.0
+    twice = [np.stack([idm[0], idm[0]])]
+    (a,), (b,) = run_cascade(m, idm, walk_idms=twice), run_cascade(loaded, idm, walk_idms=twice)
+    assert np.array_equal(a[1].interior_prob, b[1].interior_prob)
+    with (tmp_path / "footprint_fused.pt").open("ab") as f:
+        f.write(b"x")
+    with pytest.raises(ModelNotFoundError, match="does not match its model card"):
+        load_cascade(tmp_path)
+
+
+def test_the_shipped_models_have_a_fused_footprint_network() -> None:
+    card = read_card()
+    assert card["version"] == "w2m-cascade-1.1"
+    assert "interior_fused" in card["temperatures"] and "fused" in card["data"]
+    assert load_cascade().footprint_fused is not None
