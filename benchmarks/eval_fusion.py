@@ -18,8 +18,8 @@ and its first walk are those of the stored data set, walks 2-4 are new draws. Tw
 
 Every room goes through :func:`w2m_core.pipeline.plan_prepared` with the shipped cascade, once per
 configuration ``POOLING:THRESHOLD`` of ``--configs`` (``CascadeParams.door_pooling`` and
-``fused_interior_threshold``; ``fused:0.5`` is the single-walk cascade run on the fused map, what
-``w2m`` did before this benchmark chose the defaults), and the plan, in the first walk's frame, is
+``fused_interior_threshold``, the threshold on the shipped fused footprint network; the default
+``mean:0.5`` is what ``w2m`` ships), and the plan, in the first walk's frame, is
 scored against the room (paper's metrics, :func:`w2m_core.metrics.score_plan`). ``--heuristic`` adds
 the heuristic baseline (each walk planned, plans merged). Registration runs in ``--workers``
 processes. One walk gives the same plan in both settings and under every configuration, so it is
@@ -130,7 +130,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument(
         "--configs",
-        default="mean:0.7,fused:0.5",
+        default="mean:0.5",
         help="comma-separated POOLING:THRESHOLD (door pooling rule, fused interior threshold)",
     )
     ap.add_argument("--heuristic", action="store_true", help="also score the heuristic baseline")
