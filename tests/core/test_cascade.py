@@ -177,14 +177,19 @@ class _SpreadWalk(torch.nn.Module):
         return torch.cat([torch.zeros_like(spread), 40.0 * spread - 2.0], dim=1)
 
 
-def test_the_fused_interior_threshold_applies_to_several_walks(models: CascadeModels) -> None:
-    m = CascadeModels(
+def _stand_in(models: CascadeModels, fused: torch.nn.Module | None) -> CascadeModels:
+    """The shipped door and furniture networks behind a stand-in footprint network (and fused one)."""
+    return CascadeModels(
         _SpreadWalk(),  # type: ignore[arg-type]
         models.doors,
         models.furniture,
-        "test-spread",
-        footprint_fused=_SpreadWalk(),  # type: ignore[arg-type]
+        "test",
+        footprint_fused=fused,  # type: ignore[arg-type]
     ).eval()
+
+
+def test_the_fused_interior_threshold_applies_to_several_walks(models: CascadeModels) -> None:
+    m = _stand_in(models, _SpreadWalk())
     idm = _idm_batch()[:1]
     ((single, c1),) = run_cascade(m, idm)
     twice = [np.stack([idm[0], idm[0]])]
@@ -209,18 +214,12 @@ def test_rooms_with_several_walks_read_the_fused_footprint_network(models: Casca
     read ``footprint`` at the fixed legacy threshold, whatever ``fused_interior_threshold`` says."""
     idm = _idm_batch()[:1]
     twice = [np.stack([idm[0], idm[0]])]
-    m = CascadeModels(
-        _SpreadWalk(),  # type: ignore[arg-type]
-        models.doors,
-        models.furniture,
-        "test",
-        footprint_fused=_Everywhere(),  # type: ignore[arg-type]
-    ).eval()
+    m = _stand_in(models, _Everywhere())
     ((one, c1),) = run_cascade(m, idm)
     ((two, c2),) = run_cascade(m, idm, walk_idms=twice)
     assert bool(c2.interior_prob.min() > 0.99) and float(c1.interior_prob.min()) < 0.5
     assert two.interior.sum() > one.interior.sum()
-    legacy = CascadeModels(_SpreadWalk(), models.doors, models.furniture, "test").eval()  # type: ignore[arg-type]
+    legacy = _stand_in(models, None)
     ((at_07, _),) = run_cascade(legacy, idm, CascadeParams(fused_interior_threshold=0.7), walk_idms=twice)
     ((at_05, _),) = run_cascade(legacy, idm, CascadeParams(fused_interior_threshold=0.5), walk_idms=twice)
     assert np.array_equal(at_05.cells, at_07.cells)
