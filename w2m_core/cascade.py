@@ -247,18 +247,19 @@ def run_cascade(
     n = grid.n_cells
     t = models.temperatures
     several = np.asarray(n_walks) > 1
-    own_net = models.footprint_fused is not None
+    fused_net = models.footprint_fused
     p_in = np.zeros((x.shape[0], n, n), np.float32)
-    single = ~several if own_net else np.ones(x.shape[0], bool)
+    single = ~several if fused_net is not None else np.ones(x.shape[0], bool)
     if single.any():
         p_in[single] = _softmax1(
             models.footprint(torch.from_numpy(x[single][:, None])), t["interior"]
         ).numpy()
-    if own_net and several.any():
-        assert models.footprint_fused is not None
-        fused_logits = models.footprint_fused(torch.from_numpy(x[several][:, None]))
+    if fused_net is not None and several.any():
+        fused_logits = fused_net(torch.from_numpy(x[several][:, None]))
         p_in[several] = _softmax1(fused_logits, t.get("interior_fused", 1.0)).numpy()
-    fused_threshold = params.fused_interior_threshold if own_net else SINGLE_NETWORK_FUSED_THRESHOLD
+    fused_threshold = (
+        params.fused_interior_threshold if fused_net is not None else SINGLE_NETWORK_FUSED_THRESHOLD
+    )
     interiors = []
     for b in range(x.shape[0]):
         # The MRF regularises the predicted *labels* (paper Sec. 6); on raw probabilities the
