@@ -247,8 +247,11 @@ def fused_arrays(budget: TrainBudget, split: str, n: int, workers: int = 2) -> t
 
 def train_fused_footprint(
     data_root: Path, out: Path, budget: TrainBudget, log: Callable[[str], None]
-) -> None:
-    """The footprint network for several walks: stage 1's network fine-tuned on fused maps."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """The footprint network for several walks: stage 1's network fine-tuned on fused maps.
+
+    Returns the fused validation maps and labels it chose its epoch on (for :func:`calibrate_fused`).
+    """
     t0 = time.perf_counter()
     x, y = fused_arrays(budget, "train", budget.n_fused)
     vx, vy = fused_arrays(budget, "val", budget.n_fused_val)
@@ -268,16 +271,23 @@ def train_fused_footprint(
     (out / "footprint_fused.history.json").write_text(
         json.dumps({"main": h, "seconds": time.perf_counter() - t0}, indent=2) + "\n"
     )
+    return vx, vy
 
 
 def calibrate_fused(
-    out: Path, budget: TrainBudget, log: Callable[[str], None]
+    out: Path,
+    budget: TrainBudget,
+    log: Callable[[str], None],
+    val: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[UNet, float, dict[str, Any]]:
-    """The fused footprint network of ``out``, its temperature and ECE on the fused validation maps."""
+    """The fused footprint network of ``out``, its temperature and ECE on the fused validation maps.
+
+    ``val``: those maps and labels when already made (:func:`fused_arrays`), else they are made.
+    """
     fp = UNet(1, 2, width=budget.width, levels=budget.levels)
     fp.load_state_dict(torch.load(out / FUSED_FILE, map_location="cpu", weights_only=True))
     fp.eval()
-    vx, vy = fused_arrays(budget, "val", budget.n_fused_val)
+    vx, vy = val if val is not None else fused_arrays(budget, "val", budget.n_fused_val)
     near = torch.from_numpy(_near_walk(vx[:, 0]))
     logit = unet_logits(fp, vx).permute(0, 2, 3, 1)[near]
     yy = torch.from_numpy(vy)[near]
@@ -309,8 +319,8 @@ def add_fused_footprint(out: Path, budget: TrainBudget, log: Callable[[str], Non
     """
     from storage.models import read_card, sha256_of
 
-    train_fused_footprint(out, out, budget, log)
-    _, t, ece = calibrate_fused(out, budget, log)
+    val = train_fused_footprint(out, out, budget, log)
+    _, t, ece = calibrate_fused(out, budget, log, val)
     card = read_card(out)
     card["temperatures"]["interior_fused"] = t
     card["calibration_ece_val"]["interior_fused"] = ece
