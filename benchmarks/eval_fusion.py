@@ -47,6 +47,7 @@ from w2m_core.geo import GeoAnchor, local_m_to_lonlat
 from w2m_core.metrics import aggregate_scores, score_plan
 from w2m_core.pipeline import BASELINE_VERSION, PreparedWalk, heuristic_method, plan_prepared, prepare_walks
 from w2m_core.synth.dataset import Sample, SampleSpec, make_sample
+from w2m_core.synth.fused import turned_walk
 from w2m_core.types import Walk
 
 WALK_COUNTS = (1, 2, 4)
@@ -57,13 +58,11 @@ SPLIT_REMAINDER = {"val": 8, "test": 9}
 
 def _moved(w: Walk, rng: np.random.Generator) -> Walk:
     th = rng.uniform(-np.pi, np.pi)
-    r = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
-    return Walk(w.t_s, w.xy_m @ r.T + rng.uniform(-50, 50, 2))
+    return turned_walk(w, th, rng.uniform(-50, 50, 2))
 
 
 def _north_up_moved(w: Walk, turn_rad: float, rng: np.random.Generator) -> Walk:
-    r = np.array([[np.cos(turn_rad), -np.sin(turn_rad)], [np.sin(turn_rad), np.cos(turn_rad)]])
-    return Walk(w.t_s, w.xy_m @ r.T + rng.uniform(-50, 50, 2))
+    return turned_walk(w, turn_rad, rng.uniform(-50, 50, 2))
 
 
 def _prepare_room(
@@ -97,9 +96,7 @@ def _prepare_room(
     geo_walks, anchors = [s.walks[0]], [GEO_ANCHOR]
     for w, h in zip(s.walks[1:], heading[1:], strict=True):
         origin = w.xy_m[0]
-        turn = h - heading[0]
-        r = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
-        geo_walks.append(Walk(w.t_s, (w.xy_m - origin) @ r.T))
+        geo_walks.append(turned_walk(Walk(w.t_s, w.xy_m - origin), h - heading[0]))
         lon, lat = local_m_to_lonlat(GEO_ANCHOR, (origin + geo_rng.normal(0.0, geo_std_m, 2))[None])[0]
         anchors.append(GeoAnchor(float(lon), float(lat)))
     prepared |= {

@@ -290,12 +290,19 @@ def calibrate_fused(
     vx, vy = val if val is not None else fused_arrays(budget, "val", budget.n_fused_val)
     near = torch.from_numpy(_near_walk(vx[:, 0]))
     logit = unet_logits(fp, vx).permute(0, 2, 3, 1)[near]
-    yy = torch.from_numpy(vy)[near]
+    t, ece = _temperature("interior_fused", logit, torch.from_numpy(vy)[near], log)
+    return fp, t, ece
+
+
+def _temperature(
+    name: str, logit: torch.Tensor, yy: torch.Tensor, log: Callable[[str], None]
+) -> tuple[float, dict[str, Any]]:
+    """A stage's temperature fitted on validation logits, with the ECE before and after."""
     before = expected_calibration_error(torch.softmax(logit, 1)[:, 1].numpy(), yy.numpy())
     t = fit_temperature(logit, yy)
     after = expected_calibration_error(torch.softmax(logit / t, 1)[:, 1].numpy(), yy.numpy())
-    log(f"interior_fused: T = {t:.3f}, ECE {before:.4f} -> {after:.4f} on {yy.numel()} validation items")
-    return fp, t, {"before": before, "after": after, "n": int(yy.numel())}
+    log(f"{name}: T = {t:.3f}, ECE {before:.4f} -> {after:.4f} on {yy.numel()} validation items")
+    return t, {"before": before, "after": after, "n": int(yy.numel())}
 
 
 def _fused_card(budget: TrainBudget) -> dict[str, Any]:
@@ -403,12 +410,7 @@ def calibrate_and_ship(
         "doors": (gcn_logits(gcn, val_graphs), torch.cat([g.y for g in val_graphs])),
     }
     for name, (logit, yy) in sets.items():
-        before = expected_calibration_error(torch.softmax(logit, 1)[:, 1].numpy(), yy.numpy())
-        t = fit_temperature(logit, yy)
-        after = expected_calibration_error(torch.softmax(logit / t, 1)[:, 1].numpy(), yy.numpy())
-        temps[name] = t
-        ece[name] = {"before": before, "after": after, "n": int(yy.numel())}
-        log(f"{name}: T = {t:.3f}, ECE {before:.4f} -> {after:.4f} on {yy.numel()} validation items")
+        temps[name], ece[name] = _temperature(name, logit, yy, log)
     if fused_calibration is not None:
         temps["interior_fused"], ece["interior_fused"] = fused_calibration
     history = {

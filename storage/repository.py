@@ -822,12 +822,13 @@ class Repository:
                 (first.to_room_pivot_room_x_m, first.to_room_pivot_room_y_m),
             )
             anchor = walk_anchor(first.odometry)
-            anchored = georef is not None and anchor is not None
+            placed: dict[int, GridTransform] = {}
             if georef is not None and anchor is not None:  # a lon/lat walk in a georeferenced room
                 to_room = georef.frame_of(anchor)
+                placed[ids[0]] = to_room
         prepared = self._prepare(plan, to_room, georef)
-        if anchored:
-            prepared["walk_to_room"] = {ids[0]: to_room}
+        if placed:
+            prepared["walk_to_room"] = placed
         if walk_frames is not None:
             if len(walk_frames) != len(ids):
                 raise InvalidInputError(f"{len(walk_frames)} walk frames for {len(ids)} walks")

@@ -450,7 +450,7 @@ def _leave_out_overflow(
     A registration that puts a walk where the walks no longer fit one grid has gone wrong (or the walk
     is of another room); the walk is left out as an ambiguous one would be, rather than the room lost.
     """
-    usable = params.size_m - 2 * params.margin_cells * params.cell_size_m
+    usable = params.usable_m
     while fused[1:].any():
         pts = np.concatenate([g.xy_m for g, f in zip(grid_walks, fused, strict=True) if f])
         if np.all(pts.max(axis=0) - pts.min(axis=0) <= usable + 1e-9):
@@ -479,7 +479,7 @@ def _centre_union(
     """
     pts = np.concatenate([g.xy_m for g, f in zip(grid_walks, fused, strict=True) if f])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
-    usable = params.size_m - 2 * params.margin_cells * params.cell_size_m
+    usable = params.usable_m
     if np.any(hi - lo > usable + 1e-9):
         raise WalkTooLargeError(
             f"the {int(fused.sum())} registered walks together span {hi[0] - lo[0]:.2f} m x "

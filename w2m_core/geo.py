@@ -12,7 +12,6 @@ fused (:func:`w2m_core.fusion.fuse_walks`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,12 +40,7 @@ class GeoAnchor:
     lat_deg: float
 
     def __post_init__(self) -> None:
-        if not (
-            math.isfinite(self.lon_deg)
-            and math.isfinite(self.lat_deg)
-            and -180.0 <= self.lon_deg <= 180.0
-            and -90.0 < self.lat_deg < 90.0
-        ):
+        if check_lonlat(np.array([self.lon_deg]), np.array([self.lat_deg])) is not None:
             raise InvalidInputError(
                 f"anchor ({self.lon_deg}, {self.lat_deg}) is not a WGS84 (longitude, latitude) in degrees "
                 "away from the poles"

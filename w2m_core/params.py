@@ -45,3 +45,8 @@ class GridParams:
     def size_m(self) -> float:
         """Side of the grid in metres."""
         return self.n_cells * self.cell_size_m
+
+    @property
+    def usable_m(self) -> float:
+        """The longest extent a walk (or several fused walks) may have: the side less both margins, metres."""
+        return self.size_m - 2 * self.margin_cells * self.cell_size_m

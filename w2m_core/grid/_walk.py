@@ -123,7 +123,7 @@ def align_walk(
     rotated = walk.xy_m @ np.array([[c, -s], [s, c]]).T
     lo, hi = rotated.min(axis=0), rotated.max(axis=0)
     extent = hi - lo
-    usable = params.size_m - 2 * params.margin_cells * params.cell_size_m
+    usable = params.usable_m
     if np.any(extent > usable):
         raise WalkTooLargeError(
             f"the walk spans {extent[0]:.2f} m x {extent[1]:.2f} m after alignment, but the grid holds "

@@ -22,7 +22,7 @@ from w2m_core.grid import walk_idm
 from w2m_core.synth.dataset import Sample, SampleSpec, make_sample
 from w2m_core.types import Walk
 
-__all__ = ["FusedSample", "fused_training_sample"]
+__all__ = ["FusedSample", "fused_training_sample", "turned_walk"]
 
 NORTH_UP_HEADING_STD_DEG = 8.3
 """Heading error of a north-up walk: the spread of the ILC recordings' rotation-vector headings
@@ -49,10 +49,13 @@ class FusedSample:
     north_up: bool
 
 
-def _turned(xy: NDArray[np.float64], angle_rad: float, shift_m: NDArray[np.float64]) -> NDArray[np.float64]:
+def turned_walk(walk: Walk, angle_rad: float, shift_m: NDArray[np.float64] | float = 0.0) -> Walk:
+    """The walk turned by ``angle_rad`` about its frame's origin, then moved by ``shift_m`` (metres).
+
+    The frame of its own a walk lands in when another recording made it (same times).
+    """
     c, s = np.cos(angle_rad), np.sin(angle_rad)
-    out: NDArray[np.float64] = xy @ np.array([[c, -s], [s, c]]).T + shift_m
-    return out
+    return Walk(walk.t_s, walk.xy_m @ np.array([[c, -s], [s, c]]).T + shift_m)
 
 
 def fused_training_sample(index: int, spec: SampleSpec, rng: np.random.Generator) -> FusedSample:
@@ -81,13 +84,12 @@ def fused_training_sample(index: int, spec: SampleSpec, rng: np.random.Generator
     if north:
         heading = rng.normal(0.0, np.deg2rad(NORTH_UP_HEADING_STD_DEG), n)
         moved = [walks[0]] + [
-            Walk(w.t_s, _turned(w.xy_m, float(h - heading[0]), rng.uniform(-50.0, 50.0, 2)))
+            turned_walk(w, float(h - heading[0]), rng.uniform(-50.0, 50.0, 2))
             for w, h in zip(walks[1:], heading[1:], strict=True)
         ]
     else:
         moved = [walks[0]] + [
-            Walk(w.t_s, _turned(w.xy_m, float(rng.uniform(-np.pi, np.pi)), rng.uniform(-50.0, 50.0, 2)))
-            for w in walks[1:]
+            turned_walk(w, float(rng.uniform(-np.pi, np.pi)), rng.uniform(-50.0, 50.0, 2)) for w in walks[1:]
         ]
     f = fuse_walks(moved, spec.grid, north_up=[north] * n)
     maps = [s.idm[0]]
