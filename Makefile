@@ -50,7 +50,8 @@ data: $(DATASETS)
 
 # The shipped models, one thread per process: the pix2pix-like baseline beside the footprint U-Net
 # and its fine-tuning for several walks (fused maps, registered in two processes); then the door GCN
-# (it learns on the footprint U-Net's predicted loops) beside the furniture U-Net;
+# (it learns on the footprint U-Net's predicted loops) and the door GCN for several walks (on the
+# fused footprint network's loops, rooms registered in two processes) beside the furniture U-Net;
 # then one temperature per stage is fitted on the validation split and the model card is written.
 train: $(DATASETS)
 	mkdir -p logs
@@ -58,8 +59,9 @@ train: $(DATASETS)
 	$(BIN)/w2m train --stage footprint --threads 1 > logs/train-footprint.log 2>&1 && \
 	$(BIN)/w2m train --stage footprint-fused --threads 1 > logs/train-footprint-fused.log 2>&1 && \
 	{ $(BIN)/w2m train --stage doors --threads 1 > logs/train-doors.log 2>&1 & dpid=$$!; \
+	  $(BIN)/w2m train --stage doors-fused --threads 1 > logs/train-doors-fused.log 2>&1 & fpid=$$!; \
 	  $(BIN)/w2m train --stage furniture --threads 1 > logs/train-furniture.log 2>&1; f=$$?; \
-	  wait $$dpid && [ $$f = 0 ]; }; s=$$?; \
+	  wait $$dpid && wait $$fpid && [ $$f = 0 ]; }; s=$$?; \
 	wait $$pid || exit 1; exit $$s
 	$(BIN)/w2m train --stage calibrate --threads 2 | tee logs/train-calibrate.log
 

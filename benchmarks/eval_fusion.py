@@ -128,7 +128,9 @@ def main() -> None:
     ap.add_argument(
         "--configs",
         default="mean:0.5",
-        help="comma-separated POOLING:THRESHOLD (door pooling rule, fused interior threshold)",
+        help="comma-separated POOLING:THRESHOLD[:DOOR_THRESHOLD] (door pooling rule, fused interior "
+        "threshold, door threshold of rooms with several walks when the models have a fused door "
+        "network; default 0.5)",
     )
     ap.add_argument("--heuristic", action="store_true", help="also score the heuristic baseline")
     ap.add_argument(
@@ -154,16 +156,20 @@ def main() -> None:
     ap.add_argument(
         "--registration-only", action="store_true", help="print how well the walks registered, plan nothing"
     )
+    ap.add_argument("--models", type=Path, help="model folder (default: the shipped one)")
     ap.add_argument("--cache", type=Path, help="pickle of the prepared rooms: read if there, else written")
     a = ap.parse_args()
     torch.set_num_threads(2)
-    models = load_cascade()
-    configs: list[tuple[DoorPooling, float]] = []
+    models = load_cascade() if a.models is None else load_cascade(a.models)
+    configs: list[tuple[DoorPooling, float, float]] = []
     for c in filter(None, a.configs.split(",")):
-        pooling, threshold = c.split(":")
-        if pooling not in get_args(DoorPooling):
-            ap.error(f"--configs {c!r}: pooling must be one of {', '.join(get_args(DoorPooling))}")
-        configs.append((cast(DoorPooling, pooling), float(threshold)))
+        pooling, threshold, *door = c.split(":")
+        if pooling not in get_args(DoorPooling) or len(door) > 1:
+            ap.error(
+                f"--configs {c!r}: use POOLING:THRESHOLD[:DOOR_THRESHOLD], pooling one of "
+                f"{', '.join(get_args(DoorPooling))}"
+            )
+        configs.append((cast(DoorPooling, pooling), float(threshold), float(door[0]) if door else 0.5))
     indices = [10 * k + SPLIT_REMAINDER[a.split] for k in range(a.rooms)]
     t0 = time.perf_counter()
     if a.cache is not None and a.cache.is_file():
@@ -187,11 +193,13 @@ def main() -> None:
 
     methods: list[tuple[str, object, str]] = [
         (
-            f"cascade, doors {p}, interior >= {t:g}",
-            cascade_method(models, CascadeParams(door_pooling=p, fused_interior_threshold=t)),
+            f"cascade, doors {p}, interior >= {t:g}" + (f", fused doors >= {d:g}" if d != 0.5 else ""),
+            cascade_method(
+                models, CascadeParams(door_pooling=p, fused_interior_threshold=t, fused_door_threshold=d)
+            ),
             models.version,
         )
-        for p, t in configs
+        for p, t, d in configs
     ]
     if a.heuristic:
         methods.append(("heuristic", heuristic_method, BASELINE_VERSION))
@@ -225,9 +233,8 @@ def main() -> None:
             # Reference: one walk at this configuration's fused threshold (a room of two copies of
             # its first walk: the fused map is the walk's, and any pooling of equal rows is the row).
             twins = [_twice(r[("oracle", 1)]) for _, r in rooms]
-            scores = [
-                score_plan(p, s.grid) for p, s in zip(plan_prepared(twins, method), samples, strict=True)
-            ]  # type: ignore[arg-type]
+            twin_plans = plan_prepared(twins, method)  # type: ignore[arg-type]
+            scores = [score_plan(p, s.grid) for p, s in zip(twin_plans, samples, strict=True)]
             print(_row(f"{name}, one walk twice (reference), 1", scores), flush=True)
     print(f"total {time.perf_counter() - t0:.0f} s")
 

@@ -442,7 +442,8 @@ def train_cmd(
     stage: Annotated[
         str,
         typer.Option(
-            help="footprint, footprint-fused (after footprint), doors, furniture, calibrate (after the others), or all"
+            help="footprint, footprint-fused (after footprint), doors-fused (after footprint-fused), doors, "
+            "furniture, calibrate (after the others), or all"
         ),
     ] = "all",
     data: Annotated[
@@ -462,9 +463,15 @@ def train_cmd(
     from storage.models import DEFAULT_MODEL_DIR
 
     torch.set_num_threads(threads)
-    names = ["footprint", "footprint-fused", "doors", "furniture", "calibrate"] if stage == "all" else [stage]
+    names = (
+        ["footprint", "footprint-fused", "doors-fused", "doors", "furniture", "calibrate"]
+        if stage == "all"
+        else [stage]
+    )
     if any(n not in STAGES for n in names):
-        _fail(f"--stage {stage!r}: use footprint, footprint-fused, doors, furniture, calibrate or all")
+        _fail(
+            f"--stage {stage!r}: use footprint, footprint-fused, doors-fused, doors, furniture, calibrate or all"
+        )
     budget = TrainBudget(width=width)
     if quick:
         budget = TrainBudget(
@@ -482,6 +489,9 @@ def train_cmd(
             n_fused=16,
             n_fused_val=8,
             fused_epochs=1,
+            n_fused_doors=16,
+            n_fused_doors_val=8,
+            fused_door_epochs=1,
         )
     with _user_errors("train"):
         for name in names:

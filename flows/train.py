@@ -5,7 +5,9 @@ Data: ``data/simple`` (curriculum pre-training of the footprint network), ``data
 validation on the ``complex`` validation split (temperatures and "best epoch" choice). The footprint
 network for rooms with several walks (stage ``footprint-fused``) is the footprint network fine-tuned
 on fused maps generated on the fly (:func:`w2m_core.synth.fused.fused_training_sample`, rooms of the
-``complex`` family's training split, registered as at inference).
+``complex`` family's training split, registered as at inference); the door network for such rooms
+(stage ``doors-fused``) learns on the loops of that network's footprints of further training rooms,
+one graph per room reading every walk.
 Everything is seeded; the same command on the same data gives the same weights on this CPU.
 """
 
@@ -39,8 +41,9 @@ from w2m_core.training import (
 )
 from w2m_core.types import Cell
 
-VERSION = "w2m-cascade-1.1"
-"""1: footprint, doors, furniture; 1.1: the same three and a footprint network for several walks."""
+VERSION = "w2m-cascade-1.2"
+"""1: footprint, doors, furniture; 1.1: and a footprint network for several walks; 1.2: and a door
+network for several walks."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +67,10 @@ class TrainBudget:
     n_fused_val: int = 200
     fused_epochs: int = 4
     fused_lr: float = 3e-4
+    n_fused_doors: int = 2400
+    n_fused_doors_val: int = 300
+    fused_door_epochs: int = 5
+    fused_door_lr: float = 1e-3
     seed: int = 0
 
 
@@ -108,6 +115,7 @@ def _furniture_arrays(d: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray,
 
 STAGE_FILES = {"footprint": "footprint.pt", "doors": "doors.pt", "furniture": "furniture.pt"}
 FUSED_FILE = "footprint_fused.pt"
+DOORS_FUSED_FILE = "doors_fused.pt"
 
 
 def _load(data_root: Path, budget: TrainBudget) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
@@ -294,6 +302,136 @@ def calibrate_fused(
     return fp, t, ece
 
 
+def _fused_door_job(job: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    from w2m_core.synth.dataset import SampleSpec
+    from w2m_core.synth.fused import fused_training_sample
+
+    index, seed = job
+    fs = fused_training_sample(
+        index, SampleSpec(family="complex", seed=0), np.random.default_rng([seed, 10, index])
+    )
+    g = fs.sample.grid
+    return fs.walk_idms, g.cells, g.seg_h, g.seg_v
+
+
+FusedRoom = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""A room with several registered walks: its (w, n, n) walk maps, cells, seg_h and seg_v."""
+
+
+def fused_door_rooms(
+    budget: TrainBudget, split: str, n: int, skip: int = 0, workers: int = 2
+) -> list[FusedRoom]:
+    """Rooms ``skip`` to ``skip + n`` of a split of the ``complex`` family (seed 0), 2-4 walks each.
+
+    The walks are registered as at inference (:func:`w2m_core.synth.fused.fused_training_sample`, a
+    random stream of its own, deterministic in ``budget.seed`` and the room index).
+    """
+    from concurrent.futures import ProcessPoolExecutor
+
+    from w2m_core.synth.dataset import split_of
+
+    indices = [k for k in range(20 * (n + skip) + 20) if split_of(k) == split][skip : skip + n]
+    jobs = [(k, budget.seed) for k in indices]
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            return list(pool.map(_fused_door_job, jobs, chunksize=8))
+    return [_fused_door_job(j) for j in jobs]
+
+
+def fused_door_graphs(fused_fp: UNet, rooms: list[FusedRoom], joint: bool) -> list[Any]:
+    """Door graphs of rooms with several registered walks, on their loops as the cascade finds them.
+
+    The boundary loop is that of the fused footprint network's regularised footprint on the fused map
+    (threshold 0.5). ``joint``: one graph per room reading every walk
+    (:func:`w2m_core.nn.build_walks_door_graph`); else one graph per walk, reading that walk's map.
+    Labels are moved from the true doors (:func:`w2m_core.training.transfer_door_labels`).
+    """
+    from w2m_core.grid import door_segments
+    from w2m_core.nn import build_walks_door_graph
+    from w2m_core.postprocess import regularise_footprint
+    from w2m_core.types import FloorPlanGrid
+
+    fused_fp.eval()
+    fused = np.stack([r[0].max(axis=0) for r in rooms])[:, None].astype(np.float32)
+    p_in = torch.softmax(unet_logits(fused_fp, fused), dim=1)[:, 1].numpy()
+    out = []
+    for b, (walk_idms, cells, seg_h, seg_v) in enumerate(rooms):
+        pred = p_in[b] >= 0.5
+        loop = extract_boundary_loop(regularise_footprint(pred if pred.any() else fused[b, 0] > 0))
+        y = transfer_door_labels(loop, door_segments(FloorPlanGrid(cells, seg_h, seg_v)))
+        if joint:
+            out.append(door_graph_to_pyg(build_walks_door_graph(loop, walk_idms), y))
+        else:
+            out.extend(door_graph_to_pyg(build_door_graph(loop, m), y) for m in walk_idms)
+    return out
+
+
+def train_fused_doors(
+    data_root: Path, out: Path, budget: TrainBudget, log: Callable[[str], None]
+) -> list[Any]:
+    """The door network for several walks, trained on rooms whose walks were registered as at inference.
+
+    One graph per room on the loop of the fused footprint network's footprint (that network must be
+    in ``out``), reading every walk (:func:`w2m_core.nn.build_walks_door_graph`); rooms after those
+    the fused footprint network learnt from, door nodes up-weighted. Returns the validation graphs
+    it chose its epoch on (for :func:`calibrate_fused_doors`).
+    """
+    from w2m_core.nn import n_walks_node_features
+
+    t0 = time.perf_counter()
+    fp = UNet(1, 2, width=budget.width, levels=budget.levels)
+    fp.load_state_dict(torch.load(out / FUSED_FILE, map_location="cpu", weights_only=True))
+    rooms = fused_door_rooms(budget, "train", budget.n_fused_doors, skip=budget.n_fused)
+    val_rooms = fused_door_rooms(budget, "val", budget.n_fused_doors_val, skip=budget.n_fused_val)
+    graphs = fused_door_graphs(fp, rooms, joint=True)
+    val_graphs = fused_door_graphs(fp, val_rooms, joint=True)
+    log(
+        f"{len(graphs)} training graphs, {len(val_graphs)} validation graphs ({time.perf_counter() - t0:.0f} s)"
+    )
+    y_all = torch.cat([g.y for g in graphs])
+    door_weight = float((y_all == 0).sum() / max(int((y_all == 1).sum()), 1))
+    torch.manual_seed(budget.seed + 7)
+    gcn = DoorGCN(n_node_features=n_walks_node_features())
+    h = train_door_gcn(
+        gcn,
+        graphs,
+        val_graphs,
+        TrainParams(
+            epochs=budget.fused_door_epochs, lr=budget.fused_door_lr, batch_size=16, seed=budget.seed + 7
+        ),
+        door_weight=door_weight,
+        log=log,
+    )
+    torch.save(gcn.state_dict(), out / DOORS_FUSED_FILE)
+    (out / "doors_fused.history.json").write_text(
+        json.dumps({"main": h, "door_weight": door_weight, "seconds": time.perf_counter() - t0}, indent=2)
+        + "\n"
+    )
+    return val_graphs
+
+
+def calibrate_fused_doors(
+    out: Path, budget: TrainBudget, log: Callable[[str], None], val_graphs: list[Any] | None = None
+) -> tuple[DoorGCN, float, dict[str, Any]]:
+    """The fused door network of ``out``, its temperature and ECE on the fused validation graphs.
+
+    ``val_graphs``: those graphs when already made (:func:`train_fused_doors`), else they are made.
+    """
+    from w2m_core.nn import n_walks_node_features
+
+    gcn = DoorGCN(n_node_features=n_walks_node_features())
+    gcn.load_state_dict(torch.load(out / DOORS_FUSED_FILE, map_location="cpu", weights_only=True))
+    gcn.eval()
+    if val_graphs is None:
+        fp = UNet(1, 2, width=budget.width, levels=budget.levels)
+        fp.load_state_dict(torch.load(out / FUSED_FILE, map_location="cpu", weights_only=True))
+        rooms = fused_door_rooms(budget, "val", budget.n_fused_doors_val, skip=budget.n_fused_val)
+        val_graphs = fused_door_graphs(fp, rooms, joint=True)
+    y = torch.cat([g.y for g in val_graphs])
+    t, ece = _temperature("doors_fused", gcn_logits(gcn, val_graphs), y, log)
+    return gcn, t, ece
+
+
 def _temperature(
     name: str, logit: torch.Tensor, yy: torch.Tensor, log: Callable[[str], None]
 ) -> tuple[float, dict[str, Any]]:
@@ -341,6 +479,50 @@ def add_fused_footprint(out: Path, budget: TrainBudget, log: Callable[[str], Non
     card["version"] = VERSION
     (out / "card.json").write_text(json.dumps(card, indent=2, sort_keys=True) + "\n")
     return card
+
+
+def add_fused_doors(out: Path, budget: TrainBudget, log: Callable[[str], None]) -> dict[str, Any]:
+    """Train and calibrate the fused door network into an existing model folder, and amend its card.
+
+    What ``make train`` does for this network (stage ``doors-fused`` then ``calibrate``), for a folder
+    whose other networks (the fused footprint network included) are already trained: they are not
+    touched.
+    """
+    from storage.models import read_card, sha256_of
+    from w2m_core.nn import n_walks_node_features
+
+    val = train_fused_doors(out, out, budget, log)
+    _, t, ece = calibrate_fused_doors(out, budget, log, val)
+    card = read_card(out)
+    card["temperatures"]["doors_fused"] = t
+    card["calibration_ece_val"]["doors_fused"] = ece
+    card["sha256"][DOORS_FUSED_FILE] = sha256_of(out / DOORS_FUSED_FILE)
+    card["history"]["doors_fused"] = json.loads((out / "doors_fused.history.json").read_text())
+    card["architecture"]["doors_fused_node_features"] = n_walks_node_features()
+    card["budget"] = {
+        **card["budget"],
+        **{k: v for k, v in asdict(budget).items() if k.startswith(("n_fused_doors", "fused_door"))},
+    }
+    card["data"]["fused_doors"] = _fused_doors_card(budget)
+    card["version"] = VERSION
+    (out / "card.json").write_text(json.dumps(card, indent=2, sort_keys=True) + "\n")
+    return card
+
+
+def _fused_doors_card(budget: TrainBudget) -> dict[str, Any]:
+    return {
+        "family": "complex",
+        "seed": 0,
+        "rooms": {
+            "train": f"{budget.n_fused_doors} (training rooms {budget.n_fused} on)",
+            "val": f"{budget.n_fused_doors_val} (validation rooms {budget.n_fused_val} on)",
+        },
+        "walks_per_room": "2-4 of 4, registered (north-up with an 8.3 degree heading error, or any heading)",
+        "generator": "w2m_core.synth.fused.fused_training_sample",
+        "graphs": "one per room on the fused footprint network's loop, w2m_core.nn.build_walks_door_graph",
+        "epochs": budget.fused_door_epochs,
+        "lr": budget.fused_door_lr,
+    }
 
 
 def train_pix2pix(data_root: Path, out: Path, budget: TrainBudget, log: Callable[[str], None]) -> None:
@@ -393,6 +575,11 @@ def calibrate_and_ship(
     if (out / FUSED_FILE).is_file():
         fused, t_fused, ece_fused = calibrate_fused(out, budget, log)
         fused_calibration = (t_fused, ece_fused)
+    fused_doors: DoorGCN | None = None
+    doors_calibration: tuple[float, dict[str, Any]] | None = None
+    if (out / DOORS_FUSED_FILE).is_file():
+        fused_doors, t_doors, ece_doors = calibrate_fused_doors(out, budget, log)
+        doors_calibration = (t_doors, ece_doors)
     val_x = val["idm"][:, None].astype(np.float32)
     val_in = torch.from_numpy((val["cells"] != Cell.OUT).astype(np.int64))
     # interior: every cell within 1.5 m of the walk (cells far from it are trivially outside)
@@ -413,9 +600,11 @@ def calibrate_and_ship(
         temps[name], ece[name] = _temperature(name, logit, yy, log)
     if fused_calibration is not None:
         temps["interior_fused"], ece["interior_fused"] = fused_calibration
+    if doors_calibration is not None:
+        temps["doors_fused"], ece["doors_fused"] = doors_calibration
     history = {
         name: json.loads((out / f"{name}.history.json").read_text())
-        for name in (*STAGE_FILES, "footprint_fused", "pix2pix")
+        for name in (*STAGE_FILES, "footprint_fused", "doors_fused", "pix2pix")
         if (out / f"{name}.history.json").is_file()
     }
     card = {
@@ -425,6 +614,7 @@ def calibrate_and_ship(
             "levels": budget.levels,
             "door_blocks": [64, 128, 128, 64, 2],
             "door_filter_hidden": [16, 32],
+            **({"doors_fused_node_features": fused_doors.n_node_features} if fused_doors is not None else {}),
         },
         "budget": asdict(budget),
         "history": history,
@@ -432,10 +622,11 @@ def calibrate_and_ship(
         "data": {
             **{name: read_manifest(data_root / name)["spec"] for name in ("simple", "complex", "measured")},
             **({"fused": _fused_card(budget)} if fused is not None else {}),
+            **({"fused_doors": _fused_doors_card(budget)} if fused_doors is not None else {}),
         },
         "trained_on": {"machine": platform.machine(), "torch": torch.__version__},
     }
-    models = CascadeModels(fp, gcn, furn, VERSION, temps, footprint_fused=fused)
+    models = CascadeModels(fp, gcn, furn, VERSION, temps, footprint_fused=fused, doors_fused=fused_doors)
     return save_cascade(models, out, card)
 
 
@@ -450,6 +641,7 @@ def _near_walk(idm: np.ndarray, radius_cells: int = 6) -> np.ndarray:
 STAGES: dict[str, Callable[[Path, Path, TrainBudget, Callable[[str], None]], Any]] = {
     "footprint": train_footprint,
     "footprint-fused": train_fused_footprint,
+    "doors-fused": train_fused_doors,
     "doors": train_doors,
     "furniture": train_furniture,
     "pix2pix": train_pix2pix,

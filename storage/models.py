@@ -1,6 +1,7 @@
 """Shipped cascade models: weights (PyTorch state dicts, loaded with ``weights_only=True``) and a card.
 
-A model folder holds ``footprint.pt``, ``doors.pt``, ``furniture.pt`` and ``card.json``; the card
+A model folder holds ``footprint.pt``, ``doors.pt``, ``furniture.pt`` and ``card.json`` (and, for rooms
+with several walks, optionally ``footprint_fused.pt`` and ``doors_fused.pt``); the card
 records data, seeds, widths, epochs, metrics, temperatures and the sha256 of every weight file, which
 is checked on load.
 """
@@ -17,12 +18,13 @@ import torch
 import w2m_core
 from w2m_core.cascade import CascadeModels
 from w2m_core.errors import ModelNotFoundError
-from w2m_core.nn import DoorGCN, UNet
+from w2m_core.nn import N_NODE_FEATURES, DoorGCN, UNet
 
 DEFAULT_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v1"
 FILES = {"footprint": "footprint.pt", "doors": "doors.pt", "furniture": "furniture.pt"}
 EXTRA_FILES = ("pix2pix.pt",)  # the pix2pix-like baseline, shipped beside the cascade
 FUSED_FILE = "footprint_fused.pt"  # the footprint network for rooms with several walks (optional)
+DOORS_FUSED_FILE = "doors_fused.pt"  # the door network for rooms with several walks (optional)
 
 
 def sha256_of(path: Path) -> str:
@@ -43,9 +45,10 @@ def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict
         path = out / FILES[name]
         torch.save(net.state_dict(), path)
         sums[FILES[name]] = sha256_of(path)
-    if models.footprint_fused is not None:
-        torch.save(models.footprint_fused.state_dict(), out / FUSED_FILE)
-        sums[FUSED_FILE] = sha256_of(out / FUSED_FILE)
+    for file, optional in ((FUSED_FILE, models.footprint_fused), (DOORS_FUSED_FILE, models.doors_fused)):
+        if optional is not None:
+            torch.save(optional.state_dict(), out / file)
+            sums[file] = sha256_of(out / file)
     for extra in EXTRA_FILES:
         if (out / extra).is_file():
             sums[extra] = sha256_of(out / extra)
@@ -80,6 +83,10 @@ def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
     if FUSED_FILE in card["sha256"]:
         fused = UNet(1, 2, width=arch["footprint_width"], levels=arch["levels"])
         _load_checked(fused, model_dir / FUSED_FILE, card)
+    doors_fused = None
+    if DOORS_FUSED_FILE in card["sha256"]:
+        doors_fused = DoorGCN(n_node_features=int(arch.get("doors_fused_node_features", N_NODE_FEATURES)))
+        _load_checked(doors_fused, model_dir / DOORS_FUSED_FILE, card)
     return CascadeModels(
         footprint=nets["footprint"],  # type: ignore[arg-type]
         doors=nets["doors"],  # type: ignore[arg-type]
@@ -87,6 +94,7 @@ def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
         version=str(card["version"]),
         temperatures={k: float(v) for k, v in card["temperatures"].items()},
         footprint_fused=fused,
+        doors_fused=doors_fused,
     ).eval()
 
 

@@ -48,8 +48,15 @@ from numpy.typing import NDArray
 from torch_geometric.data import Batch  # type: ignore[import-untyped]
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.grid import extract_boundary_loop, make_grid
-from w2m_core.nn import DoorGCN, UNet, build_door_graph, door_graph_to_pyg
+from w2m_core.grid import BoundaryLoop, extract_boundary_loop, make_grid
+from w2m_core.nn import (
+    N_NODE_FEATURES,
+    DoorGCN,
+    UNet,
+    build_door_graph,
+    build_walks_door_graph,
+    door_graph_to_pyg,
+)
 from w2m_core.params import GridParams
 from w2m_core.pipeline import Method, MethodResult, PreparedWalk
 from w2m_core.postprocess import (
@@ -86,6 +93,9 @@ class CascadeParams:
     fused_interior_threshold : interior probability from which a cell is inside, for a room with
         several walks, read from ``CascadeModels.footprint_fused`` (one walk: 0.5 from the single-walk
         network, the paper's cascade); chosen on the validation rooms (docs/benchmarks.md).
+    fused_door_threshold : calibrated door probability above which a segment of a room with several
+        walks is a door, when ``CascadeModels.doors_fused`` classifies it (otherwise
+        ``door_threshold`` applies); chosen on the validation rooms (docs/benchmarks.md).
     """
 
     door_threshold: float = 0.5
@@ -95,12 +105,18 @@ class CascadeParams:
     endpoint_door_radius_m: float = 0.0
     door_pooling: DoorPooling = "mean"
     fused_interior_threshold: float = 0.5
+    fused_door_threshold: float = 0.5
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.fused_interior_threshold < 1.0:
-            raise InvalidInputError(
-                f"fused_interior_threshold={self.fused_interior_threshold}; it must lie in (0, 1)"
-            )
+        for name in (
+            "door_threshold",
+            "furniture_threshold",
+            "fused_interior_threshold",
+            "fused_door_threshold",
+        ):
+            value = getattr(self, name)
+            if not 0.0 < value < 1.0:
+                raise InvalidInputError(f"{name}={value}; it must lie in (0, 1)")
         if self.door_pooling not in get_args(DoorPooling):
             raise InvalidInputError(
                 f"door_pooling={self.door_pooling!r}; use one of {', '.join(get_args(DoorPooling))}"
@@ -127,14 +143,16 @@ class CascadeModels:
     version: str
     temperatures: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 1.0))
     footprint_fused: UNet | None = None
+    doors_fused: DoorGCN | None = None
 
     def eval(self) -> CascadeModels:
         """Put every network in inference mode."""
         self.footprint.eval()
         self.doors.eval()
         self.furniture.eval()
-        if self.footprint_fused is not None:
-            self.footprint_fused.eval()
+        for net in (self.footprint_fused, self.doors_fused):
+            if net is not None:
+                net.eval()
         return self
 
 
@@ -271,23 +289,14 @@ def run_cascade(
         interiors.append(regularise_footprint(predicted, params.footprint))
 
     loops = [extract_boundary_loop(m, grid.cell_size_m) for m in interiors]
-    # One graph per room and walk, all in one batch, room by room, walk by walk.
-    graphs = [
-        door_graph_to_pyg(build_door_graph(lp, m))
-        for lp, maps in zip(loops, door_maps, strict=True)
-        for m in maps
-    ]
-    logits = models.doors(Batch.from_data_list(graphs))
-    p_node = _softmax1(logits, t["doors"]).numpy()
-    sizes = [len(lp) * len(maps) for lp, maps in zip(loops, door_maps, strict=True)]
-    offsets = np.cumsum([0, *sizes])
+    p_node_rooms = _door_probabilities(models, loops, door_maps, several)
 
     door_masks = []
     door_probs = []
     for b, lp in enumerate(loops):
-        per_walk = p_node[offsets[b] : offsets[b + 1]].reshape(len(door_maps[b]), len(lp))
-        pn = pool_door_probabilities(per_walk, params.door_pooling)
-        is_door = pn >= params.door_threshold
+        pn = pool_door_probabilities(p_node_rooms[b], params.door_pooling)
+        joint = n_walks[b] > 1 and models.doors_fused is not None
+        is_door = pn >= (params.fused_door_threshold if joint else params.door_threshold)
         if params.endpoint_door_radius_m > 0 and endpoints_m is not None:
             mid = (lp.start_m + lp.end_m) / 2
             for pt in np.asarray(endpoints_m[b], np.float64):
@@ -321,6 +330,39 @@ def run_cascade(
             door_prob_v=door_probs[b][1],
         )
         out.append((plan_grid, conf))
+    return out
+
+
+def _door_probabilities(
+    models: CascadeModels,
+    loops: Sequence[BoundaryLoop],
+    door_maps: Sequence[NDArray[np.float32]],
+    several: NDArray[np.bool_],
+) -> list[NDArray[np.float32]]:
+    """Per room, the calibrated door probabilities of its loop segments: (rows, m), a row to pool each.
+
+    Rooms of one walk, and rooms of several when the model set has no ``doors_fused``, go through
+    ``models.doors`` with one graph per walk (a row per walk). Rooms of several walks go through
+    ``models.doors_fused`` with one graph per room reading every walk
+    (:func:`w2m_core.nn.build_walks_door_graph`; one row).
+    """
+    fused_net = models.doors_fused
+    joint = several if fused_net is not None else np.zeros(len(loops), bool)
+    out: list[NDArray[np.float32]] = [np.zeros((0, len(lp)), np.float32) for lp in loops]
+    for members, net, stage in ((~joint, models.doors, "doors"), (joint, fused_net, "doors_fused")):
+        rooms = [int(b) for b in np.flatnonzero(members)]
+        if not rooms or net is None:
+            continue
+        if stage == "doors" or net.n_node_features == N_NODE_FEATURES:
+            graphs = [door_graph_to_pyg(build_door_graph(loops[b], m)) for b in rooms for m in door_maps[b]]
+            rows = [len(door_maps[b]) for b in rooms]
+        else:
+            graphs = [door_graph_to_pyg(build_walks_door_graph(loops[b], door_maps[b])) for b in rooms]
+            rows = [1] * len(rooms)
+        p = _softmax1(net(Batch.from_data_list(graphs)), models.temperatures.get(stage, 1.0)).numpy()
+        sizes = [r * len(loops[b]) for r, b in zip(rows, rooms, strict=True)]
+        for b, r, chunk in zip(rooms, rows, np.split(p, np.cumsum(sizes)[:-1]), strict=True):
+            out[b] = chunk.reshape(r, len(loops[b]))
     return out
 
 

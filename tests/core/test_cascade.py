@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 from shapely.geometry import Point
+from torch_geometric.data import Batch  # type: ignore[import-untyped]
 
 from tests.common import furnished_room, rectangle_loop
 from w2m_core.cascade import (
@@ -20,7 +21,7 @@ from w2m_core.cascade import (
 )
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import segments_from_cells, transform_grid
-from w2m_core.nn import DoorGCN, UNet
+from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
 from w2m_core.pipeline import grid_to_plan, plan_many, plan_walks, prepare_walk
 from w2m_core.training import augment_maps
 from w2m_core.types import Cell, Seg, Walk
@@ -224,6 +225,41 @@ def test_rooms_with_several_walks_read_the_fused_footprint_network(models: Casca
     ((at_05, _),) = run_cascade(legacy, idm, CascadeParams(fused_interior_threshold=0.5), walk_idms=twice)
     assert np.array_equal(at_05.cells, at_07.cells)
     assert at_07.interior.sum() < one.interior.sum()  # 0.7 is tighter than the one-walk 0.5
+
+
+class _AllDoors(torch.nn.Module):
+    """A stand-in door network for several walks that calls every boundary segment a door."""
+
+    n_node_features = n_walks_node_features()
+
+    def forward(self, data: Batch) -> torch.Tensor:
+        assert data.x.shape[1] == self.n_node_features  # one graph per room, reading every walk
+        n = data.x.shape[0]
+        return torch.stack([torch.zeros(n), torch.full((n,), 5.0)], dim=1)
+
+
+def test_rooms_with_several_walks_read_the_fused_door_network(models: CascadeModels) -> None:
+    """In one batch, a one-walk room's doors come from ``doors``, a two-walk room's from ``doors_fused``."""
+    idm = _idm_batch()[:2]
+    with_fused = CascadeModels(
+        models.footprint,
+        models.doors,
+        models.furniture,
+        "test",
+        dict(models.temperatures),
+        doors_fused=_AllDoors(),  # type: ignore[arg-type]
+    )
+    walks = [idm[0][None], np.stack([idm[1], idm[1]])]
+    (one, c_one), (_, c_two) = run_cascade(with_fused, idm, walk_idms=walks)
+    ((plain_one, plain_c),) = run_cascade(models, idm[:1])
+    assert np.array_equal(one.seg_h, plain_one.seg_h)
+    assert np.array_equal(c_one.door_prob_h, plain_c.door_prob_h)
+    on_loop = np.concatenate([(c_two.door_prob_h > 0).ravel(), (c_two.door_prob_v > 0).ravel()])
+    probs = np.concatenate([c_two.door_prob_h.ravel(), c_two.door_prob_v.ravel()])[on_loop]
+    assert probs.size > 0 and bool(probs.min() > 0.99)
+    # without a fused door network the two-walk room reads the single-walk one
+    ((_, c_plain_two),) = run_cascade(models, idm[1:], walk_idms=walks[1:])
+    assert float(c_plain_two.door_prob_h.max()) < 0.99
 
 
 def test_pool_door_probabilities_known_values() -> None:

@@ -6,8 +6,18 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from flows.train import FUSED_FILE, TrainBudget, calibrate_fused, fused_arrays, train_fused_footprint
-from w2m_core.nn import UNet
+from flows.train import (
+    DOORS_FUSED_FILE,
+    FUSED_FILE,
+    TrainBudget,
+    calibrate_fused,
+    calibrate_fused_doors,
+    fused_arrays,
+    fused_door_rooms,
+    train_fused_doors,
+    train_fused_footprint,
+)
+from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
 
 
 def test_fused_arrays_are_deterministic_and_labelled() -> None:
@@ -30,4 +40,33 @@ def test_the_stage_fine_tunes_the_footprint_network_and_calibrates_it(tmp_path: 
     history = json.loads((tmp_path / "footprint_fused.history.json").read_text())
     assert len(history["main"]) == 1 and np.isfinite(history["main"][0]["train_loss"])
     _, t, ece = calibrate_fused(tmp_path, budget, lambda _: None)
+    assert 0.0 < t < 100.0 and 0.0 <= ece["after"] <= 1.0 and ece["n"] > 0
+
+
+def test_fused_door_rooms_are_deterministic_and_skip_the_footprint_rooms() -> None:
+    budget = TrainBudget()
+    one = fused_door_rooms(budget, "val", 2, skip=1, workers=1)
+    two = fused_door_rooms(budget, "val", 3, skip=0, workers=2)
+    for a, b in zip(one, two[1:], strict=True):
+        assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    walk_idms, cells, seg_h, _ = two[0]
+    assert walk_idms.ndim == 3 and 1 <= walk_idms.shape[0] <= 4 and walk_idms.shape[1:] == cells.shape
+    assert seg_h.shape == (cells.shape[0] + 1, cells.shape[1])
+
+
+def test_the_fused_door_stage_trains_and_calibrates(tmp_path: Path) -> None:
+    torch.manual_seed(0)
+    torch.save(UNet(1, 2, width=4).state_dict(), tmp_path / FUSED_FILE)
+    budget = TrainBudget(
+        width=4, n_fused=0, n_fused_val=0, n_fused_doors=6, n_fused_doors_val=3, fused_door_epochs=1
+    )
+    val = train_fused_doors(tmp_path, tmp_path, budget, lambda _: None)
+    assert len(val) == 3 and all(g.x.shape[1] == n_walks_node_features() for g in val)
+    state = torch.load(tmp_path / DOORS_FUSED_FILE, weights_only=True)
+    torch.manual_seed(7)  # the stage's initialisation seed (budget.seed + 7): it trained away from it
+    fresh = DoorGCN(n_node_features=n_walks_node_features()).state_dict()
+    assert any(not torch.equal(state[k], v) for k, v in fresh.items())
+    history = json.loads((tmp_path / "doors_fused.history.json").read_text())
+    assert len(history["main"]) == 1 and history["door_weight"] > 1.0
+    _, t, ece = calibrate_fused_doors(tmp_path, budget, lambda _: None)
     assert 0.0 < t < 100.0 and 0.0 <= ece["after"] <= 1.0 and ece["n"] > 0

@@ -68,6 +68,25 @@ def test_the_fused_footprint_network_round_trips_and_is_checked(tmp_path: Path) 
         load_cascade(tmp_path)
 
 
+def test_the_fused_door_network_round_trips_and_is_checked(tmp_path: Path) -> None:
+    m = _models()
+    torch.manual_seed(3)
+    m.doors_fused = DoorGCN()
+    m.temperatures["doors_fused"] = 0.9
+    card = save_cascade(m.eval(), tmp_path, CARD)
+    assert "doors_fused.pt" in card["sha256"]
+    loaded = load_cascade(tmp_path)
+    assert loaded.doors_fused is not None and loaded.temperatures["doors_fused"] == 0.9
+    for a, b in zip(
+        m.doors_fused.state_dict().values(), loaded.doors_fused.state_dict().values(), strict=True
+    ):
+        assert torch.equal(a, b)
+    with (tmp_path / "doors_fused.pt").open("ab") as f:
+        f.write(b"x")
+    with pytest.raises(ModelNotFoundError, match="does not match its model card"):
+        load_cascade(tmp_path)
+
+
 def test_the_shipped_models_have_a_fused_footprint_network() -> None:
     card = read_card()
     assert card["version"] == "w2m-cascade-1.1"

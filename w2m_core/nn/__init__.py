@@ -20,9 +20,11 @@ from w2m_core.nn._door_graph import (
     N_NODE_FEATURES,
     DoorGraph,
     build_door_graph,
+    build_walks_door_graph,
     door_graph_to_pyg,
     door_labels,
     n_node_features,
+    n_walks_node_features,
 )
 from w2m_core.nn._unet import ADAM_BETAS, UNet, make_optimiser, masked_cross_entropy, unet_train_step
 
@@ -38,6 +40,7 @@ __all__ = [
     "UNet",
     "balanced_door_weight",
     "build_door_graph",
+    "build_walks_door_graph",
     "door_graph_to_pyg",
     "door_labels",
     "door_loss",
@@ -45,5 +48,6 @@ __all__ = [
     "make_optimiser",
     "masked_cross_entropy",
     "n_node_features",
+    "n_walks_node_features",
     "unet_train_step",
 ]

@@ -217,6 +217,45 @@ def build_door_graph(loop: BoundaryLoop, idm: NDArray[np.floating], k_cells: int
     return DoorGraph(x=x, edge_index=edge_index, edge_attr=edge_attr, loop=loop)
 
 
+def n_walks_node_features(k_cells: int = K_CELLS) -> int:
+    """Node feature width of :func:`build_walks_door_graph`: ``3 k_cells + 6``."""
+    return n_node_features(k_cells) + 2 * k_cells
+
+
+def build_walks_door_graph(
+    loop: BoundaryLoop, walk_idms: NDArray[np.floating], k_cells: int = K_CELLS
+) -> DoorGraph:
+    """The door graph of a room with several registered walks: what every walk shows at each segment.
+
+    Parameters
+    ----------
+    loop : the room's clockwise boundary loop.
+    walk_idms : (w, n, n) inverse-distance maps of the room's registered walks, values in [0, 1].
+    k_cells : inverse-distance cells read to the right of every segment.
+
+    Returns
+    -------
+    The graph of :func:`build_door_graph` on the walks' fused map (their maximum), with ``2 k``
+    more columns per node: ``k+6 .. 2k+5`` the mean over the walks of the ``k`` cells to the right
+    (each walk's own reading), ``2k+6 .. 3k+5`` the share of the walks that came near each of those
+    cells (reading > 0). Shape ``x``: :math:`(m, 3k + 6)`.
+
+    Raises
+    ------
+    InvalidInputError
+        As :func:`build_door_graph`, or if ``walk_idms`` is not (w, n, n) with w >= 1.
+    """
+    maps = np.asarray(walk_idms, dtype=np.float32)
+    if maps.ndim != 3 or maps.shape[0] < 1:
+        raise InvalidInputError(f"walk_idms has shape {maps.shape}, expected (w, n, n) with w >= 1")
+    fused = build_door_graph(loop, maps.max(axis=0), k_cells)
+    reads = np.stack([_idm_to_the_right(loop, m, k_cells) for m in maps])  # (w, m, k)
+    x = np.concatenate([fused.x, reads.mean(axis=0), (reads > 0).mean(axis=0)], axis=1)
+    return DoorGraph(
+        x=x.astype(np.float32), edge_index=fused.edge_index, edge_attr=fused.edge_attr, loop=loop
+    )
+
+
 def door_labels(
     loop: BoundaryLoop, seg_h: NDArray[np.integer], seg_v: NDArray[np.integer]
 ) -> NDArray[np.int64]:

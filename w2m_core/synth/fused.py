@@ -37,6 +37,8 @@ class FusedSample:
     ----------
     sample : the room, its labels and its four walks (grid frame).
     idm : (n, n) float32, the maximum of the maps of the fused walks, each where the registration put it.
+    walk_idms : (n_fused, n, n) float32, those maps one by one (the first walk's first), what the door
+        stage reads walk by walk.
     n_walks : walks drawn for the room (2-4).
     n_fused : walks whose evidence is in ``idm`` (the first always).
     north_up : whether the walks were registered as north-up walks.
@@ -44,6 +46,7 @@ class FusedSample:
 
     sample: Sample
     idm: NDArray[np.float32]
+    walk_idms: NDArray[np.float32]
     n_walks: int
     n_fused: int
     north_up: bool
@@ -97,5 +100,5 @@ def fused_training_sample(index: int, spec: SampleSpec, rng: np.random.Generator
         if f.fused[k]:  # where the registration put walk k, in the first walk's (= the grid's) frame
             placed = f.transform.grid_to_walk(f.transforms[k].walk_to_grid(moved[k].xy_m))
             maps.append(walk_idm(Walk(moved[k].t_s, placed), spec.grid))
-    idm = np.max(np.stack(maps), axis=0).astype(np.float32)
-    return FusedSample(s, idm, n, int(f.fused.sum()), north)
+    walk_idms = np.stack(maps).astype(np.float32)
+    return FusedSample(s, walk_idms.max(axis=0), walk_idms, n, int(f.fused.sum()), north)

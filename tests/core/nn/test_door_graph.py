@@ -11,9 +11,11 @@ from w2m_core.nn import (
     N_NODE_FEATURES,
     DoorGraph,
     build_door_graph,
+    build_walks_door_graph,
     door_graph_to_pyg,
     door_labels,
     n_node_features,
+    n_walks_node_features,
 )
 from w2m_core.nn._door_graph import COL_CORNER_M, COL_IDM, COL_ORIENTATION
 
@@ -137,6 +139,29 @@ def test_idm_features_read_the_cells_to_the_right() -> None:
     assert np.array_equal(g.x[_node(loop, VERTICAL, 35, 28), cols], expected)
     # Left wall at row 25: columns 20..29.
     assert np.array_equal(g.x[_node(loop, VERTICAL, 25, 20), cols], idm[25, 20:30])
+
+
+def test_walks_graph_reads_the_fused_map_the_mean_and_the_share_of_walks() -> None:
+    """Two walks: one shows the coded map, the other only the cells of row 20 (the bottom row)."""
+    loop = _l_loop()
+    a = _coded_idm()
+    b = np.zeros_like(a)
+    b[20, :] = 0.5
+    g = build_walks_door_graph(loop, np.stack([a, b]))
+    assert g.x.shape == (len(loop), n_walks_node_features()) == (80, 36)
+    fused = build_door_graph(loop, np.maximum(a, b))
+    assert np.array_equal(g.x[:, :N_NODE_FEATURES], fused.x)
+    assert np.array_equal(g.edge_index, fused.edge_index) and np.array_equal(g.edge_attr, fused.edge_attr)
+    k = _node(loop, HORIZONTAL, 20, 30)  # bottom wall at column 30: rows 20..29 upwards
+    mean = g.x[k, N_NODE_FEATURES : N_NODE_FEATURES + 10]
+    share = g.x[k, N_NODE_FEATURES + 10 :]
+    assert np.allclose(mean, (a[20:30, 30] + np.r_[0.5, np.zeros(9)]) / 2)
+    assert np.array_equal(share, np.r_[1.0, np.full(9, 0.5)].astype(np.float32))
+    # one walk: its own graph, its mean, and a share of 1 wherever it came near
+    one = build_walks_door_graph(loop, b[None])
+    assert np.array_equal(one.x[:, COL_IDM : COL_IDM + 10], one.x[:, N_NODE_FEATURES : N_NODE_FEATURES + 10])
+    with pytest.raises(InvalidInputError, match="walk_idms"):
+        build_walks_door_graph(loop, a)
 
 
 def test_idm_ray_stops_at_the_first_wall() -> None:
