@@ -18,7 +18,7 @@ import torch
 import w2m_core
 from w2m_core.cascade import CascadeModels
 from w2m_core.errors import ModelNotFoundError
-from w2m_core.nn import N_NODE_FEATURES, DoorGCN, UNet
+from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
 
 DEFAULT_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v1"
 FILES = {"footprint": "footprint.pt", "doors": "doors.pt", "furniture": "furniture.pt"}
@@ -53,6 +53,11 @@ def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict
         if (out / extra).is_file():
             sums[extra] = sha256_of(out / extra)
     full = {**card, "version": models.version, "temperatures": models.temperatures, "sha256": sums}
+    if models.doors_fused is not None:
+        full["architecture"] = {
+            **card.get("architecture", {}),
+            "doors_fused_node_features": models.doors_fused.n_node_features,
+        }
     (out / "card.json").write_text(json.dumps(full, indent=2, sort_keys=True) + "\n")
     return full
 
@@ -85,7 +90,9 @@ def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
         _load_checked(fused, model_dir / FUSED_FILE, card)
     doors_fused = None
     if DOORS_FUSED_FILE in card["sha256"]:
-        doors_fused = DoorGCN(n_node_features=int(arch.get("doors_fused_node_features", N_NODE_FEATURES)))
+        doors_fused = DoorGCN(
+            n_node_features=int(arch.get("doors_fused_node_features", n_walks_node_features()))
+        )
         _load_checked(doors_fused, model_dir / DOORS_FUSED_FILE, card)
     return CascadeModels(
         footprint=nets["footprint"],  # type: ignore[arg-type]

@@ -18,14 +18,18 @@ The networks were trained on single walks. A room with several registered walks 
   (``"interior_fused"``); a cell is inside from a calibrated probability of
   ``CascadeParams.fused_interior_threshold``. A model set without that network (older folders)
   uses the single-walk one with the threshold ``SINGLE_NETWORK_FUSED_THRESHOLD`` (0.7);
-- doors are classified on the boundary loop of that footprint **once per walk**, the node features
-  reading that walk's own map (so each graph looks like a single-walk graph), and the calibrated
-  per-segment probabilities ``p_1 .. p_w`` are pooled (``CascadeParams.door_pooling``):
+- doors are classified on the boundary loop of that footprint. A model set with a door network for
+  several walks (``CascadeModels.doors_fused``, trained on such rooms) builds **one graph per room**
+  whose nodes read every walk (:func:`w2m_core.nn.build_walks_door_graph`: the fused map's features
+  of the single-walk graph, plus the walks' mean reading and the share of walks that came near each
+  cell), calibrated by ``temperatures["doors_fused"]``, a door from
+  ``CascadeParams.fused_door_threshold``. Without it (older model folders) the single-walk network
+  classifies the loop **once per walk**, the node features reading that walk's own map, and the
+  calibrated per-segment probabilities ``p_1 .. p_w`` are pooled (``CascadeParams.door_pooling``):
   ``"mean"`` (the default: a door is where the walks agree on average, so a wall one walk happened
   to touch does not become a door), ``"max"`` (a door is where any walk shows one), ``"noisy_or"``
-  (``1 - prod_k (1 - p_k)``), or ``"fused"`` (one graph on the fused map). Thresholds, door
-  cleaning and the endpoint rule (every walk's two ends) then apply to the pooled probabilities as
-  for one walk.
+  (``1 - prod_k (1 - p_k)``), or ``"fused"`` (one graph on the fused map). Door cleaning and the
+  endpoint rule (every walk's two ends) then apply as for one walk.
 
 With one walk every rule gives the single-walk cascade exactly. Measured in docs/benchmarks.md
 (``benchmarks/eval_fusion.py``).
@@ -50,7 +54,6 @@ from torch_geometric.data import Batch  # type: ignore[import-untyped]
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import BoundaryLoop, extract_boundary_loop, make_grid
 from w2m_core.nn import (
-    N_NODE_FEATURES,
     DoorGCN,
     UNet,
     build_door_graph,
@@ -133,8 +136,10 @@ before the fused network existed, docs/benchmarks.md)."""
 class CascadeModels:
     """The trained networks, their calibration temperatures and a version string.
 
-    ``footprint_fused`` (optional) is the footprint network for rooms with several walks (module
-    docstring), calibrated by ``temperatures["interior_fused"]``.
+    ``footprint_fused`` and ``doors_fused`` (optional) are the footprint and door networks for rooms
+    with several walks (module docstring), calibrated by ``temperatures["interior_fused"]`` and
+    ``temperatures["doors_fused"]``; ``doors_fused`` reads one graph per room
+    (:func:`w2m_core.nn.build_walks_door_graph`, ``n_walks_node_features()`` features per node).
     """
 
     footprint: UNet
@@ -353,7 +358,7 @@ def _door_probabilities(
         rooms = [int(b) for b in np.flatnonzero(members)]
         if not rooms or net is None:
             continue
-        if stage == "doors" or net.n_node_features == N_NODE_FEATURES:
+        if stage == "doors":
             graphs = [door_graph_to_pyg(build_door_graph(loops[b], m)) for b in rooms for m in door_maps[b]]
             rows = [len(door_maps[b]) for b in rooms]
         else:

@@ -7,7 +7,7 @@ import torch
 from storage.models import load_cascade, read_card, save_cascade
 from w2m_core.cascade import CascadeModels, run_cascade
 from w2m_core.errors import ModelNotFoundError
-from w2m_core.nn import DoorGCN, UNet
+from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
 
 CARD = {"architecture": {"footprint_width": 4, "furniture_width": 4, "levels": 3}}
 
@@ -71,7 +71,7 @@ def test_the_fused_footprint_network_round_trips_and_is_checked(tmp_path: Path) 
 def test_the_fused_door_network_round_trips_and_is_checked(tmp_path: Path) -> None:
     m = _models()
     torch.manual_seed(3)
-    m.doors_fused = DoorGCN()
+    m.doors_fused = DoorGCN(n_node_features=n_walks_node_features())
     m.temperatures["doors_fused"] = 0.9
     card = save_cascade(m.eval(), tmp_path, CARD)
     assert "doors_fused.pt" in card["sha256"]
@@ -87,8 +87,11 @@ def test_the_fused_door_network_round_trips_and_is_checked(tmp_path: Path) -> No
         load_cascade(tmp_path)
 
 
-def test_the_shipped_models_have_a_fused_footprint_network() -> None:
+def test_the_shipped_models_have_fused_footprint_and_door_networks() -> None:
     card = read_card()
-    assert card["version"] == "w2m-cascade-1.1"
+    assert card["version"] == "w2m-cascade-1.2"
     assert "interior_fused" in card["temperatures"] and "fused" in card["data"]
-    assert load_cascade().footprint_fused is not None
+    assert "doors_fused" in card["temperatures"] and "fused_doors" in card["data"]
+    models = load_cascade()
+    assert models.footprint_fused is not None and models.doors_fused is not None
+    assert models.doors_fused.n_node_features == n_walks_node_features()
