@@ -462,23 +462,12 @@ def add_fused_footprint(out: Path, budget: TrainBudget, log: Callable[[str], Non
     What ``make train`` does for this network (stage ``footprint-fused`` then ``calibrate``), for a
     folder whose other networks are already trained: they are not touched.
     """
-    from storage.models import read_card, sha256_of
-
     val = train_fused_footprint(out, out, budget, log)
     _, t, ece = calibrate_fused(out, budget, log, val)
-    card = read_card(out)
-    card["temperatures"]["interior_fused"] = t
-    card["calibration_ece_val"]["interior_fused"] = ece
-    card["sha256"][FUSED_FILE] = sha256_of(out / FUSED_FILE)
-    card["history"]["footprint_fused"] = json.loads((out / "footprint_fused.history.json").read_text())
-    card["budget"] = {
-        **card["budget"],
-        **{k: v for k, v in asdict(budget).items() if k.startswith(("n_fused", "fused"))},
-    }
-    card["data"]["fused"] = _fused_card(budget)
-    card["version"] = VERSION
-    (out / "card.json").write_text(json.dumps(card, indent=2, sort_keys=True) + "\n")
-    return card
+    keys = ("n_fused", "n_fused_val", "fused_epochs", "fused_lr")
+    return _amend_card(
+        out, budget, FUSED_FILE, "interior_fused", (t, ece), keys, ("fused", _fused_card(budget))
+    )
 
 
 def add_fused_doors(out: Path, budget: TrainBudget, log: Callable[[str], None]) -> dict[str, Any]:
@@ -488,22 +477,40 @@ def add_fused_doors(out: Path, budget: TrainBudget, log: Callable[[str], None]) 
     whose other networks (the fused footprint network included) are already trained: they are not
     touched.
     """
-    from storage.models import read_card, sha256_of
     from w2m_core.nn import n_walks_node_features
 
     val = train_fused_doors(out, out, budget, log)
     _, t, ece = calibrate_fused_doors(out, budget, log, val)
-    card = read_card(out)
-    card["temperatures"]["doors_fused"] = t
-    card["calibration_ece_val"]["doors_fused"] = ece
-    card["sha256"][DOORS_FUSED_FILE] = sha256_of(out / DOORS_FUSED_FILE)
-    card["history"]["doors_fused"] = json.loads((out / "doors_fused.history.json").read_text())
+    keys = ("n_fused_doors", "n_fused_doors_val", "fused_door_epochs", "fused_door_lr")
+    data = ("fused_doors", _fused_doors_card(budget))
+    card = _amend_card(out, budget, DOORS_FUSED_FILE, "doors_fused", (t, ece), keys, data)
     card["architecture"]["doors_fused_node_features"] = n_walks_node_features()
-    card["budget"] = {
-        **card["budget"],
-        **{k: v for k, v in asdict(budget).items() if k.startswith(("n_fused_doors", "fused_door"))},
-    }
-    card["data"]["fused_doors"] = _fused_doors_card(budget)
+    (out / "card.json").write_text(json.dumps(card, indent=2, sort_keys=True) + "\n")
+    return card
+
+
+def _amend_card(
+    out: Path,
+    budget: TrainBudget,
+    file: str,
+    stage: str,
+    calibration: tuple[float, dict[str, Any]],
+    budget_keys: tuple[str, ...],
+    data: tuple[str, dict[str, Any]],
+) -> dict[str, Any]:
+    """Add one network (``file``, its history beside it) to the card of ``out``.
+
+    Its temperature, ECE, sha256, history, budget and data entries; the version becomes ``VERSION``.
+    """
+    from storage.models import read_card, sha256_of
+
+    name = Path(file).stem
+    card = read_card(out)
+    card["temperatures"][stage], card["calibration_ece_val"][stage] = calibration
+    card["sha256"][file] = sha256_of(out / file)
+    card["history"][name] = json.loads((out / f"{name}.history.json").read_text())
+    card["budget"] = {**card["budget"], **{k: v for k, v in asdict(budget).items() if k in budget_keys}}
+    card["data"][data[0]] = data[1]
     card["version"] = VERSION
     (out / "card.json").write_text(json.dumps(card, indent=2, sort_keys=True) + "\n")
     return card
