@@ -91,7 +91,7 @@ class CascadeParams:
         within this distance, is also a door (people enter and leave through doors, paper Sec. 7.2);
         0 keeps the paper's cascade.
     door_pooling : how a room with several walks pools its per-walk door probabilities (see the
-        module docstring); no effect on one walk. ``"mean"`` was best on the validation rooms
+        module docstring); no effect on one walk, nor when the model set has ``doors_fused``. ``"mean"`` was best on the validation rooms
         (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
     fused_interior_threshold : interior probability from which a cell is inside, for a room with
         several walks, read from ``CascadeModels.footprint_fused`` (one walk: 0.5 from the single-walk
@@ -264,7 +264,9 @@ def run_cascade(
     x = np.array(idm, dtype=np.float32)
     if x.ndim != 3 or x.shape[1:] != (grid.n_cells, grid.n_cells):
         raise InvalidInputError(f"idm has shape {x.shape}, expected (B, {grid.n_cells}, {grid.n_cells})")
-    door_maps = _door_stage_maps(x, walk_idms, params.door_pooling)
+    # a fused door network reads every walk of a room in one graph: there is nothing to pool
+    pooling = params.door_pooling if models.doors_fused is None else "mean"
+    door_maps = _door_stage_maps(x, walk_idms, pooling)
     n_walks = [1] * x.shape[0] if walk_idms is None else [len(w) for w in walk_idms]
     models.eval()
     n = grid.n_cells
