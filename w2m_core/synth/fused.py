@@ -36,20 +36,24 @@ class FusedSample:
     Attributes
     ----------
     sample : the room, its labels and its four walks (grid frame).
-    idm : (n, n) float32, the maximum of the maps of the fused walks, each where the registration put it.
-    walk_idms : (n_fused, n, n) float32, those maps one by one (the first walk's first), what the door
-        stage reads walk by walk.
+    walk_idms : (n_fused, n, n) float32, the maps of the fused walks, each where the registration put
+        it (the first walk's first), what the door stage reads; ``idm`` is their maximum.
     n_walks : walks drawn for the room (2-4).
     n_fused : walks whose evidence is in ``idm`` (the first always).
     north_up : whether the walks were registered as north-up walks.
     """
 
     sample: Sample
-    idm: NDArray[np.float32]
     walk_idms: NDArray[np.float32]
     n_walks: int
     n_fused: int
     north_up: bool
+
+    @property
+    def idm(self) -> NDArray[np.float32]:
+        """(n, n) float32, the fused map: the pixel-wise maximum of ``walk_idms``, as at inference."""
+        fused: NDArray[np.float32] = self.walk_idms.max(axis=0)
+        return fused
 
 
 def turned_walk(walk: Walk, angle_rad: float, shift_m: NDArray[np.float64] | float = 0.0) -> Walk:
@@ -101,4 +105,4 @@ def fused_training_sample(index: int, spec: SampleSpec, rng: np.random.Generator
             placed = f.transform.grid_to_walk(f.transforms[k].walk_to_grid(moved[k].xy_m))
             maps.append(walk_idm(Walk(moved[k].t_s, placed), spec.grid))
     walk_idms = np.stack(maps).astype(np.float32)
-    return FusedSample(s, walk_idms.max(axis=0), walk_idms, n, int(f.fused.sum()), north)
+    return FusedSample(s, walk_idms, n, int(f.fused.sum()), north)
