@@ -9,7 +9,7 @@ JOBS ?= 2
 
 all: test
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml w2m_core/recordings/_android_scan.c
 	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) (Python 3.11) on PATH" >&2; exit 2; }
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip

@@ -1,12 +1,14 @@
-"""Android sensor log parsing speed: the vectorised reader against a plain line-by-line parser.
+"""Android sensor log parsing speed: the reader against a plain line-by-line parser.
 
 Usage::
 
     python benchmarks/bench_android_parse.py [--file LOG] [--repeat 9]
 
 By default LOG is the ~1 MB ILC recording F1/5dd9e7c59191710006b57063 (decompressed into a temporary
-file first, so both parsers read the same plain text and gzip time is not measured). Both parsers
-return the same arrays (checked); the median of ``--repeat`` runs of each, interleaved, is reported.
+file first, so every parser reads the same plain text and gzip time is not measured). Three parsers:
+``read_android_log`` (the compiled one-pass scanner where it is built), the vectorised numpy/Arrow
+reader alone (what ``read_android_log`` falls back to), and the plain parser. All return the same
+arrays (checked); the median of ``--repeat`` runs of each, interleaved, is reported.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from w2m_core.recordings import _android
 from w2m_core.recordings._android import read_android_log
 
 DEFAULT = (
@@ -69,24 +72,33 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         p = Path(tmp) / "log.txt"
         p.write_bytes(text)
-        log, ref = read_android_log(p), naive_parse(p)  # warm up, and check both agree
-        np.testing.assert_allclose(log.accelerometer.values, ref["TYPE_ACCELEROMETER"][:, 1:])
-        np.testing.assert_allclose(log.accelerometer.t_s, ref["TYPE_ACCELEROMETER"][:, 0])
-        np.testing.assert_allclose(log.waypoints.xy_m, ref["TYPE_WAYPOINT"][:, 1:])
-        fast, slow = [], []
+        log, ref = read_android_log(p), naive_parse(p)  # warm up, and check that all agree
+        vec = _android._read_vectorised(p, p.read_bytes(), "error")
+        for got in (log, vec):
+            np.testing.assert_allclose(got.accelerometer.values, ref["TYPE_ACCELEROMETER"][:, 1:])
+            np.testing.assert_allclose(got.accelerometer.t_s, ref["TYPE_ACCELEROMETER"][:, 0])
+            np.testing.assert_allclose(got.waypoints.xy_m, ref["TYPE_WAYPOINT"][:, 1:])
+        assert log.rotation_vector.values.tobytes() == vec.rotation_vector.values.tobytes()
+        fast, vectorised, slow = [], [], []
         for _ in range(args.repeat):
             t0 = time.perf_counter()
             read_android_log(p)
             t1 = time.perf_counter()
             naive_parse(p)
             t2 = time.perf_counter()
+            _android._read_vectorised(p, _android._load_bytes(p), "error")
+            t3 = time.perf_counter()
+            naive_parse(p)
             fast.append(t1 - t0)
             slow.append(t2 - t1)
-    mf, ms = statistics.median(fast), statistics.median(slow)
+            vectorised.append(t3 - t2)
+    mf, mv, ms = statistics.median(fast), statistics.median(vectorised), statistics.median(slow)
+    built = "built" if _android._android_scan is not None else "NOT built (vectorised reader only)"
     print(f"file: {args.file.name} ({len(text) / 1e6:.2f} MB plain, {log.report.n_lines} lines)")
-    print(f"read_android_log : {mf * 1e3:8.2f} ms (median of {args.repeat})")
+    print(f"compiled scanner : {built}")
+    print(f"read_android_log : {mf * 1e3:8.2f} ms (median of {args.repeat})  {ms / mf:5.1f}x")
+    print(f"vectorised alone : {mv * 1e3:8.2f} ms (median of {args.repeat})  {ms / mv:5.1f}x")
     print(f"line-by-line     : {ms * 1e3:8.2f} ms (median of {args.repeat})")
-    print(f"speed-up         : {ms / mf:8.1f}x")
 
 
 if __name__ == "__main__":

@@ -18,14 +18,24 @@ type                                      values kept (units)
 
 Every other type (``TYPE_WIFI``, ``TYPE_BEACON``, ``TYPE_DIST1`` ...) is skipped and counted.
 
-Parsing is vectorised, with a fixed number of numpy and Arrow calls per file (not per line): one
+Two readers share this contract. The compiled one-pass scanner (``_android_scan.c``, built when the
+package is installed with a C compiler at hand) reads a well-formed file: one pass over its bytes
+finds the lines and fields, converts the numbers exactly (Clinger's fast path, otherwise ``strtod``:
+correctly rounded, as Arrow's cast) and fills per-type tables; the arrays returned are read-only views
+of those tables, without copies. It accepts only files that the vectorised reader reads without an
+error, a backwards time or a repair, with the same bits in every array (checked by the tests on
+generated, mutated and real logs), and declines every other file, which the vectorised reader then
+reads: it names each error, or sorts.
+
+The vectorised reader uses a fixed number of numpy and Arrow calls per file (not per line): one
 numpy pass finds every tab and newline; the type fields of all data lines, as one zero-copy Arrow
 binary array, are looked up in the known names at once (``pyarrow.compute.index_in``); per read type,
 the byte spans of the timestamp and the values needed on every line are gathered as fixed-size
 records into zero-copy Arrow string arrays (the type fields and separators between them are null
 elements), and a single ``pyarrow.compute.cast`` converts them all to float64. The file-sized
 working arrays are reused between calls (per thread). Only when a check fails is the offending line
-located (by bisection for unparsable numbers).
+located (by bisection for unparsable numbers). Without the compiled scanner it reads every file, about
+three times slower.
 """
 
 from __future__ import annotations
@@ -49,6 +59,11 @@ from numpy.typing import NDArray
 
 from w2m_core.errors import InvalidInputError, RecordingError, RecordingNotFoundError
 from w2m_core.types import readonly_array
+
+try:  # the compiled scanner, built when the package is installed (a C compiler is needed)
+    from w2m_core.recordings import _android_scan
+except ImportError:  # pragma: no cover - without it the vectorised reader reads every file
+    _android_scan = None  # type: ignore[assignment]
 
 __all__ = [
     "AndroidLogReport",
@@ -100,6 +115,17 @@ class SensorSeries:
     def empty(cls, n_values: int) -> SensorSeries:
         """A series without events, ``values`` of shape ``(0, n_values)``."""
         return cls(np.zeros(0), np.zeros((0, n_values)))
+
+    @classmethod
+    def _of_readonly(cls, t_s: NDArray[np.float64], values: NDArray[np.float64]) -> SensorSeries:
+        """A series of read-only float64 arrays that pass the checks of ``__post_init__``, kept as is.
+
+        Only for arrays over memory that nothing can change (the compiled scanner's ``bytes``).
+        """
+        series = object.__new__(cls)
+        object.__setattr__(series, "t_s", t_s)
+        object.__setattr__(series, "values", values)
+        return series
 
     @classmethod
     def _of_checked(cls, t_s: NDArray[np.float64], values: NDArray[np.float64]) -> SensorSeries:
@@ -257,8 +283,10 @@ _SKIPPED_KNOWN = (
 )
 _NAMES: tuple[str, ...] = (*_READ, *_SKIPPED_KNOWN)
 _N_READ = len(_READ)
-_NAME_SET = pa.array([name.encode() for name in _NAMES], type=pa.binary())
+_NAME_BYTES = tuple(name.encode() for name in _NAMES)
+_NAME_SET = pa.array(_NAME_BYTES, type=pa.binary())
 _N_VALUES = tuple(n for _, n in _READ.values())
+_QUATERNION_CODE = _NAMES.index("TYPE_ROTATION_VECTOR")  # converted to quaternions when read
 
 
 def _runs_of_equal_value_counts() -> tuple[tuple[int, int, int], ...]:
@@ -578,13 +606,12 @@ def _unknown_names(
 
 
 def _parse_header(
-    scan: _Scan, header_lines: NDArray[np.intp]
+    buf: NDArray[np.uint8], spans: list[tuple[int, int]]
 ) -> tuple[dict[str, str], float | None, float | None, str | None]:
+    """Header pairs, start and end time (s) and phone model from the ``#`` lines at byte ``spans``."""
     header: dict[str, str] = {}
-    for k in header_lines[:_MAX_HEADER_LINES].tolist():
-        a = int(scan.line_start[k])
-        b = int(scan.line_end[k])
-        text = scan.buf[a:b].tobytes().decode("utf-8", errors="replace")
+    for a, b in spans[:_MAX_HEADER_LINES]:
+        text = buf[a:b].tobytes().decode("utf-8", errors="replace")
         fields = [f.strip() for f in text[1:].split("\t")]
         if any(f.startswith("type:") for f in fields):  # a sensor description line
             continue
@@ -656,6 +683,76 @@ def read_android_log(path: PathLike, *, on_backwards: Literal["error", "sort"] =
         raise RecordingError(
             f"{p}: the file is empty; expected lines unix_ms<TAB>TYPE_...<TAB>values (an Android sensor log)"
         )
+    log = _read_compiled(p, data) if _android_scan is not None else None
+    return log if log is not None else _read_vectorised(p, data, on_backwards)
+
+
+def _read_compiled(p: Path, data: bytes | memoryview) -> ImuLog | None:
+    """The log read by the compiled one-pass scanner, or ``None`` where it declines the file.
+
+    The scanner (``_android_scan.c``) accepts only files that :func:`_read_vectorised` reads without
+    error, time going backwards or anything to repair, and returns the same numbers (correctly
+    rounded conversions in both); anything else is left to :func:`_read_vectorised`, which names the
+    error or sorts.
+    """
+    assert _android_scan is not None
+    found = _android_scan.scan(data, _NAME_BYTES, _N_VALUES, _QUATERNION_CODE)
+    if found is None:
+        return None
+    n_lines, n_blank, header_spans, name_counts, unknown_spans, tables = found
+    rows_by_type = {_NAMES[k]: name_counts[k] for k in range(_N_READ) if name_counts[k]}
+    if not any(name in _IMU_MAIN for name in rows_by_type):
+        return None  # (the vectorised reader raises the error)
+    skipped = {_NAMES[k]: name_counts[k] for k in range(_N_READ, len(_NAMES)) if name_counts[k]}
+    buf = np.frombuffer(data, dtype=np.uint8)
+    if unknown_spans:
+        unknown = np.frombuffer(unknown_spans, dtype=np.int64).reshape(-1, 2).astype(np.intp)
+        for name, c in _unknown_names(buf, unknown[:, 0], unknown[:, 1]).items():
+            skipped[name] = skipped.get(name, 0) + c
+    series: dict[str, SensorSeries] = {}
+    for k, (t_bytes, v_bytes) in enumerate(tables):
+        if name_counts[k]:  # (read-only arrays over the immutable bytes: no copies)
+            t_s = np.frombuffer(t_bytes, dtype=np.float64)
+            values = np.frombuffer(v_bytes, dtype=np.float64).reshape(name_counts[k], -1)
+            series[_NAMES[k]] = SensorSeries._of_readonly(t_s, values)
+    head = np.frombuffer(header_spans, dtype=np.int64).reshape(-1, 2)[:_MAX_HEADER_LINES]
+    header, start_s, end_s, model = _parse_header(buf, [(int(a), int(b)) for a, b in head.tolist()])
+    wp = series.get("TYPE_WAYPOINT")
+    report = AndroidLogReport(
+        path=p,
+        n_lines=n_lines,
+        rows_by_type=MappingProxyType(rows_by_type),
+        skipped_by_type=MappingProxyType(skipped),
+        n_sorted_by_type=MappingProxyType({}),
+        n_header_lines=len(header_spans) // 16,
+        n_blank_lines=n_blank,
+    )
+
+    def main(name: str) -> SensorSeries:
+        s = series.get(name)
+        return s if s is not None else SensorSeries.empty(4 if name == "TYPE_ROTATION_VECTOR" else 3)
+
+    return ImuLog(
+        accelerometer=main("TYPE_ACCELEROMETER"),
+        gyroscope=main("TYPE_GYROSCOPE"),
+        magnetometer=main("TYPE_MAGNETIC_FIELD"),
+        rotation_vector=main("TYPE_ROTATION_VECTOR"),
+        waypoints=Waypoints(wp.t_s, wp.values)
+        if wp is not None
+        else Waypoints(np.zeros(0), np.zeros((0, 2))),
+        report=report,
+        accelerometer_uncalibrated=series.get("TYPE_ACCELEROMETER_UNCALIBRATED"),
+        gyroscope_uncalibrated=series.get("TYPE_GYROSCOPE_UNCALIBRATED"),
+        magnetometer_uncalibrated=series.get("TYPE_MAGNETIC_FIELD_UNCALIBRATED"),
+        start_time_s=start_s,
+        end_time_s=end_s,
+        phone_model=model,
+        header=MappingProxyType(header),
+    )
+
+
+def _read_vectorised(p: Path, data: bytes | memoryview, on_backwards: Literal["error", "sort"]) -> ImuLog:
+    """The log read by the vectorised numpy and Arrow scan (every file, every error)."""
     scan = _scan(data)
     buf, line_sep = scan.buf, scan.line_sep
     n_lines = int(line_sep.shape[0])
@@ -790,7 +887,9 @@ def read_android_log(path: PathLike, *, on_backwards: Literal["error", "sort"] =
 
     wp = series.get("TYPE_WAYPOINT", (np.zeros(0), np.zeros((0, 2))))
     header_lines = np.flatnonzero(is_header)
-    header, start_s, end_s, model = _parse_header(scan, header_lines)
+    head = header_lines[:_MAX_HEADER_LINES]
+    spans = list(zip(scan.line_start[head].tolist(), scan.line_end[head].tolist(), strict=True))
+    header, start_s, end_s, model = _parse_header(buf, spans)
     report = AndroidLogReport(
         path=p,
         n_lines=n_lines,
