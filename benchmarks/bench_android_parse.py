@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/bench_android_parse.py [--file LOG] [--repeat 9]
+    python benchmarks/bench_android_parse.py [--file LOG | --all-in DIR] [--repeat 9]
 
 By default LOG is the ~1 MB ILC recording F1/5dd9e7c59191710006b57063 (decompressed into a temporary
 file first, so every parser reads the same plain text and gzip time is not measured). Three parsers:
@@ -62,12 +62,9 @@ def naive_parse(path: Path) -> dict[str, np.ndarray]:
     return {k: np.asarray(v) for k, v in rows.items() if v}
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--file", type=Path, default=DEFAULT)
-    ap.add_argument("--repeat", type=int, default=9)
-    args = ap.parse_args()
-    raw = args.file.read_bytes()
+def measure(path: Path, repeat: int) -> tuple[float, float, float, int, int]:
+    """Medians (s) of the reader, the vectorised reader alone and the plain parser; bytes, lines."""
+    raw = path.read_bytes()
     text = gzip.decompress(raw) if raw[:2] == b"\x1f\x8b" else raw
     with tempfile.TemporaryDirectory() as tmp:
         p = Path(tmp) / "log.txt"
@@ -77,10 +74,11 @@ def main() -> None:
         for got in (log, vec):
             np.testing.assert_allclose(got.accelerometer.values, ref["TYPE_ACCELEROMETER"][:, 1:])
             np.testing.assert_allclose(got.accelerometer.t_s, ref["TYPE_ACCELEROMETER"][:, 0])
-            np.testing.assert_allclose(got.waypoints.xy_m, ref["TYPE_WAYPOINT"][:, 1:])
+            if "TYPE_WAYPOINT" in ref:
+                np.testing.assert_allclose(got.waypoints.xy_m, ref["TYPE_WAYPOINT"][:, 1:])
         assert log.rotation_vector.values.tobytes() == vec.rotation_vector.values.tobytes()
         fast, vectorised, slow = [], [], []
-        for _ in range(args.repeat):
+        for _ in range(repeat):
             t0 = time.perf_counter()
             read_android_log(p)
             t1 = time.perf_counter()
@@ -92,10 +90,41 @@ def main() -> None:
             fast.append(t1 - t0)
             slow.append(t2 - t1)
             vectorised.append(t3 - t2)
-    mf, mv, ms = statistics.median(fast), statistics.median(vectorised), statistics.median(slow)
+    return (
+        statistics.median(fast),
+        statistics.median(vectorised),
+        statistics.median(slow),
+        len(text),
+        log.report.n_lines,
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--file", type=Path, default=DEFAULT)
+    ap.add_argument(
+        "--all-in", type=Path, default=None, help="every *.txt.gz under this folder, one line each"
+    )
+    ap.add_argument("--repeat", type=int, default=9)
+    args = ap.parse_args()
     built = "built" if _android._android_scan is not None else "NOT built (vectorised reader only)"
-    print(f"file: {args.file.name} ({len(text) / 1e6:.2f} MB plain, {log.report.n_lines} lines)")
     print(f"compiled scanner : {built}")
+    if args.all_in is not None:
+        ratios: list[tuple[float, float]] = []
+        for f in sorted(args.all_in.rglob("*.txt.gz")):
+            mf, mv, ms, n_bytes, _ = measure(f, args.repeat)
+            ratios.append((ms / mf, ms / mv))
+            print(
+                f"{f.name:32s} {n_bytes / 1e6:5.2f} MB  {mf * 1e3:6.2f} ms {ms / mf:5.1f}x  vectorised {ms / mv:4.1f}x"
+            )
+        fast_r, vec_r = [r for r, _ in ratios], [r for _, r in ratios]
+        print(
+            f"{len(ratios)} files: read_android_log speed-up median {statistics.median(fast_r):.1f}x "
+            f"(min {min(fast_r):.1f}x), vectorised alone median {statistics.median(vec_r):.1f}x"
+        )
+        return
+    mf, mv, ms, n_bytes, n_lines = measure(args.file, args.repeat)
+    print(f"file: {args.file.name} ({n_bytes / 1e6:.2f} MB plain, {n_lines} lines)")
     print(f"read_android_log : {mf * 1e3:8.2f} ms (median of {args.repeat})  {ms / mf:5.1f}x")
     print(f"vectorised alone : {mv * 1e3:8.2f} ms (median of {args.repeat})  {ms / mv:5.1f}x")
     print(f"line-by-line     : {ms * 1e3:8.2f} ms (median of {args.repeat})")
