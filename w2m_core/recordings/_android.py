@@ -1002,13 +1002,14 @@ def _rotation_vector_to_quaternion(v: NDArray[np.float64]) -> NDArray[np.float64
     run left to right.
     """
     x, y, z = v[:, 0], v[:, 1], v[:, 2]
-    xyz2 = x * x + y * y + z * z
-    w = np.sqrt(np.maximum(1.0 - xyz2, 0.0))
-    norm = np.sqrt(xyz2 + w * w)
-    norm[~(norm > 0)] = 1.0
-    q = np.empty((v.shape[0], 4))
-    np.divide(v[:, :3], norm[:, None], out=q[:, :3])
-    np.divide(w, norm, out=q[:, 3])
+    with np.errstate(over="ignore", invalid="ignore"):  # absurd values: validation flags them
+        xyz2 = x * x + y * y + z * z
+        w = np.sqrt(np.maximum(1.0 - xyz2, 0.0))
+        norm = np.sqrt(xyz2 + w * w)
+        norm[~(norm > 0)] = 1.0
+        q = np.empty((v.shape[0], 4))
+        np.divide(v[:, :3], norm[:, None], out=q[:, :3])
+        np.divide(w, norm, out=q[:, 3])
     return q
 
 

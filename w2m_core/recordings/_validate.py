@@ -238,6 +238,15 @@ def validate_imu(log: ImuLog, params: ValidationParams = ValidationParams()) -> 
         if bad:
             warnings.append(f"{name}: {bad} event(s) with NaN or inf values")
 
+    rv = log.rotation_vector.values
+    if rv.shape[0]:  # unit quaternions unless the values were far out of range (|x, y, z| overflowing)
+        n_not_unit = int(np.count_nonzero(~(np.abs(np.linalg.norm(rv, axis=1) - 1.0) <= 1e-6)))
+        if n_not_unit:
+            warnings.append(
+                f"rotation_vector: {n_not_unit} event(s) are not rotations (values far outside [-1, 1]); "
+                "a broken orientation sensor? Read the log with the rotation vector off "
+                "(PdrParams.use_rotation_vector=False)"
+            )
     n_over = int(np.count_nonzero(mag > p.max_accel_g * G_MPS2))
     if n_over:
         warnings.append(

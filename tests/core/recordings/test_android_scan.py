@@ -230,3 +230,24 @@ def test_ilc_recordings_agree() -> None:
         pytest.skip(f"the ILC site-1 recordings are missing ({ILC}); see ../shared/data/ilc-site1/README.md")
     outcomes = [_agree(gzip.decompress(f.read_bytes())) for f in files]
     assert outcomes == ["same"] * len(files)
+
+
+@needs_scanner
+def test_threads_read_the_same(tmp_path: Path) -> None:
+    """The scanner runs without the GIL and the reader keeps per-thread buffers: eight reads at once,
+    of two different files, each equal to its single-threaded reading."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    big = GOOD + "".join(
+        f"{1574561388000 + k}\tTYPE_ACCELEROMETER\t{k * 0.001:.4f}\t-{k * 0.002:.5f}\t9.81\t3\n"
+        for k in range(20_000)
+    )
+    paths = [tmp_path / "a.txt", tmp_path / "b.txt"]
+    paths[0].write_text(GOOD)
+    paths[1].write_text(big)
+    alone = [_android.read_android_log(p) for p in paths]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        logs = list(pool.map(_android.read_android_log, paths * 4))
+    for k, log in enumerate(logs):
+        _assert_same(log, alone[k % 2])
+    assert alone[1].accelerometer.n_samples == 20_003

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from w2m_core.errors import InvalidInputError, RecordingError
-from w2m_core.recordings._android import AndroidLogReport, ImuLog, SensorSeries, Waypoints
+from w2m_core.recordings._android import AndroidLogReport, ImuLog, SensorSeries, Waypoints, read_android_log
 from w2m_core.recordings._validate import ValidationParams, validate_imu, validate_walk
 from w2m_core.types import Walk
 
@@ -102,6 +103,21 @@ def test_nan_values_are_a_warning() -> None:
     acc[7, 0] = np.nan
     rep = validate_imu(_log(t, acc))
     assert any("NaN" in w for w in rep.warnings)
+
+
+def test_rotation_vector_out_of_range_is_a_warning(tmp_path: Path) -> None:
+    # what the reader makes of a rotation vector far outside [-1, 1]: not a rotation
+    p = tmp_path / "rv.txt"
+    p.write_text("1000\tTYPE_ACCELEROMETER\t0\t0\t9.8\n1000\tTYPE_ROTATION_VECTOR\t1e200\t0\t0\t3\n")
+    q = read_android_log(p).rotation_vector.values[0]
+    assert q.tolist() == [0.0, 0.0, 0.0, 0.0]
+    base = _log()
+    rv = np.array(base.rotation_vector.values)
+    rv[[5, 9]] = q
+    log = dataclasses.replace(base, rotation_vector=SensorSeries(base.rotation_vector.t_s, rv))
+    rep = validate_imu(log)
+    assert any("rotation_vector: 2 event(s) are not rotations" in w for w in rep.warnings), rep.warnings
+    assert validate_imu(base).warnings == ()
 
 
 def test_accelerometer_in_g_raises() -> None:
