@@ -17,9 +17,10 @@ and its first walk are those of the stored data set, walks 2-4 are new draws. Tw
   normal error of ``--geo-std-m`` per axis.
 
 Every room goes through :func:`w2m_core.pipeline.plan_prepared` with the shipped cascade, once per
-configuration ``POOLING:THRESHOLD`` of ``--configs`` (``CascadeParams.door_pooling`` and
-``fused_interior_threshold``, the threshold on the shipped fused footprint network; the default
-``mean:0.5`` is what ``w2m`` ships), and the plan, in the first walk's frame, is
+configuration ``POOLING:THRESHOLD[:DOOR_THRESHOLD[:FURNITURE_THRESHOLD]]`` of ``--configs``
+(``CascadeParams.door_pooling``, ``fused_interior_threshold``, the threshold on the shipped fused
+footprint network, and ``fused_door_threshold`` and ``fused_furniture_threshold``, by default
+``CascadeParams``'; the default ``mean:0.5`` is what ``w2m`` ships), and the plan, in the first walk's frame, is
 scored against the room (paper's metrics, :func:`w2m_core.metrics.score_plan`). ``--heuristic`` adds
 the heuristic baseline (each walk planned, plans merged). Registration runs in ``--workers``
 processes. One walk gives the same plan in both settings and under every configuration, so it is
@@ -161,15 +162,18 @@ def main() -> None:
     a = ap.parse_args()
     torch.set_num_threads(2)
     models = load_cascade() if a.models is None else load_cascade(a.models)
-    configs: list[tuple[DoorPooling, float, float]] = []
+    default = CascadeParams()
+    configs: list[tuple[DoorPooling, float, float, float]] = []
     for c in filter(None, a.configs.split(",")):
-        pooling, threshold, *door = c.split(":")
-        if pooling not in get_args(DoorPooling) or len(door) > 1:
+        pooling, threshold, *rest = c.split(":")
+        if pooling not in get_args(DoorPooling) or len(rest) > 2:
             ap.error(
-                f"--configs {c!r}: use POOLING:THRESHOLD[:DOOR_THRESHOLD], pooling one of "
-                f"{', '.join(get_args(DoorPooling))}"
+                f"--configs {c!r}: use POOLING:THRESHOLD[:DOOR_THRESHOLD[:FURNITURE_THRESHOLD]], pooling "
+                f"one of {', '.join(get_args(DoorPooling))}"
             )
-        configs.append((cast(DoorPooling, pooling), float(threshold), float(door[0]) if door else 0.5))
+        door = float(rest[0]) if rest else default.fused_door_threshold
+        furniture = float(rest[1]) if len(rest) > 1 else default.fused_furniture_threshold
+        configs.append((cast(DoorPooling, pooling), float(threshold), door, furniture))
     indices = [10 * k + SPLIT_REMAINDER[a.split] for k in range(a.rooms)]
     t0 = time.perf_counter()
     if a.cache is not None and a.cache.is_file():
@@ -193,13 +197,21 @@ def main() -> None:
 
     methods: list[tuple[str, object, str]] = [
         (
-            f"cascade, doors {p}, interior >= {t:g}" + (f", fused doors >= {d:g}" if d != 0.5 else ""),
+            f"cascade, doors {p}, interior >= {t:g}"
+            + (f", fused doors >= {d:g}" if d != default.fused_door_threshold else "")
+            + (f", fused furniture >= {f:g}" if f != default.fused_furniture_threshold else ""),
             cascade_method(
-                models, CascadeParams(door_pooling=p, fused_interior_threshold=t, fused_door_threshold=d)
+                models,
+                CascadeParams(
+                    door_pooling=p,
+                    fused_interior_threshold=t,
+                    fused_door_threshold=d,
+                    fused_furniture_threshold=f,
+                ),
             ),
             models.version,
         )
-        for p, t, d in configs
+        for p, t, d, f in configs
     ]
     if a.heuristic:
         methods.append(("heuristic", heuristic_method, BASELINE_VERSION))

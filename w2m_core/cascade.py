@@ -66,6 +66,7 @@ from w2m_core.postprocess import (
     FootprintRegParams,
     clean_door_labels,
     drop_isolated_furniture,
+    endpoint_door_labels,
     loop_labels_to_door_masks,
     regularise_footprint,
 )
@@ -83,8 +84,11 @@ class CascadeParams:
 
     Attributes
     ----------
-    door_threshold : calibrated door probability above which a boundary segment is a door.
-    furniture_threshold : calibrated furniture probability above which an interior cell is furniture.
+    door_threshold : calibrated door probability from which a boundary segment is a door; 0.35,
+        chosen on the validation rooms for the door F1 of the paper's metric (docs/benchmarks.md).
+    furniture_threshold : calibrated furniture probability from which an interior cell is furniture;
+        0.1, chosen on the validation rooms for the F1 of the paper's metric (docs/benchmarks.md: 0.5,
+        the most probable label, under-calls a class that covers 10-35 % of a room).
     door_width_segments : doors are normalised to this many segments (4 = 1 m, paper Sec. 6).
     footprint : the MRF of the footprint regularisation.
     endpoint_door_radius_m : if > 0, the boundary segment nearest to each end of the walk, when
@@ -99,16 +103,20 @@ class CascadeParams:
     fused_door_threshold : calibrated door probability above which a segment of a room with several
         walks is a door, when ``CascadeModels.doors_fused`` classifies it (otherwise
         ``door_threshold`` applies); chosen on the validation rooms (docs/benchmarks.md).
+    fused_furniture_threshold : calibrated furniture probability from which an interior cell of a
+        room with several fused walks is furniture (one walk: ``furniture_threshold``); chosen on
+        the validation rooms (docs/benchmarks.md).
     """
 
-    door_threshold: float = 0.5
-    furniture_threshold: float = 0.5
+    door_threshold: float = 0.35
+    furniture_threshold: float = 0.1
     door_width_segments: int = 4
     footprint: FootprintRegParams = FootprintRegParams()
     endpoint_door_radius_m: float = 0.0
     door_pooling: DoorPooling = "mean"
     fused_interior_threshold: float = 0.5
     fused_door_threshold: float = 0.5
+    fused_furniture_threshold: float = 0.1
 
     def __post_init__(self) -> None:
         for name in (
@@ -116,6 +124,7 @@ class CascadeParams:
             "furniture_threshold",
             "fused_interior_threshold",
             "fused_door_threshold",
+            "fused_furniture_threshold",
         ):
             value = getattr(self, name)
             if not 0.0 < value < 1.0:
@@ -305,13 +314,7 @@ def run_cascade(
         joint = n_walks[b] > 1 and models.doors_fused is not None
         is_door = pn >= (params.fused_door_threshold if joint else params.door_threshold)
         if params.endpoint_door_radius_m > 0 and endpoints_m is not None:
-            mid = (lp.start_m + lp.end_m) / 2
-            for pt in np.asarray(endpoints_m[b], np.float64):
-                d = np.linalg.norm(mid - pt, axis=1)
-                k = int(np.argmin(d))
-                if d[k] <= params.endpoint_door_radius_m:
-                    is_door[k] = True
-                    is_door[(k + 1) % len(lp)] = True  # two nodes, so the door is not dropped as isolated
+            is_door |= endpoint_door_labels(lp, endpoints_m[b], params.endpoint_door_radius_m)
         is_door = clean_door_labels(is_door, lp, params.door_width_segments)
         door_masks.append(loop_labels_to_door_masks(is_door, lp, n))
         ph = np.zeros((n + 1, n), np.float32)
@@ -327,7 +330,8 @@ def run_cascade(
     out = []
     for b in range(x.shape[0]):
         interior = interiors[b]
-        furn = drop_isolated_furniture(p_furn[b] >= params.furniture_threshold, interior)
+        furn_threshold = params.furniture_threshold if n_walks[b] == 1 else params.fused_furniture_threshold
+        furn = drop_isolated_furniture(p_furn[b] >= furn_threshold, interior)
         cells = np.where(furn, Cell.FURN, np.where(interior, Cell.IN, Cell.OUT)).astype(np.uint8)
         plan_grid = make_grid(cells, *door_masks[b], cell_size_m=grid.cell_size_m)
         conf = CellConfidence(

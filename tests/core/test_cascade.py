@@ -105,13 +105,22 @@ def test_endpoint_doors_put_a_door_where_the_walk_starts(models: CascadeModels) 
 
     prep = prepare_walk(rectangle_loop(4, 3))
     start = prep.walk_grid.xy_m[[0, -1]][None]
-    (plain,) = run_cascade(models, prep.idm[None], CascadeParams(), endpoints_m=start)
+    # a threshold the untrained door network never reaches: only the endpoint rule makes doors
+    never = 0.999
+    (plain,) = run_cascade(models, prep.idm[None], CascadeParams(door_threshold=never), endpoints_m=start)
     (with_ends,) = run_cascade(
-        models, prep.idm[None], CascadeParams(endpoint_door_radius_m=1.0), endpoints_m=start
+        models,
+        prep.idm[None],
+        CascadeParams(door_threshold=never, endpoint_door_radius_m=3.0),
+        endpoints_m=start,
     )
-    near = [d for d in door_segments(with_ends[0]) if d.distance(Point(start[0, 0])) <= 1.0]
-    assert near, "a door near the walk's start"
-    assert len(door_segments(with_ends[0])) >= len(door_segments(plain[0]))
+    assert door_segments(plain[0]) == []
+    doors = door_segments(with_ends[0])
+    assert len(doors) == 1, "one door, at the walk's start (which is also its end)"
+    assert doors[0].length == pytest.approx(1.0)  # normalised to four segments
+    # the untrained footprint is ragged: the nearest wall segment (0.45 m) is a one-segment corner
+    # step, so the door goes on the nearest straight run instead
+    assert doors[0].distance(Point(start[0, 0])) <= 1.0
 
 
 # ---------------------------------------------------------------- several walks of one room

@@ -8,6 +8,7 @@ from w2m_core.postprocess._doors import (
     clean_door_labels,
     door_masks_to_loop_labels,
     drop_isolated_doors,
+    endpoint_door_labels,
     loop_labels_to_door_masks,
 )
 from w2m_core.postprocess._footprint import (
@@ -27,6 +28,7 @@ __all__ = [
     "door_masks_to_loop_labels",
     "drop_isolated_doors",
     "drop_isolated_furniture",
+    "endpoint_door_labels",
     "footprint_unary_costs",
     "graph_cut_labels",
     "loop_labels_to_door_masks",

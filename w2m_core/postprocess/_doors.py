@@ -79,6 +79,46 @@ def _straight_runs(
     return run_of.astype(np.int64), starts, lengths.astype(np.int64)
 
 
+def endpoint_door_labels(
+    loop: BoundaryLoop, points_m: NDArray[np.floating], radius_m: float
+) -> NDArray[np.bool_]:
+    """Door labels on the wall nearest to each point (the ends of a walk: people enter through doors).
+
+    For each point, the nearest wall segment within ``radius_m`` (by its midpoint) that lies on a
+    straight run of at least two segments is labelled a door together with its neighbour on that run,
+    so that :func:`clean_door_labels` keeps it and grows it to a whole door there (a segment alone on
+    a corner step would be dropped as isolated, or as a one-segment run).
+
+    Parameters
+    ----------
+    loop : the wall loop.
+    points_m : (p, 2) float, metres, grid frame.
+    radius_m : the farthest a labelled segment's midpoint may be from its point, metres.
+
+    Returns
+    -------
+    (m,) bool, in loop order; ``False`` everywhere when no segment qualifies.
+    """
+    m = len(loop)
+    out = np.zeros(m, dtype=bool)
+    if m == 0:
+        return out
+    run_of, _, run_len = _straight_runs(loop)
+    mid = (np.asarray(loop.start_m, np.float64) + np.asarray(loop.end_m, np.float64)) / 2
+    for pt in np.asarray(points_m, np.float64).reshape(-1, 2):
+        d = np.linalg.norm(mid - pt, axis=1)
+        for k in np.argsort(d, kind="stable").tolist():
+            if d[k] > radius_m:
+                break
+            if run_len[run_of[k]] < 2:
+                continue
+            nxt, prv = (k + 1) % m, (k - 1) % m
+            out[k] = True
+            out[nxt if run_of[nxt] == run_of[k] else prv] = True
+            break
+    return out
+
+
 def _cyclic_runs(d: NDArray[np.bool_]) -> list[_Interval]:
     """Maximal runs of True on a cycle, as (start, length)."""
     m = d.shape[0]

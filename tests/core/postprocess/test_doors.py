@@ -7,6 +7,7 @@ from w2m_core.postprocess import (
     clean_door_labels,
     door_masks_to_loop_labels,
     drop_isolated_doors,
+    endpoint_door_labels,
     loop_labels_to_door_masks,
 )
 from w2m_core.types import Seg
@@ -209,3 +210,31 @@ def test_random_labels_give_fixed_width_doors_on_straight_walls() -> None:
             assert not corner_before[ks[1:]].any()  # no corner inside a door
             if e - s < 4:  # shorter only when the door fills its whole straight wall
                 assert corner_before[ks[0]] and loop.is_corner_after[ks[-1]]
+
+
+# ---------------------------------------------------------------------------------------------- endpoints
+
+
+def test_endpoint_door_on_the_nearest_wall() -> None:
+    loop = extract_boundary_loop(_room(), 0.25)
+    # a point 0.3 m inside the top wall (row 1 at y = 0.25 m), above column 8
+    d = endpoint_door_labels(loop, np.array([[8.5 * 0.25, 0.25 + 0.3]]), 1.0)
+    assert _door_set(d) in ({_k(loop, HORIZONTAL, 1, 8), _k(loop, HORIZONTAL, 1, j)} for j in (7, 9))
+    kept = clean_door_labels(d, loop, 4)
+    assert int(kept.sum()) == 4 and all(loop.orientation[np.nonzero(kept)[0]] == HORIZONTAL)
+
+
+def test_endpoint_door_beyond_the_radius_is_none() -> None:
+    loop = extract_boundary_loop(_room(), 0.25)
+    assert not endpoint_door_labels(loop, np.array([[2.0, 1.8]]), 0.5).any()
+
+
+def test_endpoint_door_skips_a_one_segment_step() -> None:
+    room = _room()
+    room[13, 5] = True  # a one-cell bump: its bottom wall h[14, 5] is a straight run of one segment
+    loop = extract_boundary_loop(room, 0.25)
+    bump = _k(loop, HORIZONTAL, 14, 5)
+    point = np.array([[5.5 * 0.25, 14 * 0.25 + 0.05]])  # just below the bump's wall
+    d = endpoint_door_labels(loop, point, 1.0)
+    assert not d[bump] and int(d.sum()) == 2
+    assert clean_door_labels(d, loop, 4).sum() == 4
