@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+from hypothesis import strategies as st
 from numpy.typing import NDArray
 
 from w2m_core.grid import make_grid
@@ -92,3 +93,31 @@ def mutate_lines(lines: list[bytes], edits: list[tuple[int, int, str, bytes]]) -
         else:
             lines.insert(k, ln)
     return lines
+
+
+def line_edits(
+    n_lines: int, max_pos: int, tokens: list[bytes], max_edits: int = 6
+) -> st.SearchStrategy[list[tuple[int, int, str, bytes]]]:
+    """Hypothesis strategy of fuzzing edits for :func:`mutate_lines`: up to ``max_edits`` of
+    (line < n_lines, position <= max_pos, operation, a few random bytes or one of ``tokens``)."""
+    return st.lists(
+        st.tuples(
+            st.integers(0, n_lines - 1),
+            st.integers(0, max_pos),
+            st.sampled_from(["delete", "insert", "truncate", "duplicate"]),
+            st.binary(min_size=1, max_size=4) | st.sampled_from(tokens),
+        ),
+        max_size=max_edits,
+    )
+
+
+IMU_SERIES = (
+    "accelerometer",
+    "gyroscope",
+    "magnetometer",
+    "rotation_vector",
+    "accelerometer_uncalibrated",
+    "gyroscope_uncalibrated",
+    "magnetometer_uncalibrated",
+)
+"""The sensor series of an :class:`~w2m_core.recordings.ImuLog`, by attribute name."""

@@ -121,45 +121,43 @@ static inline uint64_t leading_digits(uint64_t w, int n) {
     return digits8(w);
 }
 
+/* Append the digits at *pp to *m, eight bytes at a time, while the number has at most 19 digits (*n
+ * counts them). Returns the digits read, or -1 when the general parser must decide (more digits, or
+ * an 8-byte load that would pass limit, the buffer's end); *pp then points past the digits, at a byte
+ * inside the buffer. */
+static inline int digit_chunks(const char **pp, const char *limit, uint64_t *m, int *n) {
+    const char *p = *pp;
+    int read = 0, run;
+    uint64_t w;
+    do {
+        if (limit - p < 8) return -1;
+        memcpy(&w, p, 8);
+        run = digit_run8(w);
+        if (!run) break;
+        if (*n + run > 19) return -1;
+        *m = *m * POW10_INT[run] + leading_digits(w, run);
+        p += run;
+        *n += run;
+        read += run;
+    } while (run == 8);
+    *pp = p;
+    return read;
+}
+
 /* The common case of parse_number, with few data-dependent branches: -?d+.d+ or -?d+ with at most
  * 19 digits, every 8-byte load inside the buffer (which ends at limit). Returns where the number
  * ends, or NULL when the general parser must decide. */
 static inline const char *parse_plain(const char *p, const char *limit, double *out) {
+    if (limit - p < 9) return NULL;
     int neg = *p == '-';
     p += neg;
-    uint64_t w, m;
+    uint64_t m = 0;
     int n = 0, frac = 0;
-    if (limit - p < 16) return NULL;
-    memcpy(&w, p, 8);
-    int run = digit_run8(w);
-    if (run == 0) return NULL;
-    m = leading_digits(w, run);
-    p += run;
-    n = run;
-    while (run == 8) {
-        if (limit - p < 8) return NULL;
-        memcpy(&w, p, 8);
-        run = digit_run8(w);
-        if (!run) break;
-        if (n + run > 19) return NULL;
-        m = m * POW10_INT[run] + leading_digits(w, run);
-        p += run;
-        n += run;
-    }
+    if (digit_chunks(&p, limit, &m, &n) <= 0) return NULL;
     if (*p == '.') {
         ++p;
-        do {
-            if (limit - p < 8) return NULL;
-            memcpy(&w, p, 8);
-            run = digit_run8(w);
-            if (!run) break;
-            if (n + run > 19) return NULL;
-            m = m * POW10_INT[run] + leading_digits(w, run);
-            p += run;
-            n += run;
-            frac += run;
-        } while (run == 8);
-        if (!frac) return NULL;
+        frac = digit_chunks(&p, limit, &m, &n);
+        if (frac <= 0) return NULL;
     }
     if (*p == 'e' || *p == 'E' || m > (UINT64_C(1) << 53)) return NULL;
     double v = (double)m / POW10[frac]; /* exact operands (frac <= 19), one rounding */

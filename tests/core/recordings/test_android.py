@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.common import mutate_lines
+from tests.common import line_edits, mutate_lines
 from w2m_core.errors import RecordingError, RecordingNotFoundError, W2MError
 from w2m_core.recordings._android import ImuLog, read_android_log
 
@@ -167,18 +167,7 @@ def test_fuzz_random_bytes(tmp_path: Path, data: bytes) -> None:
 
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(
-    st.lists(
-        st.tuples(
-            st.integers(0, len(_LINES) - 1),
-            st.integers(0, 80),
-            st.sampled_from(["delete", "insert", "truncate", "duplicate"]),
-            st.binary(min_size=1, max_size=4)
-            | st.sampled_from([b"\t", b"\n", b"-", b"E", b".", b"#", b"\r"]),
-        ),
-        max_size=6,
-    )
-)
+@given(line_edits(len(_LINES), 80, [b"\t", b"\n", b"-", b"E", b".", b"#", b"\r"]))
 def test_fuzz_mutated_lines(tmp_path: Path, edits: list[tuple[int, int, str, bytes]]) -> None:
     lines = mutate_lines([ln.encode() for ln in _LINES], edits)
     p = _write(tmp_path, b"".join(lines), "fuzz.txt")

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.common import mutate_lines
+from tests.common import IMU_SERIES, line_edits, mutate_lines
 from tests.core.recordings.test_android import GOOD, ILC
 from w2m_core.errors import W2MError
 from w2m_core.recordings import _android
@@ -21,15 +21,6 @@ from w2m_core.recordings._android import ImuLog
 
 needs_scanner = pytest.mark.skipif(
     _android._android_scan is None, reason="the compiled scanner is not built (no C compiler at install)"
-)
-SERIES = (
-    "accelerometer",
-    "gyroscope",
-    "magnetometer",
-    "rotation_vector",
-    "accelerometer_uncalibrated",
-    "gyroscope_uncalibrated",
-    "magnetometer_uncalibrated",
 )
 
 
@@ -39,7 +30,7 @@ def _bits(a: np.ndarray) -> tuple[tuple[int, ...], bytes]:
 
 def _assert_same(a: ImuLog, b: ImuLog) -> None:
     """Every array bit for bit (so -0.0 and 0.0 differ), every count, header and report field."""
-    for name in SERIES:
+    for name in IMU_SERIES:
         x, y = getattr(a, name), getattr(b, name)
         assert (x is None) == (y is None), name
         if x is not None:
@@ -207,18 +198,7 @@ def test_generated_logs_agree(rows: list[tuple[int, str, list[str]]], newline: s
 
 @needs_scanner
 @settings(max_examples=200, deadline=None)
-@given(
-    st.lists(
-        st.tuples(
-            st.integers(0, len(_LINES) - 1),
-            st.integers(0, 80),
-            st.sampled_from(["delete", "insert", "truncate", "duplicate"]),
-            st.binary(min_size=1, max_size=4)
-            | st.sampled_from([b"\t", b"\n", b"-", b"E", b".", b"#", b"\r", b"\x00"]),
-        ),
-        max_size=6,
-    )
-)
+@given(line_edits(len(_LINES), 80, [b"\t", b"\n", b"-", b"E", b".", b"#", b"\r", b"\x00"]))
 def test_mutated_logs_agree(edits: list[tuple[int, int, str, bytes]]) -> None:
     _agree(b"".join(mutate_lines([ln.encode() for ln in _LINES], edits)))
 

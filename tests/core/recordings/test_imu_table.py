@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.common import mutate_lines
+from tests.common import line_edits, mutate_lines
 from w2m_core.errors import InvalidInputError, RecordingError, RecordingNotFoundError, W2MError
 from w2m_core.odometry._pdr import pdr_walk
 from w2m_core.recordings._android import AndroidLogReport, ImuLog, SensorSeries, Waypoints, read_android_log
@@ -500,16 +500,7 @@ def test_fuzz_random_bytes(tmp_path: Path, data: bytes, name: str) -> None:
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
-    st.lists(
-        st.tuples(
-            st.integers(0, len(_GOOD_LINES) - 1),
-            st.integers(0, 120),
-            st.sampled_from(["delete", "insert", "truncate", "duplicate"]),
-            st.binary(min_size=1, max_size=4)
-            | st.sampled_from([b",", b"\n", b"-", b"e", b".", b"#", b"\r", b'"', b"nan", b"\xff"]),
-        ),
-        max_size=6,
-    ),
+    line_edits(len(_GOOD_LINES), 120, [b",", b"\n", b"-", b"e", b".", b"#", b"\r", b'"', b"nan", b"\xff"]),
     st.booleans(),
 )
 def test_fuzz_mutated_lines(tmp_path: Path, edits: list[tuple[int, int, str, bytes]], gz: bool) -> None:

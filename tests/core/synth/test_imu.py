@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.common import IMU_SERIES
 from w2m_core.errors import InvalidInputError
 from w2m_core.odometry import PdrParams, pdr_steps, pdr_walk
 from w2m_core.recordings import ImuLog, SensorSeries, read_android_log
@@ -236,15 +237,7 @@ def test_write_real_log_round_trip(tmp_path: Path) -> None:
         pytest.skip(f"the ILC site-1 sample is missing ({ILC}); see ../shared/data/ilc-site1/README.md")
     log = read_android_log(files[0])
     back = read_android_log(write_android_log(log, tmp_path / "copy.txt.gz"))
-    for attr in (
-        "accelerometer",
-        "gyroscope",
-        "magnetometer",
-        "rotation_vector",
-        "accelerometer_uncalibrated",
-        "gyroscope_uncalibrated",
-        "magnetometer_uncalibrated",
-    ):
+    for attr in IMU_SERIES:
         a, b = getattr(log, attr), getattr(back, attr)
         np.testing.assert_array_equal(b.t_s, a.t_s)
         np.testing.assert_allclose(b.values, a.values, rtol=0, atol=1e-6)
