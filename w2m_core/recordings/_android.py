@@ -716,8 +716,6 @@ def _read_compiled(p: Path, data: bytes | memoryview) -> ImuLog | None:
             values = np.frombuffer(v_bytes, dtype=np.float64).reshape(name_counts[k], -1)
             series[_NAMES[k]] = SensorSeries._of_readonly(t_s, values)
     head = np.frombuffer(header_spans, dtype=np.int64).reshape(-1, 2)[:_MAX_HEADER_LINES]
-    header, start_s, end_s, model = _parse_header(buf, [(int(a), int(b)) for a, b in head.tolist()])
-    wp = series.get("TYPE_WAYPOINT")
     report = AndroidLogReport(
         path=p,
         n_lines=n_lines,
@@ -727,11 +725,23 @@ def _read_compiled(p: Path, data: bytes | memoryview) -> ImuLog | None:
         n_header_lines=len(header_spans) // 16,
         n_blank_lines=n_blank,
     )
+    return _assemble(series, report, buf, [(int(a), int(b)) for a, b in head.tolist()])
+
+
+def _assemble(
+    series: Mapping[str, SensorSeries],
+    report: AndroidLogReport,
+    buf: NDArray[np.uint8],
+    header_spans: list[tuple[int, int]],
+) -> ImuLog:
+    """The :class:`ImuLog` of the series read (by type name), with the header of the ``#`` lines."""
+    header, start_s, end_s, model = _parse_header(buf, header_spans)
 
     def main(name: str) -> SensorSeries:
         s = series.get(name)
         return s if s is not None else SensorSeries.empty(4 if name == "TYPE_ROTATION_VECTOR" else 3)
 
+    wp = series.get("TYPE_WAYPOINT")
     return ImuLog(
         accelerometer=main("TYPE_ACCELEROMETER"),
         gyroscope=main("TYPE_GYROSCOPE"),
@@ -873,23 +883,14 @@ def _read_vectorised(p: Path, data: bytes | memoryview, on_backwards: Literal["e
                 t_k, v_k = t_k[order_t], v_k[order_t]
             series[name] = (t_k, v_k)
 
-    def sensor(name: str) -> SensorSeries | None:
-        if name not in series:
-            return None
-        t_s, v = series[name]
-        if name == "TYPE_ROTATION_VECTOR":
-            v = _rotation_vector_to_quaternion(v)
-        return SensorSeries._of_checked(t_s, v)  # finite, sorted, shapes (n,) and (n, k)
-
-    def main(name: str) -> SensorSeries:
-        s = sensor(name)
-        return s if s is not None else SensorSeries.empty(4 if name == "TYPE_ROTATION_VECTOR" else 3)
-
-    wp = series.get("TYPE_WAYPOINT", (np.zeros(0), np.zeros((0, 2))))
+    read = {
+        name: SensorSeries._of_checked(  # finite, sorted, shapes (n,) and (n, k)
+            t_s, _rotation_vector_to_quaternion(v) if name == "TYPE_ROTATION_VECTOR" else v
+        )
+        for name, (t_s, v) in series.items()
+    }
     header_lines = np.flatnonzero(is_header)
     head = header_lines[:_MAX_HEADER_LINES]
-    spans = list(zip(scan.line_start[head].tolist(), scan.line_end[head].tolist(), strict=True))
-    header, start_s, end_s, model = _parse_header(buf, spans)
     report = AndroidLogReport(
         path=p,
         n_lines=n_lines,
@@ -899,21 +900,8 @@ def _read_vectorised(p: Path, data: bytes | memoryview, on_backwards: Literal["e
         n_header_lines=int(header_lines.size),
         n_blank_lines=int(np.count_nonzero(blank)),
     )
-    return ImuLog(
-        accelerometer=main("TYPE_ACCELEROMETER"),
-        gyroscope=main("TYPE_GYROSCOPE"),
-        magnetometer=main("TYPE_MAGNETIC_FIELD"),
-        rotation_vector=main("TYPE_ROTATION_VECTOR"),
-        waypoints=Waypoints(wp[0], wp[1]),
-        report=report,
-        accelerometer_uncalibrated=sensor("TYPE_ACCELEROMETER_UNCALIBRATED"),
-        gyroscope_uncalibrated=sensor("TYPE_GYROSCOPE_UNCALIBRATED"),
-        magnetometer_uncalibrated=sensor("TYPE_MAGNETIC_FIELD_UNCALIBRATED"),
-        start_time_s=start_s,
-        end_time_s=end_s,
-        phone_model=model,
-        header=MappingProxyType(header),
-    )
+    spans = list(zip(scan.line_start[head].tolist(), scan.line_end[head].tolist(), strict=True))
+    return _assemble(read, report, buf, spans)
 
 
 def _check_backwards(
