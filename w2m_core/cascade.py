@@ -91,9 +91,10 @@ class CascadeParams:
         the most probable label, under-calls a class that covers 10-35 % of a room).
     door_width_segments : doors are normalised to this many segments (4 = 1 m, paper Sec. 6).
     footprint : the MRF of the footprint regularisation.
-    endpoint_door_radius_m : if > 0, the boundary segment nearest to each end of the walk, when
-        within this distance, is also a door (people enter and leave through doors, paper Sec. 7.2);
-        0 keeps the paper's cascade.
+    endpoint_door_radius_m : if > 0, a door is also put on the wall nearest to each end of the walk,
+        when within this distance (the nearest straight run of at least two segments,
+        :func:`w2m_core.postprocess.endpoint_door_labels`; people enter and leave through doors, paper
+        Sec. 7.2); 0 keeps the paper's cascade.
     door_pooling : how a room with several walks pools its per-walk door probabilities (see the
         module docstring); no effect on one walk, nor when the model set has ``doors_fused``. ``"mean"`` was best on the validation rooms
         (``benchmarks/eval_fusion.py``, docs/benchmarks.md).

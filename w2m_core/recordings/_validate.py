@@ -244,8 +244,8 @@ def validate_imu(log: ImuLog, params: ValidationParams = ValidationParams()) -> 
         if n_not_unit:
             warnings.append(
                 f"rotation_vector: {n_not_unit} event(s) are not rotations (values far outside [-1, 1]); "
-                "a broken orientation sensor? Read the log with the rotation vector off "
-                "(PdrParams.use_rotation_vector=False)"
+                "a broken orientation sensor? Dead-reckon it from the gyroscope instead "
+                "(PdrParams(use_rotation_vector=False))"
             )
     n_over = int(np.count_nonzero(mag > p.max_accel_g * G_MPS2))
     if n_over:
