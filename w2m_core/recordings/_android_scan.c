@@ -64,14 +64,7 @@ static const uint64_t POW10_INT[9] = {1, 10, 100, 1000, 10000, 100000, 1000000, 
 static const double POW10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                                  1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
-/* Eight ASCII digits at a time (little-endian words), as in Lemire's fast_float: whether the eight
- * bytes of a word are all digits, and their value. */
-static inline int all_digits8(uint64_t w) {
-    return ((w & UINT64_C(0xF0F0F0F0F0F0F0F0)) |
-            (((w + UINT64_C(0x0606060606060606)) & UINT64_C(0xF0F0F0F0F0F0F0F0)) >> 4)) ==
-           UINT64_C(0x3333333333333333);
-}
-
+/* The value of eight ASCII digits (a little-endian word), as in Lemire's fast_float. */
 static inline uint64_t digits8(uint64_t w) {
     const uint64_t mask = UINT64_C(0x000000FF000000FF);
     const uint64_t mul1 = UINT64_C(0x000F424000000064); /* 100 + (1000000 << 32) */
@@ -81,25 +74,18 @@ static inline uint64_t digits8(uint64_t w) {
     return (((w & mask) * mul1) + (((w >> 16) & mask) * mul2)) >> 32;
 }
 
-/* Read digits from *pp (up to end) into *m while they fit 19 significant ones; returns the number of
- * digits read (all of them, also those past 19) and counts the ones kept in *kept. */
-static inline int read_digits(const char **pp, const char *end, uint64_t *m, int n_digits, int *kept) {
+/* Read digits from *pp (up to end) into *m while they fit 19 significant ones, one byte at a time (the
+ * general parser's rare cases); returns the number of digits read (all of them, also those past 19)
+ * and counts the ones kept in *kept. */
+static int read_digits(const char **pp, const char *end, uint64_t *m, int n_digits, int *kept) {
     const char *p = *pp;
     int n = 0;
-    uint64_t w;
-    while (end - p >= 8 && n_digits + n + 8 <= 19 && (memcpy(&w, p, 8), all_digits8(w))) {
-        *m = *m * 100000000u + digits8(w);
-        p += 8;
-        n += 8;
-    }
-    *kept = n;
-    while (p < end && (unsigned)(*p - '0') < 10) {
+    *kept = 0;
+    for (; p < end && (unsigned)(*p - '0') < 10; ++p, ++n) {
         if (n_digits + n < 19) {
             *m = *m * 10 + (uint64_t)(*p - '0');
             ++*kept;
         }
-        ++n;
-        ++p;
     }
     *pp = p;
     return n;
