@@ -39,7 +39,7 @@ from storage.migrate import upgrade
 from storage.repository import Repository
 from storage.schema import RecordingRow, RoomRow, WalkRow
 from w2m_core.grid import make_grid
-from w2m_core.types import Cell, CellConfidence, GridTransform, Plan
+from w2m_core.types import Cell, CellConfidence, Plan, RigidTransform
 
 N_CELLS = 64
 LON0, LAT0 = 8.5417, 47.3769  # a 20 km x 20 km city around this point
@@ -69,7 +69,7 @@ def _templates(k: int, seed: int) -> list[Plan]:
                 door_confidences=(0.8, 0.7),
                 furniture_confidences=(0.6,),
                 grid=grid,
-                transform=GridTransform(0.0, (0.0, 0.0), (0.0, 0.0)),
+                transform=RigidTransform(0.0, (0.0, 0.0), (0.0, 0.0)),
                 model_version=f"bench-{t % 3}",
                 n_walks=1,
                 confidence=conf,

@@ -269,8 +269,8 @@ def _print_registration_accuracy(rooms: Sequence[tuple[Sample, dict[tuple[str, i
                 o, g = r[("oracle", n)], r[(setting, n)]
                 assert g.registration_margins is not None
                 for k in range(1, n):
-                    a = o.transform.grid_to_walk(o.walks_grid[k].xy_m)
-                    b = g.transform.grid_to_walk(g.walks_grid[k].xy_m)
+                    a = o.transform.apply_inverse(o.walks_grid[k].xy_m)
+                    b = g.transform.apply_inverse(g.walks_grid[k].xy_m)
                     errs.append(float(np.median(np.linalg.norm(a - b, axis=1))))
                     margins.append(float(g.registration_margins[k]))
             e, m = np.array(errs), np.array(margins)

@@ -29,7 +29,7 @@ def main() -> None:
         r = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
         moved = Walk(s.walks[1].t_s, s.walks[1].xy_m @ r.T + rng.uniform(-50, 50, 2))
         f = fuse_walks([s.walks[0], moved])
-        back = f.transform.grid_to_walk(f.transforms[1].walk_to_grid(moved.xy_m))
+        back = f.transform.apply_inverse(f.transforms[1].apply(moved.xy_m))
         errs.append(float(np.median(np.linalg.norm(back - s.walks[1].xy_m, axis=1))))
     e = np.array(errs)
     print(

@@ -47,11 +47,12 @@ def w2m(*args: str, env: dict[str, str] | None = None) -> str:
     """Run the ``w2m`` command line of the checkout on ``sys.path``; its stdout."""
     out = subprocess.run(
         [sys.executable, "-c", _CLI, *args],
-        check=True,
         capture_output=True,
         text=True,
         env={**os.environ, **(env or {})},
     )
+    if out.returncode != 0:
+        raise SystemExit(f"w2m {' '.join(args)} exited {out.returncode}:\n{out.stderr}")
     return out.stdout
 
 

@@ -35,7 +35,7 @@ from w2m_core.recordings import write_imu_table, write_walk_csv
 from w2m_core.synth.dataset import SampleSpec, make_sample_with_long_walks
 from w2m_core.synth.imu import ImuSimParams, simulate_imu, write_android_log
 from w2m_core.synth.real_footprints import load_ilc_footprints
-from w2m_core.types import FloorPlanGrid, GridTransform
+from w2m_core.types import FloorPlanGrid, RigidTransform
 
 DEMO_QUERY = """SELECT room_key, version, ROUND(area_m2, 1) AS area_m2, n_doors,
        ROUND(furniture_area_m2, 1) AS furniture_m2, ROUND(mean_confidence, 2) AS confidence
@@ -162,7 +162,7 @@ def run_demo(
                 write_plan_png(stored, repo.walks_of_room(name), plans_dir / f"{name}.png")
                 n = truth.cells.shape[0]
                 truth_plan = grid_to_plan(
-                    truth, GridTransform(), np.zeros((n, n), np.float32), "ground-truth"
+                    truth, RigidTransform(), np.zeros((n, n), np.float32), "ground-truth"
                 )
                 write_plan_geojson(truth_plan, plans_dir / f"{name}.truth.geojson")
                 table.add_row(

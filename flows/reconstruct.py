@@ -34,7 +34,7 @@ from w2m_core.geo import GeoAnchor
 from w2m_core.grid import walks_in_first_frame
 from w2m_core.params import GridParams
 from w2m_core.pipeline import Method, plan_many
-from w2m_core.types import GridTransform, Plan, Walk
+from w2m_core.types import Plan, RigidTransform, Walk
 
 log = logging.getLogger(__name__)
 
@@ -159,7 +159,7 @@ def plan_rooms(
         try:
             if isinstance(plan, W2MError):
                 raise plan
-            frames: list[GridTransform | None] | None = None
+            frames: list[RigidTransform | None] | None = None
             if len(plan.walks_grid) == len(walks) > 1:
                 # a walk the plan did not fuse keeps its stored frame: its registered pose is a guess
                 left_out = set(plan.extra.get("walks_not_fused", []))

@@ -77,7 +77,7 @@ def write_plan_png(
     used = [by_id[w] for w in stored.walk_ids if w is not None and w in by_id]
     n = plan.grid.cells.shape[0]
     grid = GridParams(n_cells=n, cell_size_m=plan.grid.cell_size_m)
-    xy = [plan.transform.walk_to_grid(w.to_room.walk_to_grid(w.walk.xy_m)) for w in used]
+    xy = [plan.transform.apply(w.to_room.apply(w.walk.xy_m)) for w in used]
     if xy:
         idm = np.max(
             np.stack([walk_idm(Walk(w.walk.t_s, p), grid) for w, p in zip(used, xy, strict=True)]), 0

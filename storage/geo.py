@@ -20,7 +20,7 @@ from shapely.geometry.base import BaseGeometry
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.geo import GeoAnchor, relative_transform
-from w2m_core.types import GridTransform
+from w2m_core.types import RigidTransform
 
 __all__ = ["Georeference", "to_geojson_text", "to_wkt_text"]
 
@@ -70,14 +70,14 @@ class Georeference:
         out: BaseGeometry = shapely.transform(geom, to_lonlat)
         return out
 
-    def frame_of(self, anchor: GeoAnchor) -> GridTransform:
+    def frame_of(self, anchor: GeoAnchor) -> RigidTransform:
         """The transform from a walk frame anchored at ``anchor`` (x east, y north) to the room frame.
 
         A georeferenced walk (a lon/lat trajectory, :mod:`w2m_core.geo`) lies in metres east and north
         of its anchor; the room frame is east/north of the room's anchor turned by its heading.
         """
         east_north = relative_transform(anchor, GeoAnchor(self.anchor_lon_deg, self.anchor_lat_deg))
-        return GridTransform(math.radians(self.heading_deg), (0.0, 0.0), (0.0, 0.0)).compose(east_north)
+        return RigidTransform(math.radians(self.heading_deg), (0.0, 0.0), (0.0, 0.0)).compose(east_north)
 
 
 _GEOD = Geod(ellps="WGS84")

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from w2m_core.geo import GeoAnchor
-from w2m_core.types import GridTransform, Plan, Walk
+from w2m_core.types import Plan, RigidTransform, Walk
 
 __all__ = [
     "ForgetReport",
@@ -68,7 +68,7 @@ class StoredWalk:
     ----------
     walk_id, recording_id, room_key, walk_index : identity.
     walk : the trajectory in its own (walk) frame.
-    to_room : walk frame to room frame (``pivot_grid_m`` is the pivot in the room frame).
+    to_room : walk frame to room frame (``pivot_to_m`` is the pivot in the room frame).
     trim_start_s, trim_end_s : the part of the recording kept, seconds on its clock.
     odometry : free-form details of the odometry (JSON).
     """
@@ -78,7 +78,7 @@ class StoredWalk:
     room_key: str
     walk_index: int
     walk: Walk
-    to_room: GridTransform = GridTransform()
+    to_room: RigidTransform = RigidTransform()
     trim_start_s: float | None = None
     trim_end_s: float | None = None
     odometry: dict[str, Any] = field(default_factory=dict)

@@ -68,7 +68,7 @@ from storage.schema import (
 )
 from storage.settings import StorageSettings, get_settings
 from w2m_core.errors import InvalidInputError, StorageError
-from w2m_core.types import CellConfidence, FloorPlanGrid, GridTransform, Plan, Walk
+from w2m_core.types import CellConfidence, FloorPlanGrid, Plan, RigidTransform, Walk
 
 __all__ = ["Repository", "hash_params", "mean_confidence"]
 
@@ -108,14 +108,6 @@ def _inputs_hash(walk_ids: Sequence[int], model_version: str, param_hash: str) -
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def _inverse(t: GridTransform) -> GridTransform:
-    return GridTransform(-t.rotation_rad, t.pivot_grid_m, t.pivot_walk_m)
-
-
-def _is_identity(t: GridTransform) -> bool:
-    return t.rotation_rad == 0.0 and t.pivot_walk_m == t.pivot_grid_m
-
-
 def _jsonable_extra(extra: dict[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k, v in extra.items():
@@ -153,17 +145,17 @@ def _geo(g: BaseGeometry, georef: Georeference | None) -> _Geo:
     )
 
 
-def _grid_row(plan: Plan, room_to_grid: GridTransform) -> ConfidenceGridRow:
+def _grid_row(plan: Plan, room_to_grid: RigidTransform) -> ConfidenceGridRow:
     """The grid row of a plan (labels, probabilities, room-to-grid transform)."""
     conf = plan.confidence
     return ConfidenceGridRow(
         n_cells=plan.grid.n_cells,
         cell_size_m=float(plan.grid.cell_size_m),
         rotation_rad=float(room_to_grid.rotation_rad),
-        pivot_room_x_m=float(room_to_grid.pivot_walk_m[0]),
-        pivot_room_y_m=float(room_to_grid.pivot_walk_m[1]),
-        pivot_grid_x_m=float(room_to_grid.pivot_grid_m[0]),
-        pivot_grid_y_m=float(room_to_grid.pivot_grid_m[1]),
+        pivot_room_x_m=float(room_to_grid.pivot_from_m[0]),
+        pivot_room_y_m=float(room_to_grid.pivot_from_m[1]),
+        pivot_grid_x_m=float(room_to_grid.pivot_to_m[0]),
+        pivot_grid_y_m=float(room_to_grid.pivot_to_m[1]),
         cells=plan.grid.cells,
         seg_h=plan.grid.seg_h,
         seg_v=plan.grid.seg_v,
@@ -225,13 +217,13 @@ def _recording_info(rec: RecordingRow, room_key: str, created: bool = True) -> R
     )
 
 
-def _to_room_columns(t: GridTransform) -> dict[str, float]:
+def _to_room_columns(t: RigidTransform) -> dict[str, float]:
     return {
         "to_room_rotation_rad": float(t.rotation_rad),
-        "to_room_pivot_walk_x_m": float(t.pivot_walk_m[0]),
-        "to_room_pivot_walk_y_m": float(t.pivot_walk_m[1]),
-        "to_room_pivot_room_x_m": float(t.pivot_grid_m[0]),
-        "to_room_pivot_room_y_m": float(t.pivot_grid_m[1]),
+        "to_room_pivot_walk_x_m": float(t.pivot_from_m[0]),
+        "to_room_pivot_walk_y_m": float(t.pivot_from_m[1]),
+        "to_room_pivot_room_x_m": float(t.pivot_to_m[0]),
+        "to_room_pivot_room_y_m": float(t.pivot_to_m[1]),
     }
 
 
@@ -242,7 +234,7 @@ def _walk_row(
     trim_start_s: float | None,
     trim_end_s: float | None,
     odometry: dict[str, Any],
-    to_room: GridTransform,
+    to_room: RigidTransform,
 ) -> WalkRow:
     return WalkRow(
         recording_id=rec.id,
@@ -629,7 +621,7 @@ class Repository:
                         select(WalkRow).where(WalkRow.recording_id == rec.id).order_by(WalkRow.walk_index)
                     ).first()
                     if row is None and walk is not None:
-                        row = _walk_row(rec, 0, walk, trim_start_s, trim_end_s, odo, GridTransform())
+                        row = _walk_row(rec, 0, walk, trim_start_s, trim_end_s, odo, RigidTransform())
                         s.add(row)
                         s.flush()
                     return info, None if row is None else self._stored_walk(row, key)
@@ -681,14 +673,14 @@ class Repository:
         walk: Walk,
         *,
         walk_index: int = 0,
-        to_room: GridTransform = GridTransform(),
+        to_room: RigidTransform = RigidTransform(),
         trim_start_s: float | None = None,
         trim_end_s: float | None = None,
         odometry: dict[str, Any] | None = None,
     ) -> StoredWalk:
         """Store a processed walk of a recording (idempotent per ``(recording_id, walk_index)``).
 
-        ``to_room`` maps the walk frame to the room frame (``pivot_grid_m`` is the room-frame pivot).
+        ``to_room`` maps the walk frame to the room frame (``pivot_to_m`` is the room-frame pivot).
         """
         odo = _jsonable_extra(odometry or {})
         for attempt in range(self.max_retries):
@@ -725,7 +717,7 @@ class Repository:
             room_key=room_key,
             walk_index=row.walk_index,
             walk=Walk(row.t_s, row.xy_m),
-            to_room=GridTransform(
+            to_room=RigidTransform(
                 row.to_room_rotation_rad,
                 (row.to_room_pivot_walk_x_m, row.to_room_pivot_walk_y_m),
                 (row.to_room_pivot_room_x_m, row.to_room_pivot_room_y_m),
@@ -755,7 +747,7 @@ class Repository:
         *,
         walk_ids: Sequence[int],
         param_hash: str,
-        walk_frames: Sequence[GridTransform | None] | None = None,
+        walk_frames: Sequence[RigidTransform | None] | None = None,
     ) -> SavedPlan:
         """Store ``plan`` as the room's next version, unless the current version has the same inputs.
 
@@ -816,13 +808,13 @@ class Repository:
             if missing:
                 raise InvalidInputError(f"walks {missing} are not stored walks of room {room_key!r}")
             first = found[ids[0]]
-            to_room = GridTransform(
+            to_room = RigidTransform(
                 first.to_room_rotation_rad,
                 (first.to_room_pivot_walk_x_m, first.to_room_pivot_walk_y_m),
                 (first.to_room_pivot_room_x_m, first.to_room_pivot_room_y_m),
             )
             anchor = walk_anchor(first.odometry)
-            placed: dict[int, GridTransform] = {}
+            placed: dict[int, RigidTransform] = {}
             if georef is not None and anchor is not None:  # a lon/lat walk in a georeferenced room
                 to_room = georef.frame_of(anchor)
                 placed[ids[0]] = to_room
@@ -859,19 +851,19 @@ class Repository:
         )
 
     @staticmethod
-    def _prepare(plan: Plan, to_room: GridTransform, georef: Georeference | None) -> dict[str, Any]:
+    def _prepare(plan: Plan, to_room: RigidTransform, georef: Georeference | None) -> dict[str, Any]:
         """Everything of a plan's rows that needs no database (outside the transaction)."""
-        if _is_identity(to_room):
+        if to_room.is_identity:
             footprint: BaseGeometry = plan.footprint
             doors: list[BaseGeometry] = list(plan.doors)
             furniture: list[BaseGeometry] = list(plan.furniture.geoms)
             room_to_grid = plan.transform
         else:
-            m = to_room.shapely_walk_to_grid()
+            m = to_room.shapely_coefficients()
             footprint = affinity.affine_transform(plan.footprint, m)
             doors = [affinity.affine_transform(d, m) for d in plan.doors]
             furniture = [affinity.affine_transform(p, m) for p in plan.furniture.geoms]
-            room_to_grid = plan.transform.compose(_inverse(to_room))
+            room_to_grid = plan.transform.compose(to_room.inverse())
         fp = _geo(footprint, georef)
         bbox = fp.wgs84.bounds if fp.wgs84 is not None else (None, None, None, None)
         centroid = fp.wgs84.centroid if fp.wgs84 is not None else None
@@ -980,7 +972,7 @@ class Repository:
             return SavedPlan(room_key, row.id, version, created=True)
 
     @staticmethod
-    def _set_walk_frames(s: Session, frames: dict[int, GridTransform]) -> None:
+    def _set_walk_frames(s: Session, frames: dict[int, RigidTransform]) -> None:
         for walk_id, t in frames.items():
             s.execute(update(WalkRow).where(WalkRow.id == walk_id).values(**_to_room_columns(t)))
 
@@ -1030,7 +1022,7 @@ class Repository:
             door_confidences=tuple(d.confidence for d in doors),
             furniture_confidences=tuple(f.confidence for f in furn),
             grid=FloorPlanGrid(g.cells, g.seg_h, g.seg_v, g.cell_size_m),
-            transform=GridTransform(
+            transform=RigidTransform(
                 g.rotation_rad, (g.pivot_room_x_m, g.pivot_room_y_m), (g.pivot_grid_x_m, g.pivot_grid_y_m)
             ),
             model_version=row.model_version,

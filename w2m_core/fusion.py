@@ -50,7 +50,7 @@ from w2m_core.errors import InvalidInputError, WalkTooLargeError
 from w2m_core.geo import GeoAnchor, relative_transform
 from w2m_core.grid import align_walk, inverse_distance_map, walk_idm
 from w2m_core.params import GridParams
-from w2m_core.types import GridTransform, Walk, readonly_array
+from w2m_core.types import RigidTransform, Walk, readonly_array
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -76,8 +76,8 @@ class FusedWalks:
     """
 
     walks_grid: tuple[Walk, ...]
-    transform: GridTransform
-    transforms: tuple[GridTransform, ...]
+    transform: RigidTransform
+    transforms: tuple[RigidTransform, ...]
     idm: NDArray[np.float32]
     scores: NDArray[np.float64]
     idms: NDArray[np.float32]
@@ -162,7 +162,7 @@ class Registration:
         itself) is the same placement and does not count. ``inf`` when there is no other placement.
     """
 
-    transform: GridTransform
+    transform: RigidTransform
     score: float
     margin: float
 
@@ -244,8 +244,8 @@ def register_candidates(
         inside = np.hypot(shift_m[None, :] - cx, shift_m[:, None] - cy) <= radius
         allowed = inside if inside.any() else None
 
-    def at(angle_rad: float) -> tuple[float, GridTransform, NDArray[np.float64]]:
-        turn = GridTransform(angle_rad, (half, half), (half, half))
+    def at(angle_rad: float) -> tuple[float, RigidTransform, NDArray[np.float64]]:
+        turn = RigidTransform(angle_rad, (half, half), (half, half))
         idm = moving.turned(angle_rad)
         corr = signal.fftconvolve(ref, idm[::-1, ::-1], mode="full")
         search = corr if allowed is None else np.where(allowed, corr, -np.inf)
@@ -255,7 +255,7 @@ def register_candidates(
         si, sj = int(i) - (idm.shape[0] - 1), int(j) - (idm.shape[1] - 1)
         di = si + _subcell(corr[max(i - 1, 0) : i + 2, j])
         dj = sj + _subcell(corr[i, max(j - 1, 0) : j + 2])
-        tf = GridTransform(0.0, (0.0, 0.0), (dj * c, di * c)).compose(turn)
+        tf = RigidTransform(0.0, (0.0, 0.0), (dj * c, di * c)).compose(turn)
         return score, tf, _shifted(idm, si, sj)
 
     # Coarse search over the whole circle (an axis estimate can be off on a short or diagonal walk).
@@ -400,7 +400,7 @@ def fuse_walks(
     grid_walks, transforms, scores, margins = [first], [tf0], [1.0], [np.inf]
     if same_frame:
         for w in walks[1:]:
-            grid_walks.append(Walk(w.t_s, tf0.walk_to_grid(w.xy_m)))
+            grid_walks.append(Walk(w.t_s, tf0.apply(w.xy_m)))
             transforms.append(tf0)
             scores.append(1.0)
             margins.append(np.inf)
@@ -413,12 +413,12 @@ def fuse_walks(
                 window = (tf0.rotation_rad - tf.rotation_rad, np.deg2rad(NORTH_UP_TOLERANCE_DEG))
             g0 = geo[0]
             if g0 is not None and w_geo is not None:  # where the georeference puts grid k in grid 0
-                prior = tf0.compose(relative_transform(w_geo, g0)).compose(_inverse(tf))
+                prior = tf0.compose(relative_transform(w_geo, g0)).compose(tf.inverse())
                 window = (prior.rotation_rad, np.deg2rad(NORTH_UP_TOLERANCE_DEG))
-                centre = prior.walk_to_grid(np.array([[half, half]]))[0] - half
+                centre = prior.apply(np.array([[half, half]]))[0] - half
                 shift = ((float(centre[0]), float(centre[1])), float(geo_tolerance_m))
             reg = register_to(first, aligned, params, turn_window_rad=window, shift_window_m=shift)
-            grid_walks.append(Walk(aligned.t_s, reg.transform.walk_to_grid(aligned.xy_m)))
+            grid_walks.append(Walk(aligned.t_s, reg.transform.apply(aligned.xy_m)))
             transforms.append(reg.transform.compose(tf))
             scores.append(reg.score)
             margins.append(reg.margin)
@@ -459,17 +459,12 @@ def _leave_out_overflow(
         fused[candidates[np.argmin(margins[candidates])]] = False
 
 
-def _inverse(t: GridTransform) -> GridTransform:
-    """The inverse of a rigid grid transform."""
-    return GridTransform(-t.rotation_rad, t.pivot_grid_m, t.pivot_walk_m)
-
-
 def _centre_union(
     grid_walks: list[Walk],
-    transforms: list[GridTransform],
+    transforms: list[RigidTransform],
     params: GridParams,
     fused: NDArray[np.bool_],
-) -> tuple[list[Walk], list[GridTransform]]:
+) -> tuple[list[Walk], list[RigidTransform]]:
     """Shift registered walks so that the bounding box of the fused ones is centred in the grid.
 
     Raises
@@ -487,6 +482,6 @@ def _centre_union(
             "Plan walks of different rooms on their own"
         )
     shift = params.size_m / 2 - (lo + hi) / 2
-    move = GridTransform(0.0, (0.0, 0.0), (float(shift[0]), float(shift[1])))
+    move = RigidTransform(0.0, (0.0, 0.0), (float(shift[0]), float(shift[1])))
     moved = [Walk(g.t_s, g.xy_m + shift) for g in grid_walks]
     return moved, [move.compose(t) for t in transforms]

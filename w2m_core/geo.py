@@ -20,7 +20,7 @@ from pyproj import Geod
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import fit_rigid_transform
-from w2m_core.types import GridTransform
+from w2m_core.types import RigidTransform
 
 __all__ = ["GeoAnchor", "check_lonlat", "local_m_to_lonlat", "lonlat_to_local_m", "relative_transform"]
 
@@ -123,7 +123,7 @@ def local_m_to_lonlat(anchor: GeoAnchor, xy_m: NDArray[np.float64]) -> NDArray[n
     return np.column_stack([np.asarray(lon, dtype=np.float64), np.asarray(lat, dtype=np.float64)])
 
 
-def relative_transform(source: GeoAnchor, target: GeoAnchor, span_m: float = 50.0) -> GridTransform:
+def relative_transform(source: GeoAnchor, target: GeoAnchor, span_m: float = 50.0) -> RigidTransform:
     """The rigid transform from one anchored frame to another (both x east, y north).
 
     Points of ``source``'s frame within ``span_m`` of its origin are sent through WGS84 into
@@ -133,13 +133,13 @@ def relative_transform(source: GeoAnchor, target: GeoAnchor, span_m: float = 50.
 
     Returns
     -------
-    :class:`~w2m_core.types.GridTransform` mapping ``source``-frame metres to ``target``-frame metres.
+    :class:`~w2m_core.types.RigidTransform` mapping ``source``-frame metres to ``target``-frame metres.
 
     Examples
     --------
     >>> a, b = GeoAnchor(8.5417, 47.3769), GeoAnchor(8.5418, 47.3769)
     >>> t = relative_transform(b, a)  # b lies about 7.5 m east of a
-    >>> (np.round(t.walk_to_grid(np.array([[0.0, 0.0]])), 3) + 0.0).tolist()
+    >>> (np.round(t.apply(np.array([[0.0, 0.0]])), 3) + 0.0).tolist()
     [[7.552, 0.0]]
     """
     s = float(span_m)

@@ -57,8 +57,8 @@ from w2m_core.types import (
     Cell,
     CellConfidence,
     FloorPlanGrid,
-    GridTransform,
     Plan,
+    RigidTransform,
     Seg,
     Walk,
     readonly_array,
@@ -94,7 +94,7 @@ class PreparedWalk:
     """
 
     walk_grid: Walk
-    transform: GridTransform
+    transform: RigidTransform
     idm: NDArray[np.float32]
     walks_grid: tuple[Walk, ...] = ()
     walk_idms: NDArray[np.float32] | None = None
@@ -391,7 +391,7 @@ def probability_confidences(
 
 def grid_to_plan(
     grid: FloorPlanGrid,
-    transform: GridTransform,
+    transform: RigidTransform,
     idm: NDArray[np.float32],
     model_version: str,
     confidence: CellConfidence | None = None,
@@ -408,7 +408,7 @@ def grid_to_plan(
         fp_conf, door_conf, furn_conf = evidence_confidences(grid, idm)
     else:
         fp_conf, door_conf, furn_conf = probability_confidences(grid, confidence)
-    back = transform.shapely_grid_to_walk()
+    back = transform.shapely_inverse_coefficients()
     footprint = affinity.affine_transform(footprint_polygon(grid), back)
     doors = tuple(affinity.affine_transform(d, back) for d in door_segments(grid))
     furn_grid = mask_to_polygons(grid.furniture, grid.cell_size_m)

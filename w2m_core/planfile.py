@@ -239,8 +239,8 @@ def plan_to_geojson(plan: Plan, crs: str | None = None) -> dict[str, Any]:
             "n_cells": int(plan.grid.n_cells),
             "grid_transform": {
                 "rotation_rad": float(t.rotation_rad),
-                "pivot_walk_m": [float(t.pivot_walk_m[0]), float(t.pivot_walk_m[1])],
-                "pivot_grid_m": [float(t.pivot_grid_m[0]), float(t.pivot_grid_m[1])],
+                "pivot_walk_m": [float(t.pivot_from_m[0]), float(t.pivot_from_m[1])],
+                "pivot_grid_m": [float(t.pivot_to_m[0]), float(t.pivot_to_m[1])],
             },
         }
     )

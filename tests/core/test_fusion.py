@@ -30,7 +30,7 @@ def test_a_moved_copy_registers_onto_the_first_walk(deg: float) -> None:
     w = _l_walk()
     moved = _move(w, deg, (40.0, -7.0))
     f = fuse_walks([w, moved])
-    back = f.transform.grid_to_walk(f.transforms[1].walk_to_grid(moved.xy_m))
+    back = f.transform.apply_inverse(f.transforms[1].apply(moved.xy_m))
     assert np.median(np.linalg.norm(back - w.xy_m, axis=1)) < 0.1
     assert f.scores[1] > 0.95
 
@@ -75,7 +75,7 @@ def test_the_union_of_the_walks_is_centred() -> None:
     # the walks keep their relative position, and each transform maps its walk to its grid copy
     assert np.allclose(f.walks_grid[1].xy_m[0] - f.walks_grid[0].xy_m[0], full.xy_m[n] - full.xy_m[0])
     for w, g, tf in zip(halves, f.walks_grid, f.transforms, strict=True):
-        assert np.allclose(tf.walk_to_grid(w.xy_m), g.xy_m)
+        assert np.allclose(tf.apply(w.xy_m), g.xy_m)
 
 
 def test_walks_that_together_leave_the_grid_are_an_error() -> None:
@@ -135,7 +135,7 @@ def test_north_up_walks_are_registered_within_their_heading_window() -> None:
     moved = _move(w, 180.0, (20.0, -5.0))
 
     def error_m(f: FusedWalks) -> float:
-        back = f.transform.grid_to_walk(f.transforms[1].walk_to_grid(moved.xy_m))
+        back = f.transform.apply_inverse(f.transforms[1].apply(moved.xy_m))
         return float(np.median(np.linalg.norm(back - w.xy_m, axis=1)))
 
     assert error_m(fuse_walks([w, moved])) < 0.1  # the whole circle is searched
@@ -164,7 +164,7 @@ def _anchored_elsewhere(w: Walk, east_north_m: tuple[float, float]) -> tuple[Wal
 
 
 def _error_m(f: FusedWalks, moved: Walk, truth: Walk) -> float:
-    back = f.transform.grid_to_walk(f.transforms[1].walk_to_grid(moved.xy_m))
+    back = f.transform.apply_inverse(f.transforms[1].apply(moved.xy_m))
     return float(np.median(np.linalg.norm(back - truth.xy_m, axis=1)))
 
 

@@ -147,7 +147,7 @@ def test_prepared_walks_of_a_room_are_consistent() -> None:
     assert p.idms.shape == (3, 64, 64)
     assert np.array_equal(p.idm, p.idms.max(axis=0))
     # the first walk comes back to its own frame through the transform
-    assert np.allclose(p.transform.grid_to_walk(p.walk_grid.xy_m), w.xy_m)
+    assert np.allclose(p.transform.apply_inverse(p.walk_grid.xy_m), w.xy_m)
     # every registered walk lies on the first one
     for g in p.walks_grid[1:]:
         assert np.median(np.linalg.norm(g.xy_m - p.walk_grid.xy_m, axis=1)) < 0.1

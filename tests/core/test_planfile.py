@@ -21,7 +21,7 @@ from w2m_core.planfile import (
     read_plan_geojson,
     write_plan_geojson,
 )
-from w2m_core.types import GridTransform, Plan
+from w2m_core.types import Plan, RigidTransform
 
 
 def _plan(**overrides: Any) -> Plan:
@@ -36,7 +36,7 @@ def _plan(**overrides: Any) -> Plan:
         "door_confidences": (0.8,),
         "furniture_confidences": (0.6, 0.55),
         "grid": make_grid(cells, cell_size_m=0.5),
-        "transform": GridTransform(0.1, (10.0, 20.0), (2.0, 2.0)),
+        "transform": RigidTransform(0.1, (10.0, 20.0), (2.0, 2.0)),
         "model_version": "test-0.1",
         "n_walks": 2,
         "extra": {"note": "hand-built", "scores": np.array([0.5, 0.25]), "n": np.int64(3), "bad": object()},

@@ -232,9 +232,7 @@ def test_a_lonlat_walk_in_a_georeferenced_room_is_placed_by_its_anchor(tmp_path:
     turn = np.array([[np.cos(b), -np.sin(b)], [np.sin(b), np.cos(b)]])  # east/north -> room frame
     with _repo(w2m_env) as repo:
         (walk,) = repo.walks_of_room("room-anchored")
-        np.testing.assert_allclose(
-            walk.to_room.walk_to_grid(np.zeros((1, 2)))[0], turn @ [5.0, 2.0], atol=1e-3
-        )
+        np.testing.assert_allclose(walk.to_room.apply(np.zeros((1, 2)))[0], turn @ [5.0, 2.0], atol=1e-3)
         plan = repo.current_plan("room-anchored")
         assert plan is not None
         assert plan.plan.footprint.contains(Point(*(turn @ [7.5, 3.5])))  # the loop's centre, room frame

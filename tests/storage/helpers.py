@@ -16,7 +16,7 @@ from storage.engine import make_engine, normalise_url
 from storage.repository import Repository
 from tests.common import rect_cells, rectangle_loop
 from w2m_core.grid import make_grid
-from w2m_core.types import CellConfidence, GridTransform, Plan
+from w2m_core.types import CellConfidence, Plan, RigidTransform
 
 N_CELLS = 16
 ENABLE = (
@@ -101,7 +101,7 @@ def box_plan(
         door_confidences=tuple(confidence for _ in doors),
         furniture_confidences=tuple(confidence for _ in furn.geoms),
         grid=grid,
-        transform=GridTransform(0.1, (1.0, 2.0), (8.0, 8.0)),
+        transform=RigidTransform(0.1, (1.0, 2.0), (8.0, 8.0)),
         model_version=model_version,
         n_walks=n_walks,
         confidence=random_confidence(seed),
@@ -114,7 +114,7 @@ def add_walk(
     room_key: str,
     contributor: str = "device-A",
     salt: str = "",
-    to_room: GridTransform = GridTransform(),
+    to_room: RigidTransform = RigidTransform(),
 ) -> int:
     """Upload a recording (bytes unique per salt) with one walk; returns the walk id."""
     repo.ensure_room(room_key)

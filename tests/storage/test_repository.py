@@ -28,7 +28,7 @@ from tests.storage.helpers import KEY, add_walk, box_plan
 from w2m_core.errors import InvalidInputError, StorageError
 from w2m_core.params import GridParams
 from w2m_core.pipeline import plan_walks
-from w2m_core.types import GridTransform
+from w2m_core.types import RigidTransform
 
 P = hash_params(GridParams())
 
@@ -141,7 +141,7 @@ def test_quarantined_recordings_keep_their_error_and_give_no_walks(repo: Reposit
 def test_walks_round_trip_with_their_room_transform(repo: Repository) -> None:
     repo.ensure_room("r1")
     rec = repo.add_recording("r1", b"x", format="android-log", contributor="d")
-    t = GridTransform(0.3, (1.0, 2.0), (5.0, -1.0))
+    t = RigidTransform(0.3, (1.0, 2.0), (5.0, -1.0))
     walk = rectangle_loop()
     a = repo.add_walk(
         rec.recording_id, walk, to_room=t, trim_start_s=0.5, trim_end_s=9.0, odometry={"n_steps": 3}
@@ -154,18 +154,18 @@ def test_walks_round_trip_with_their_room_transform(repo: Repository) -> None:
 
 
 def test_plans_are_stored_in_the_room_frame(repo: Repository) -> None:
-    t = GridTransform(np.pi / 2, (0.0, 0.0), (10.0, 0.0))
+    t = RigidTransform(np.pi / 2, (0.0, 0.0), (10.0, 0.0))
     w = add_walk(repo, "r1", to_room=t)
     plan = box_plan()
     repo.save_plan("r1", plan, walk_ids=[w], param_hash=P)
     stored = repo.current_plan("r1")
     assert stored is not None
-    expected = affinity.affine_transform(plan.footprint, t.shapely_walk_to_grid())
+    expected = affinity.affine_transform(plan.footprint, t.shapely_coefficients())
     assert stored.plan.footprint.equals_exact(expected, 1e-9)
     # the stored transform maps room-frame geometry onto the same grid the walk-frame plan used
     p_walk = np.array([[1.0, 1.0]])
-    p_room = t.walk_to_grid(p_walk)
-    assert np.allclose(stored.plan.transform.walk_to_grid(p_room), plan.transform.walk_to_grid(p_walk))
+    p_room = t.apply(p_walk)
+    assert np.allclose(stored.plan.transform.apply(p_room), plan.transform.apply(p_walk))
 
 
 def test_georeferenced_rooms_get_wgs84_geometry_and_bbox_queries(repo: Repository) -> None:
@@ -253,11 +253,11 @@ def test_damaged_arrays_raise_storage_error() -> None:
 
 def test_a_walk_frame_left_as_none_keeps_the_walks_stored_frame(repo: Repository) -> None:
     """A walk the plan did not fuse (its pose only a guess) keeps its to_room; the others are updated."""
-    kept = GridTransform(0.3, (1.0, 1.0), (5.0, 5.0))
+    kept = RigidTransform(0.3, (1.0, 1.0), (5.0, 5.0))
     ids = [add_walk(repo, "r1", salt=str(k), to_room=kept) for k in range(3)]
-    moved = GridTransform(0.5, (0.0, 0.0), (2.0, -1.0))
+    moved = RigidTransform(0.5, (0.0, 0.0), (2.0, -1.0))
     repo.save_plan(
-        "r1", box_plan(n_walks=3), walk_ids=ids, param_hash=P, walk_frames=[GridTransform(), moved, None]
+        "r1", box_plan(n_walks=3), walk_ids=ids, param_hash=P, walk_frames=[RigidTransform(), moved, None]
     )
     got = {w.walk_id: w.to_room for w in repo.walks_of_room("r1")}
     assert got[ids[2]] == kept

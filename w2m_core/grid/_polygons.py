@@ -14,7 +14,7 @@ from shapely.geometry.base import BaseGeometry
 
 from w2m_core.errors import EmptyGeometryError, InvalidInputError
 from w2m_core.grid._dfpg import cell_centres_m, make_grid, wall_masks
-from w2m_core.types import Cell, FloorPlanGrid, GridTransform
+from w2m_core.types import Cell, FloorPlanGrid, RigidTransform
 
 FOUR_CONNECTED = ndimage.generate_binary_structure(2, 1)
 
@@ -200,7 +200,7 @@ def features_to_grid(
     footprint: BaseGeometry,
     doors: Sequence[LineString],
     furniture: BaseGeometry,
-    transform: GridTransform,
+    transform: RigidTransform,
     n_cells: int = 64,
     cell_size_m: float = 0.25,
     door_tol_m: float = 0.15,
@@ -210,7 +210,7 @@ def features_to_grid(
     Cells are set by centre containment; a door takes the wall segments whose midpoints lie within
     ``door_tol_m`` of it (a tolerance, since a rotated door need not lie on grid lines).
     """
-    fwd = transform.shapely_walk_to_grid()
+    fwd = transform.shapely_coefficients()
     fp = polygons_to_mask(affinity.affine_transform(footprint, fwd), n_cells, cell_size_m)
     furn = polygons_to_mask(affinity.affine_transform(furniture, fwd), n_cells, cell_size_m) & fp
     cells = np.where(furn, Cell.FURN, np.where(fp, Cell.IN, Cell.OUT)).astype(np.uint8)

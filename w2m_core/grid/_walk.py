@@ -17,7 +17,7 @@ from shapely.geometry import LineString, Point
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
 from w2m_core.grid._dfpg import cell_centres_m
 from w2m_core.params import GridParams
-from w2m_core.types import GridTransform, Walk
+from w2m_core.types import RigidTransform, Walk
 
 
 def resample_polyline(xy_m: NDArray[np.float64], step_m: float) -> NDArray[np.float64]:
@@ -98,7 +98,7 @@ def align_walk(
     walk: Walk,
     params: GridParams = GridParams(),
     rotation_rad: float | None = None,
-) -> tuple[Walk, GridTransform]:
+) -> tuple[Walk, RigidTransform]:
     """Rotate a walk onto its dominant axes and centre its bounding box in the grid.
 
     Parameters
@@ -133,8 +133,8 @@ def align_walk(
     centre_rot = (lo + hi) / 2.0
     centre_walk = np.array([[c, s], [-s, c]]) @ centre_rot  # inverse rotation
     half = params.size_m / 2.0
-    transform = GridTransform(rot, (float(centre_walk[0]), float(centre_walk[1])), (half, half))
-    return Walk(walk.t_s, transform.walk_to_grid(walk.xy_m)), transform
+    transform = RigidTransform(rot, (float(centre_walk[0]), float(centre_walk[1])), (half, half))
+    return Walk(walk.t_s, transform.apply(walk.xy_m)), transform
 
 
 def inverse_distance_map(
@@ -185,10 +185,10 @@ def walk_idm(walk_grid: Walk, params: GridParams = GridParams()) -> NDArray[np.f
     return inverse_distance_map(walk_grid.xy_m, params.n_cells, params.cell_size_m, params.idm_cutoff_m)
 
 
-def fit_rigid_transform(src_m: NDArray[np.float64], dst_m: NDArray[np.float64]) -> GridTransform:
+def fit_rigid_transform(src_m: NDArray[np.float64], dst_m: NDArray[np.float64]) -> RigidTransform:
     """The rotation and translation that best map points ``src_m`` onto ``dst_m`` (least squares).
 
-    The 2-D Kabsch fit (no scaling, no reflection), returned as a :class:`GridTransform` from the
+    The 2-D Kabsch fit (no scaling, no reflection), returned as a :class:`RigidTransform` from the
     ``src`` frame to the ``dst`` frame.
 
     Parameters
@@ -204,9 +204,9 @@ def fit_rigid_transform(src_m: NDArray[np.float64], dst_m: NDArray[np.float64]) 
     --------
     >>> import numpy as np
     >>> src = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]])
-    >>> t = GridTransform(0.5, (0.0, 0.0), (3.0, -1.0))
-    >>> fit = fit_rigid_transform(src, t.walk_to_grid(src))
-    >>> round(fit.rotation_rad, 6), np.allclose(fit.walk_to_grid(src), t.walk_to_grid(src))
+    >>> t = RigidTransform(0.5, (0.0, 0.0), (3.0, -1.0))
+    >>> fit = fit_rigid_transform(src, t.apply(src))
+    >>> round(fit.rotation_rad, 6), np.allclose(fit.apply(src), t.apply(src))
     (0.5, True)
     """
     a = np.asarray(src_m, dtype=np.float64)
@@ -220,12 +220,12 @@ def fit_rigid_transform(src_m: NDArray[np.float64], dst_m: NDArray[np.float64]) 
     if not np.any(np.abs(a - ca) > 0):
         raise InvalidInputError("the points are all the same; a rotation cannot be fitted")
     angle = float(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1]))
-    return GridTransform(angle, (float(ca[0]), float(ca[1])), (float(cb[0]), float(cb[1])))
+    return RigidTransform(angle, (float(ca[0]), float(ca[1])), (float(cb[0]), float(cb[1])))
 
 
 def walks_in_first_frame(
-    transform: GridTransform, walks: Sequence[Walk], walks_grid: Sequence[Walk]
-) -> list[GridTransform]:
+    transform: RigidTransform, walks: Sequence[Walk], walks_grid: Sequence[Walk]
+) -> list[RigidTransform]:
     """Each walk's own frame to the first walk's frame, from their registered positions on a grid.
 
     Parameters
@@ -237,10 +237,10 @@ def walks_in_first_frame(
 
     Returns
     -------
-    list of GridTransform
+    list of RigidTransform
         One per walk; the first is the identity (up to rounding).
     """
     if len(walks) != len(walks_grid):
         raise InvalidInputError(f"{len(walks)} walks but {len(walks_grid)} registered walks")
-    back = GridTransform(-transform.rotation_rad, transform.pivot_grid_m, transform.pivot_walk_m)
+    back = transform.inverse()
     return [back.compose(fit_rigid_transform(w.xy_m, g.xy_m)) for w, g in zip(walks, walks_grid, strict=True)]

@@ -98,8 +98,7 @@ from scipy import signal
 from scipy.ndimage import uniform_filter1d
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.recordings._android import ImuLog, SensorSeries
-from w2m_core.types import Walk
+from w2m_core.types import ImuLog, SensorSeries, Walk
 
 __all__ = [
     "PdrParams",

@@ -94,8 +94,9 @@ import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
 from w2m_core.errors import InvalidInputError, RecordingError, RecordingNotFoundError
-from w2m_core.recordings._android import AndroidLogReport, ImuLog, SensorSeries, Waypoints, read_maybe_gzipped
+from w2m_core.recordings._android import read_maybe_gzipped
 from w2m_core.recordings._walk_files import WALK_COLUMNS, _column_to_float, _kind_of, _write_atomically
+from w2m_core.types import AndroidLogReport, ImuLog, SensorSeries, Waypoints
 
 __all__ = [
     "ACC_COLUMNS",

@@ -35,8 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.recordings._android import ImuLog, SensorSeries
-from w2m_core.types import Walk
+from w2m_core.types import ImuLog, SensorSeries, Walk
 
 __all__ = [
     "TrimParams",

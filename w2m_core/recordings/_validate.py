@@ -40,9 +40,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from w2m_core.errors import InvalidInputError, RecordingError
-from w2m_core.recordings._android import ImuLog, SensorSeries
 from w2m_core.recordings._trim import TrimParams, activity_variance
-from w2m_core.types import Walk
+from w2m_core.types import ImuLog, SensorSeries, Walk
 
 __all__ = ["ValidationParams", "ValidationReport", "validate_imu", "validate_walk"]
 

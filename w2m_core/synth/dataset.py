@@ -136,7 +136,7 @@ def _make_sample(
         walks = [apply_odometry_error(w, rng, spec.odometry) for w in walks]
     c = spec.grid.cell_size_m
     _, tf = align_walk(walks[0], spec.grid, rotation_rad=0.0)
-    shift = np.asarray(tf.pivot_grid_m) - np.asarray(tf.pivot_walk_m)
+    shift = np.asarray(tf.pivot_to_m) - np.asarray(tf.pivot_from_m)
     dj, di = (int(v) for v in np.round(shift / c))
     di, dj = _clamp_shift(room, di, dj)
     room = shift_grid(room, di, dj)

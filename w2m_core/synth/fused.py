@@ -102,7 +102,7 @@ def fused_training_sample(index: int, spec: SampleSpec, rng: np.random.Generator
     maps = [s.idm[0]]
     for k in range(1, n):
         if f.fused[k]:  # where the registration put walk k, in the first walk's (= the grid's) frame
-            placed = f.transform.grid_to_walk(f.transforms[k].walk_to_grid(moved[k].xy_m))
+            placed = f.transform.apply_inverse(f.transforms[k].apply(moved[k].xy_m))
             maps.append(walk_idm(Walk(moved[k].t_s, placed), spec.grid))
     walk_idms = np.stack(maps).astype(np.float32)
     return FusedSample(s, walk_idms, n, int(f.fused.sum()), north)

@@ -87,8 +87,7 @@ from scipy.signal import lfilter
 from scipy.spatial.transform import Rotation
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.recordings import AndroidLogReport, ImuLog, SensorSeries, Waypoints
-from w2m_core.types import Walk
+from w2m_core.types import AndroidLogReport, ImuLog, SensorSeries, Walk, Waypoints
 
 __all__ = [
     "GRAVITY_MPS2",

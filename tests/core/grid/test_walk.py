@@ -5,7 +5,7 @@ from tests.common import rectangle_loop, straight_walk, unsorted_time, walk_with
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
 from w2m_core.grid import align_walk, dominant_orientation_rad, inverse_distance_map, resample_polyline
 from w2m_core.params import GridParams
-from w2m_core.types import GridTransform, Walk
+from w2m_core.types import RigidTransform, Walk
 
 
 def _rot(theta: float) -> np.ndarray:
@@ -63,7 +63,7 @@ def test_align_walk_round_trip_and_centring() -> None:
     lo, hi = aligned.xy_m.min(axis=0), aligned.xy_m.max(axis=0)
     assert np.allclose((lo + hi) / 2, 8.0)
     assert np.allclose(np.sort(hi - lo), [3.0, 4.0], atol=1e-6)
-    assert np.allclose(tf.grid_to_walk(aligned.xy_m), w.xy_m, atol=1e-9)
+    assert np.allclose(tf.apply_inverse(aligned.xy_m), w.xy_m, atol=1e-9)
     assert np.array_equal(aligned.t_s, w.t_s)
 
 
@@ -91,10 +91,10 @@ def test_walk_just_fitting_is_accepted() -> None:
 
 
 def test_transform_compose() -> None:
-    a = GridTransform(0.3, (1.0, 2.0), (5.0, 5.0))
-    b = GridTransform(-1.1, (0.5, -2.0), (3.0, 1.0))
+    a = RigidTransform(0.3, (1.0, 2.0), (5.0, 5.0))
+    b = RigidTransform(-1.1, (0.5, -2.0), (3.0, 1.0))
     pts = np.array([[0.0, 0.0], [1.0, 2.0], [-3.0, 4.0]])
-    assert np.allclose(a.compose(b).walk_to_grid(pts), a.walk_to_grid(b.walk_to_grid(pts)))
+    assert np.allclose(a.compose(b).apply(pts), a.apply(b.apply(pts)))
 
 
 def test_resample_polyline_spacing() -> None:

@@ -288,10 +288,10 @@ def test_score_plan_of_the_truth_itself_is_perfect_and_a_shift_is_not() -> None:
     from tests.common import furnished_room
     from w2m_core.metrics import score_plan
     from w2m_core.pipeline import grid_to_plan
-    from w2m_core.types import GridTransform
+    from w2m_core.types import RigidTransform
 
     g = furnished_room()
-    plan = grid_to_plan(g, GridTransform(), np.zeros((64, 64), np.float32), "truth")
+    plan = grid_to_plan(g, RigidTransform(), np.zeros((64, 64), np.float32), "truth")
     s = score_plan(plan, g)
     assert (s.interior_p, s.interior_r, s.door_p, s.door_r, s.furniture_p, s.furniture_r) == (
         1,
@@ -303,7 +303,7 @@ def test_score_plan_of_the_truth_itself_is_perfect_and_a_shift_is_not() -> None:
     )
     assert s.footprint_iou == 1.0
     shifted = grid_to_plan(
-        g, GridTransform(0.0, (0.0, 0.0), (0.0, -0.5)), np.zeros((64, 64), np.float32), "x"
+        g, RigidTransform(0.0, (0.0, 0.0), (0.0, -0.5)), np.zeros((64, 64), np.float32), "x"
     )
     assert shifted.footprint.equals(affinity.translate(plan.footprint, 0.0, 0.5))
     moved = score_plan(shifted, g)
