@@ -25,8 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from w2m_core.recordings import _android
-from w2m_core.recordings._android import read_android_log
+from w2m_core.recordings import _android, read_android_log
 
 DEFAULT = (
     Path(__file__).resolve().parents[2]

@@ -42,14 +42,15 @@ import numpy as np
 import torch
 
 from storage.models import load_cascade
+from w2m_core.baseline import BASELINE_VERSION, heuristic_method
 from w2m_core.cascade import CascadeParams, DoorPooling, cascade_method
 from w2m_core.fusion import MIN_MARGIN
 from w2m_core.geo import GeoAnchor, local_m_to_lonlat
 from w2m_core.metrics import aggregate_scores, score_plan
-from w2m_core.pipeline import BASELINE_VERSION, PreparedWalk, heuristic_method, plan_prepared, prepare_walks
+from w2m_core.pipeline import plan_prepared, prepare_walks
 from w2m_core.synth.dataset import Sample, SampleSpec, make_sample
 from w2m_core.synth.fused import turned_walk
-from w2m_core.types import Walk
+from w2m_core.types import FramedWalk, PreparedRoom, RoomRegistration, Walk, WalkFrame
 
 WALK_COUNTS = (1, 2, 4)
 SETTINGS = ("oracle", "registered", "north-up", "georeferenced")
@@ -68,7 +69,7 @@ def _north_up_moved(w: Walk, turn_rad: float, rng: np.random.Generator) -> Walk:
 
 def _prepare_room(
     job: tuple[int, int, str, float, float],
-) -> tuple[Sample, dict[tuple[str, int], PreparedWalk]]:
+) -> tuple[Sample, dict[tuple[str, int], PreparedRoom]]:
     """A room with four walks and its prepared inputs for every setting and walk count."""
     index, seed, family, north_std_deg, geo_std_m = job
     s = make_sample(index, SampleSpec(family=family, seed=seed, walks_per_room=max(WALK_COUNTS)))  # type: ignore[arg-type]
@@ -85,7 +86,9 @@ def _prepare_room(
         *(_north_up_moved(w, h - heading[0], rng) for w, h in zip(s.walks[1:], heading[1:], strict=True)),
     ]
     prepared |= {
-        ("north-up", n): prepare_walks(north[:n], min_margin=0.0, north_up=[True] * n)
+        ("north-up", n): prepare_walks(
+            [FramedWalk(w, WalkFrame(north_up=True)) for w in north[:n]], min_margin=0.0
+        )
         for n in WALK_COUNTS
         if n > 1
     }
@@ -102,7 +105,11 @@ def _prepare_room(
         anchors.append(GeoAnchor(float(lon), float(lat)))
     prepared |= {
         ("georeferenced", n): prepare_walks(
-            geo_walks[:n], min_margin=0.0, north_up=[True] * n, anchors=anchors[:n]
+            [
+                FramedWalk(w, WalkFrame(north_up=True, anchor=a))
+                for w, a in zip(geo_walks[:n], anchors[:n], strict=True)
+            ],
+            min_margin=0.0,
         )
         for n in WALK_COUNTS
         if n > 1
@@ -251,7 +258,7 @@ def main() -> None:
     print(f"total {time.perf_counter() - t0:.0f} s")
 
 
-def _print_registration_accuracy(rooms: Sequence[tuple[Sample, dict[tuple[str, int], PreparedWalk]]]) -> None:
+def _print_registration_accuracy(rooms: Sequence[tuple[Sample, dict[tuple[str, int], PreparedRoom]]]) -> None:
     """How far each registered walk lies from where it belongs (its oracle position), per setting.
 
     The error of a walk is the median distance of its samples, in the first walk's frame, from the
@@ -267,12 +274,11 @@ def _print_registration_accuracy(rooms: Sequence[tuple[Sample, dict[tuple[str, i
             errs, margins = [], []
             for _, r in rooms:
                 o, g = r[("oracle", n)], r[(setting, n)]
-                assert g.registration_margins is not None
                 for k in range(1, n):
                     a = o.transform.apply_inverse(o.walks_grid[k].xy_m)
                     b = g.transform.apply_inverse(g.walks_grid[k].xy_m)
                     errs.append(float(np.median(np.linalg.norm(a - b, axis=1))))
-                    margins.append(float(g.registration_margins[k]))
+                    margins.append(float(g.walk_registration.margins[k]))
             e, m = np.array(errs), np.array(margins)
             left = m < MIN_MARGIN
             good_left = f"{np.mean(e[left] < 0.5):.1%}" if left.any() else "-"
@@ -283,30 +289,28 @@ def _print_registration_accuracy(rooms: Sequence[tuple[Sample, dict[tuple[str, i
     print(flush=True)
 
 
-def _gated(p: PreparedWalk, min_margin: float) -> PreparedWalk:
+def _gated(p: PreparedRoom, min_margin: float) -> PreparedRoom:
     """A room registered with every walk fused, with the walks under ``min_margin`` left out.
 
     As :func:`w2m_core.fusion.fuse_walks` with ``min_margin`` does, except that the walks stay
     centred on the union of all walks rather than of the fused ones.
     """
-    assert p.registration_margins is not None
-    fused = p.registration_margins >= min_margin
+    reg = p.walk_registration
+    fused = reg.margins >= min_margin
     fused[0] = True
-    return PreparedWalk(
+    return PreparedRoom(
         p.walk_grid,
         p.transform,
         p.idms[fused].max(axis=0),
         walks_grid=p.walks_grid,
         walk_idms=p.idms,
-        registration_scores=p.registration_scores,
-        registration_margins=p.registration_margins,
-        fused=fused,
+        registration=RoomRegistration(reg.scores, reg.margins, fused),
     )
 
 
-def _twice(p: PreparedWalk) -> PreparedWalk:
+def _twice(p: PreparedRoom) -> PreparedRoom:
     """A room of two copies of a prepared walk."""
-    return PreparedWalk(
+    return PreparedRoom(
         p.walk_grid,
         p.transform,
         p.idm,

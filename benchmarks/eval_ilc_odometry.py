@@ -33,8 +33,8 @@ from numpy.typing import NDArray
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from w2m_core.odometry import PdrParams, fixed_stride_walk, pdr_steps, pdr_walk
-from w2m_core.recordings._android import ImuLog, read_android_log
-from w2m_core.types import Walk
+from w2m_core.recordings import read_android_log
+from w2m_core.types import ImuLog, Walk
 
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "ilc-site1"
 

@@ -12,10 +12,11 @@ import torch
 
 from storage.datasets import iter_split
 from storage.models import load_cascade
+from w2m_core.baseline import heuristic_method
 from w2m_core.cascade import cascade_method
 from w2m_core.errors import InvalidInputError
 from w2m_core.metrics import aggregate_scores, score_plan
-from w2m_core.pipeline import heuristic_method, plan_many
+from w2m_core.pipeline import plan_many
 from w2m_core.recordings import trim_walk
 from w2m_core.types import Walk
 

@@ -61,7 +61,6 @@ from w2m_core.nn import (
     door_graph_to_pyg,
 )
 from w2m_core.params import GridParams
-from w2m_core.pipeline import Method, MethodResult, PreparedWalk
 from w2m_core.postprocess import (
     FootprintRegParams,
     clean_door_labels,
@@ -70,7 +69,7 @@ from w2m_core.postprocess import (
     loop_labels_to_door_masks,
     regularise_footprint,
 )
-from w2m_core.types import Cell, CellConfidence, FloorPlanGrid
+from w2m_core.types import Cell, CellConfidence, FloorPlanGrid, Method, MethodResult, PreparedRoom
 
 STAGES = ("interior", "doors", "furniture")
 
@@ -406,7 +405,7 @@ def cascade_method(
     module docstring); rooms with different numbers of walks share a batch.
     """
 
-    def method(prepared: Sequence[PreparedWalk], grid: GridParams) -> list[MethodResult]:
+    def method(prepared: Sequence[PreparedRoom], grid: GridParams) -> list[MethodResult]:
         results: list[MethodResult] = []
         for k in range(0, len(prepared), batch_size):
             chunk = prepared[k : k + batch_size]

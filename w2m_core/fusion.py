@@ -7,11 +7,11 @@ circle, then 0.5 degrees around the best) and translations (FFT, refined below a
 through the peak).
 
 - *Headings.* Walks dead-reckoned with the Android rotation vector (or an IMU table's orientation)
-  are north-up (``north_up``); two north-up walks are only searched within
+  are north-up (:attr:`~w2m_core.types.WalkFrame.north_up`); two north-up walks are only searched within
   ``NORTH_UP_TOLERANCE_DEG`` of their relative heading, which removes the turned fits of symmetric
   rooms. Other walks (trajectory files, gyroscope-only headings) are searched over the whole circle.
 - *Georeference.* Walks read from ``lon_deg, lat_deg`` trajectories carry a
-  :class:`~w2m_core.geo.GeoAnchor` (``anchors``): two anchored walks are put in one frame through
+  :class:`~w2m_core.types.GeoAnchor` (:attr:`~w2m_core.types.WalkFrame.anchor`): two anchored walks are put in one frame through
   WGS84 (:func:`w2m_core.geo.relative_transform`), and the registration then only refines that pose,
   within ``NORTH_UP_TOLERANCE_DEG`` of its turn and ``geo_tolerance_m`` (``GEO_TOLERANCE_M``) of its
   position, so a position fix settles the turned and shifted fits that a symmetric room allows.
@@ -47,10 +47,10 @@ from numpy.typing import NDArray
 from scipy import ndimage, signal
 
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
-from w2m_core.geo import GeoAnchor, relative_transform
+from w2m_core.geo import relative_transform
 from w2m_core.grid import align_walk, inverse_distance_map, walk_idm
 from w2m_core.params import GridParams
-from w2m_core.types import RigidTransform, Walk, readonly_array
+from w2m_core.types import FramedWalk, RigidTransform, Walk, framed, readonly_array
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -341,34 +341,30 @@ mean, so two of them differ by at most about 35 degrees."""
 
 
 def fuse_walks(
-    walks: Sequence[Walk],
+    walks: Sequence[Walk | FramedWalk],
     params: GridParams = GridParams(),
     same_frame: bool = False,
     min_margin: float = MIN_MARGIN,
-    north_up: Sequence[bool] | None = None,
-    anchors: Sequence[GeoAnchor | None] | None = None,
     geo_tolerance_m: float = GEO_TOLERANCE_M,
 ) -> FusedWalks:
     """Register walks of one room to the first and fuse their inverse-distance maps.
 
     Parameters
     ----------
-    walks : the room's walks, each in its own frame; the first one sets the frame of the result.
+    walks : the room's walks, each in its own frame; the first one sets the frame of the result. A
+        :class:`~w2m_core.types.FramedWalk` says what is known of its frame (a bare walk: nothing):
+        a walk whose frame is north-up (``WalkFrame.north_up``: dead reckoning with the Android
+        rotation vector, x east, y north), registered onto a first walk that is north-up too, is only
+        searched within ``NORTH_UP_TOLERANCE_DEG`` of their relative heading, which rules out the
+        turned fits of symmetric rooms; a walk anchored like the first (``WalkFrame.anchor``, the
+        WGS84 point at its frame's origin) is placed through WGS84, and the registration searches
+        only within ``NORTH_UP_TOLERANCE_DEG`` and ``geo_tolerance_m`` of that pose.
     params : the grid.
     same_frame : the walks already share one frame (recorded against a common map, or simulated in
         the room's frame): skip the registration and move every walk with the first walk's alignment.
     min_margin : a registered walk whose :attr:`Registration.margin` is below this is left out of
         the fused map (:attr:`FusedWalks.fused`): its pose is ambiguous, and a walk put in the wrong
         place puts walls, doors and furniture in the wrong place. 0 fuses every walk.
-    north_up : per walk, whether its frame's y axis points to magnetic north (dead reckoning with the
-        Android rotation vector, x east, y north); ``None``: no walk's. A walk registered onto a first
-        walk that is north-up too is only searched within ``NORTH_UP_TOLERANCE_DEG`` of their
-        relative heading, which rules out the turned fits of symmetric rooms.
-    anchors : per walk, the WGS84 point at its frame's origin when the walk is georeferenced (its
-        frame x east, y north; :attr:`w2m_core.odometry.RecordingWalk.anchor`), else ``None``;
-        ``None``: no walk is. A walk anchored like the first is placed through WGS84, and the
-        registration searches only within ``NORTH_UP_TOLERANCE_DEG`` and ``geo_tolerance_m`` of that
-        pose.
     geo_tolerance_m : how far, metres, the registration may move an anchored walk from where its
         georeference puts it (the position error of the fixes).
 
@@ -388,25 +384,23 @@ def fuse_walks(
     """
     if not walks:
         raise InvalidInputError("no walk given; pass at least one walk of the room")
-    north = [False] * len(walks) if north_up is None else [bool(v) for v in north_up]
-    if len(north) != len(walks):
-        raise InvalidInputError(f"{len(walks)} walks but {len(north)} north_up flags; give one per walk")
-    geo = [None] * len(walks) if anchors is None else list(anchors)
-    if len(geo) != len(walks):
-        raise InvalidInputError(f"{len(walks)} walks but {len(geo)} anchors; give one (or None) per walk")
     if not geo_tolerance_m > 0:
         raise InvalidInputError(f"geo_tolerance_m={geo_tolerance_m}; it must be positive")
-    first, tf0 = align_walk(walks[0], params)
+    room = [framed(w) for w in walks]
+    north = [w.frame.north_up for w in room]
+    geo = [w.frame.anchor for w in room]
+    plain = [w.walk for w in room]
+    first, tf0 = align_walk(plain[0], params)
     grid_walks, transforms, scores, margins = [first], [tf0], [1.0], [np.inf]
     if same_frame:
-        for w in walks[1:]:
+        for w in plain[1:]:
             grid_walks.append(Walk(w.t_s, tf0.apply(w.xy_m)))
             transforms.append(tf0)
             scores.append(1.0)
             margins.append(np.inf)
     else:
         half = params.size_m / 2
-        for w, w_north, w_geo in zip(walks[1:], north[1:], geo[1:], strict=True):
+        for w, w_north, w_geo in zip(plain[1:], north[1:], geo[1:], strict=True):
             aligned, tf = align_walk(w, params)
             window = shift = None
             if north[0] and w_north:  # grid k -> grid 0 turns by the difference of the alignments

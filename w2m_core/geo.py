@@ -12,52 +12,29 @@ fused (:func:`w2m_core.fusion.fuse_walks`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 from pyproj import Geod
+from shapely.geometry.base import BaseGeometry
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import fit_rigid_transform
-from w2m_core.types import RigidTransform
+from w2m_core.types import GeoAnchor, RigidTransform, check_lonlat
 
-__all__ = ["GeoAnchor", "check_lonlat", "local_m_to_lonlat", "lonlat_to_local_m", "relative_transform"]
+__all__ = [
+    "GeoAnchor",
+    "Georeference",
+    "check_lonlat",
+    "local_m_to_lonlat",
+    "lonlat_to_local_m",
+    "relative_transform",
+]
 
 _GEOD = Geod(ellps="WGS84")
-
-
-@dataclass(frozen=True, slots=True)
-class GeoAnchor:
-    """The WGS84 point at the origin of a walk's local frame (x east, y north, metres).
-
-    Attributes
-    ----------
-    lon_deg, lat_deg : longitude in [-180, 180] and latitude in (-90, 90), degrees.
-    """
-
-    lon_deg: float
-    lat_deg: float
-
-    def __post_init__(self) -> None:
-        if check_lonlat(np.array([self.lon_deg]), np.array([self.lat_deg])) is not None:
-            raise InvalidInputError(
-                f"anchor ({self.lon_deg}, {self.lat_deg}) is not a WGS84 (longitude, latitude) in degrees "
-                "away from the poles"
-            )
-
-
-def check_lonlat(lon_deg: NDArray[np.float64], lat_deg: NDArray[np.float64]) -> int | None:
-    """Index of the first (lon, lat) pair that is not a WGS84 position in degrees, or ``None``.
-
-    Longitudes must lie in [-180, 180], latitudes in (-90, 90) (the local frames are undefined at the
-    poles), both finite.
-    """
-    lon = np.asarray(lon_deg, dtype=np.float64)
-    lat = np.asarray(lat_deg, dtype=np.float64)
-    with np.errstate(invalid="ignore"):
-        bad = ~(np.isfinite(lon) & np.isfinite(lat) & (np.abs(lon) <= 180.0) & (np.abs(lat) < 90.0))
-    return int(np.argmax(bad)) if bad.any() else None
 
 
 def lonlat_to_local_m(
@@ -146,3 +123,56 @@ def relative_transform(source: GeoAnchor, target: GeoAnchor, span_m: float = 50.
     src = np.array([[0.0, 0.0], [s, 0.0], [0.0, s], [-s, 0.0], [0.0, -s], [s, s]])
     dst = lonlat_to_local_m(target, *local_m_to_lonlat(source, src).T)
     return fit_rigid_transform(src, dst)
+
+
+@dataclass(frozen=True, slots=True)
+class Georeference:
+    """Where a room's local frame lies on the earth.
+
+    The room frame is the local east/north frame of its anchor (:func:`local_m_to_lonlat`, the
+    azimuthal equidistant projection on the WGS84 ellipsoid) turned by its heading.
+
+    Attributes
+    ----------
+    anchor_lon_deg, anchor_lat_deg : WGS84 position of the local origin, degrees.
+    heading_deg : bearing of the local +y axis, degrees clockwise from true north.
+    """
+
+    anchor_lon_deg: float
+    anchor_lat_deg: float
+    heading_deg: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (-180.0 <= self.anchor_lon_deg <= 180.0 and -90.0 < self.anchor_lat_deg < 90.0):
+            raise InvalidInputError(
+                f"anchor ({self.anchor_lon_deg}, {self.anchor_lat_deg}) is not a WGS84 lon/lat in degrees"
+            )
+        if not math.isfinite(self.heading_deg):
+            raise InvalidInputError(f"heading_deg={self.heading_deg} must be finite")
+
+    def local_to_wgs84(self, geom: BaseGeometry) -> BaseGeometry:
+        """``geom`` (room-local metres) in WGS84 lon/lat degrees.
+
+        Local points become east/north offsets (rotated by the heading), which are walked along the
+        WGS84 ellipsoid from the anchor: the azimuthal equidistant projection centred on the anchor.
+        """
+        b = math.radians(self.heading_deg)
+        c, s = math.cos(b), math.sin(b)
+        anchor = GeoAnchor(self.anchor_lon_deg, self.anchor_lat_deg)
+
+        def to_lonlat(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+            east = xy[:, 0] * c + xy[:, 1] * s
+            north = -xy[:, 0] * s + xy[:, 1] * c
+            return local_m_to_lonlat(anchor, np.column_stack([east, north]))
+
+        out: BaseGeometry = shapely.transform(geom, to_lonlat)
+        return out
+
+    def frame_of(self, anchor: GeoAnchor) -> RigidTransform:
+        """The transform from a walk frame anchored at ``anchor`` (x east, y north) to the room frame.
+
+        A georeferenced walk (a lon/lat trajectory, :mod:`w2m_core.geo`) lies in metres east and north
+        of its anchor; the room frame is east/north of the room's anchor turned by its heading.
+        """
+        east_north = relative_transform(anchor, GeoAnchor(self.anchor_lon_deg, self.anchor_lat_deg))
+        return RigidTransform(math.radians(self.heading_deg), (0.0, 0.0), (0.0, 0.0)).compose(east_north)

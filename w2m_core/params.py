@@ -8,6 +8,7 @@ Computer Graphics Forum (Eurographics), 2021. Sections 3.1 and 6.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from w2m_core.errors import InvalidInputError
@@ -50,3 +51,49 @@ class GridParams:
     def usable_m(self) -> float:
         """The longest extent a walk (or several fused walks) may have: the side less both margins, metres."""
         return self.size_m - 2 * self.margin_cells * self.cell_size_m
+
+
+def check_range(
+    name: str,
+    r: tuple[float, float],
+    *,
+    lo: float = -math.inf,
+    hi: float = math.inf,
+    strict_lo: bool = False,
+    allow_inf: bool = False,
+) -> None:
+    """Check a ``(low, high)`` range parameter: ``lo <= low <= high <= hi``.
+
+    Parameters
+    ----------
+    name : the parameter's name, for the message.
+    r : the range, ``(low, high)``.
+    lo, hi : the bounds both ends must lie within (infinite: no bound).
+    strict_lo : the low end must be strictly above ``lo``.
+    allow_inf : accept infinite ends (for instance ``(0.0, inf)``: no upper limit); NaN is never accepted.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``r`` is not a pair, has a NaN (or, unless ``allow_inf``, an infinite) end, has
+        ``low > high``, or leaves the bounds; the message names the parameter and the allowed range.
+
+    Examples
+    --------
+    >>> check_range("speed_range_mps", (0.7, 1.4), lo=0.0, strict_lo=True)
+    >>> check_range("speed_range_mps", (0.0, 1.4), lo=0.0, strict_lo=True)
+    Traceback (most recent call last):
+    ...
+    w2m_core.errors.InvalidInputError: speed_range_mps=(0.0, 1.4); use 0.0 < low <= high
+    """
+    if len(r) != 2:
+        raise InvalidInputError(f"{name}={r}; expected a (low, high) pair")
+    a, b = float(r[0]), float(r[1])
+    finite = math.isfinite(a) and math.isfinite(b)
+    if math.isnan(a) or math.isnan(b) or not (finite or allow_inf) or a > b:
+        what = "a (low, high) pair" if allow_inf else "a finite (low, high) pair"
+        raise InvalidInputError(f"{name}={r}; expected {what} with low <= high")
+    if a < lo or (strict_lo and a <= lo) or b > hi:
+        left = f"{lo} {'<' if strict_lo else '<='} " if lo > -math.inf else ""
+        right = f" <= {hi}" if hi < math.inf else ""
+        raise InvalidInputError(f"{name}={r}; use {left}low <= high{right}")

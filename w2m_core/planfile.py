@@ -226,7 +226,7 @@ def plan_to_geojson(plan: Plan, crs: str | None = None) -> dict[str, Any]:
             }
         )
     t = plan.transform
-    props: dict[str, Any] = {}
+    props: dict[str, Any] = {} if plan.registration is None else plan.registration.to_properties()
     for key, value in plan.extra.items():
         ok, v = _jsonable(value)
         if ok and isinstance(key, str) and key not in _RESERVED:

@@ -22,9 +22,10 @@ from w2m_core.cascade import (
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import segments_from_cells, transform_grid
 from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
-from w2m_core.pipeline import grid_to_plan, plan_many, plan_walks, prepare_walk
+from w2m_core.pipeline import plan_many, plan_walks, prepare_walk
 from w2m_core.training import augment_maps
 from w2m_core.types import Cell, Seg, Walk
+from w2m_core.vectorise import grid_to_plan
 
 
 @pytest.fixture(scope="module")

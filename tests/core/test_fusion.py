@@ -9,7 +9,7 @@ from w2m_core.fusion import NORTH_UP_TOLERANCE_DEG, FusedWalks, fuse_walks, regi
 from w2m_core.geo import GeoAnchor, local_m_to_lonlat, lonlat_to_local_m
 from w2m_core.grid import align_walk, walk_idm
 from w2m_core.params import GridParams
-from w2m_core.types import Walk
+from w2m_core.types import FramedWalk, Walk, WalkFrame
 
 
 def _move(w: Walk, deg: float, t: tuple[float, float]) -> Walk:
@@ -139,15 +139,27 @@ def test_north_up_walks_are_registered_within_their_heading_window() -> None:
         return float(np.median(np.linalg.norm(back - w.xy_m, axis=1)))
 
     assert error_m(fuse_walks([w, moved])) < 0.1  # the whole circle is searched
-    f = fuse_walks([w, moved], north_up=[True, True], min_margin=0.0)
+    f = fuse_walks([_north(w), _north(moved)], min_margin=0.0)
     turn = f.transforms[1].rotation_rad - f.transforms[0].rotation_rad  # walk 2's frame to walk 1's
     assert abs((np.degrees(turn) + 180.0) % 360.0 - 180.0) <= NORTH_UP_TOLERANCE_DEG + 0.5
     assert error_m(f) > 1.0
 
 
-def test_north_up_flags_must_match_the_walks() -> None:
-    with pytest.raises(InvalidInputError, match="north_up"):
-        fuse_walks([_l_walk(), _l_walk()], north_up=[True])
+def test_only_the_frames_of_north_up_walks_narrow_the_turn() -> None:
+    """One north-up walk of two is not enough: the whole circle is searched."""
+    w = _l_walk()
+    moved = _move(w, 180.0, (20.0, -5.0))
+    f = fuse_walks([_north(w), moved])
+    back = f.transform.apply_inverse(f.transforms[1].apply(moved.xy_m))
+    assert float(np.median(np.linalg.norm(back - w.xy_m, axis=1))) < 0.1
+
+
+def _north(w: Walk) -> FramedWalk:
+    return FramedWalk(w, WalkFrame(north_up=True))
+
+
+def _geo(w: Walk, anchor: GeoAnchor | None) -> FramedWalk:
+    return FramedWalk(w, WalkFrame(north_up=anchor is not None, anchor=anchor))
 
 
 # georeferenced walks: placed through WGS84, then refined within a window
@@ -173,7 +185,7 @@ def test_a_georeference_settles_the_fit_a_symmetric_loop_allows() -> None:
     loop, u = _u_of_loop()
     moved, anchor = _anchored_elsewhere(u, (30.0, 12.0))
     assert fuse_walks([loop, moved]).fused.tolist() == [True, False]  # ambiguous without it
-    f = fuse_walks([loop, moved], anchors=[ANCHOR, anchor])
+    f = fuse_walks([_geo(loop, ANCHOR), _geo(moved, anchor)])
     assert f.fused.all()
     assert _error_m(f, moved, u) < 0.1
 
@@ -184,18 +196,18 @@ def test_the_registration_refines_a_georeference_within_its_tolerance() -> None:
     moved, anchor = _anchored_elsewhere(w, (25.0, -8.0))
     lon, lat = local_m_to_lonlat(anchor, np.array([[2.0, 0.0]]))[0]
     off = GeoAnchor(float(lon), float(lat))  # says the walk lies 2 m further east than it does
-    assert _error_m(fuse_walks([w, moved], anchors=[ANCHOR, off], geo_tolerance_m=3.0), moved, w) < 0.1
-    held = _error_m(fuse_walks([w, moved], anchors=[ANCHOR, off], geo_tolerance_m=1.0), moved, w)
+    assert _error_m(fuse_walks([_geo(w, ANCHOR), _geo(moved, off)], geo_tolerance_m=3.0), moved, w) < 0.1
+    held = _error_m(fuse_walks([_geo(w, ANCHOR), _geo(moved, off)], geo_tolerance_m=1.0), moved, w)
     assert 0.9 < held < 1.2
     # only a pair of anchors is used: the first walk without one leaves the search open
-    assert _error_m(fuse_walks([w, moved], anchors=[None, off]), moved, w) < 0.1
+    assert _error_m(fuse_walks([w, _geo(moved, off)]), moved, w) < 0.1
 
 
 def test_anchors_and_tolerance_are_checked() -> None:
-    with pytest.raises(InvalidInputError, match="anchors"):
-        fuse_walks([_l_walk(), _l_walk()], anchors=[ANCHOR])
+    with pytest.raises(InvalidInputError, match="north_up=True"):
+        WalkFrame(north_up=False, anchor=ANCHOR)
     with pytest.raises(InvalidInputError, match="geo_tolerance_m"):
-        fuse_walks([_l_walk(), _l_walk()], anchors=[ANCHOR, ANCHOR], geo_tolerance_m=0.0)
+        fuse_walks([_geo(_l_walk(), ANCHOR), _geo(_l_walk(), ANCHOR)], geo_tolerance_m=0.0)
 
 
 def test_a_registered_walk_that_would_overflow_the_grid_is_left_out() -> None:
@@ -204,7 +216,7 @@ def test_a_registered_walk_that_would_overflow_the_grid_is_left_out() -> None:
     loop = rectangle_loop(8.0, 3.0)
     moved, anchor = _anchored_elsewhere(loop, (30.0, 12.0))
     lon, lat = local_m_to_lonlat(anchor, np.array([[10.0, 0.0]]))[0]
-    f = fuse_walks([loop, moved], anchors=[ANCHOR, GeoAnchor(float(lon), float(lat))], geo_tolerance_m=0.5)
+    f = fuse_walks([_geo(loop, ANCHOR), _geo(moved, GeoAnchor(float(lon), float(lat)))], geo_tolerance_m=0.5)
     assert f.fused.tolist() == [True, False]
     assert np.array_equal(f.idm, f.idms[0])
     # told they share a frame, walks that do not fit together are still an error

@@ -8,19 +8,16 @@ from shapely import affinity
 from shapely.geometry import box
 
 from tests.common import rectangle_loop, straight_walk
-from w2m_core.baseline import heuristic_plan_grid
+from w2m_core.baseline import BASELINE_VERSION, heuristic_method, heuristic_plan_grid, merge_heuristic_grids
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
 from w2m_core.pipeline import (
-    BASELINE_VERSION,
-    PreparedWalk,
-    merge_heuristic_grids,
     plan_many,
     plan_prepared,
     plan_walks,
     prepare_walk,
     prepare_walks,
 )
-from w2m_core.types import Plan, Walk
+from w2m_core.types import Plan, PreparedRoom, RoomRegistration, Walk
 
 
 def _rot(deg: float) -> np.ndarray:
@@ -153,12 +150,14 @@ def test_prepared_walks_of_a_room_are_consistent() -> None:
         assert np.median(np.linalg.norm(g.xy_m - p.walk_grid.xy_m, axis=1)) < 0.1
 
 
-def test_prepared_walk_rejects_mismatched_maps() -> None:
+def test_prepared_room_rejects_mismatched_maps() -> None:
     p = prepare_walk(rectangle_loop())
     with pytest.raises(InvalidInputError, match="walk_idms"):
-        PreparedWalk(p.walk_grid, p.transform, p.idm, walks_grid=(p.walk_grid, p.walk_grid))
+        PreparedRoom(p.walk_grid, p.transform, p.idm, walks_grid=(p.walk_grid, p.walk_grid))
     with pytest.raises(InvalidInputError, match="start with walk_grid"):
-        PreparedWalk(p.walk_grid, p.transform, p.idm, walks_grid=(rectangle_loop(),))
+        PreparedRoom(p.walk_grid, p.transform, p.idm, walks_grid=(rectangle_loop(),))
+    with pytest.raises(InvalidInputError, match="registration is of 2 walks"):
+        PreparedRoom(p.walk_grid, p.transform, p.idm, registration=RoomRegistration.unregistered(2))
 
 
 @pytest.mark.parametrize("walk", [_l_walk(), rectangle_loop(4.0, 3.0)], ids=["l", "rect"])
@@ -168,7 +167,8 @@ def test_a_rotated_and_shifted_second_walk_gives_the_one_walk_plan(walk: Walk) -
     assert two.n_walks == 2 and len(two.walks_grid) == 2
     assert _iou(one.footprint, two.footprint) > 0.9  # in the first walk's frame
     assert two.footprint.buffer(0.3).contains(shapely.LineString(walk.xy_m))
-    assert len(two.extra["registration_scores"]) == 2
+    assert two.registration is not None and two.registration.scores.shape == (2,)
+    assert one.registration is None
 
 
 def test_the_plan_of_several_walks_is_in_the_first_walks_frame() -> None:
@@ -185,7 +185,7 @@ def test_walks_sharing_a_frame_skip_registration() -> None:
     b = Walk(a.t_s, a.xy_m[::-1] + np.array([0.1, 0.0]))  # the same loop, walked back, 10 cm to the side
     p = prepare_walks([a, b], same_frame=True)
     assert np.allclose(p.walks_grid[1].xy_m - p.walks_grid[0].xy_m[::-1], [0.1, 0.0])
-    assert np.all(p.registration_scores == 1.0)
+    assert np.all(p.walk_registration.scores == 1.0)
 
 
 def test_several_walks_cover_more_of_the_room() -> None:
@@ -202,8 +202,6 @@ def test_plan_many_mixes_rooms_of_one_and_several_walks() -> None:
     calls: list[list[int]] = []
 
     def counting(prepared, params):  # type: ignore[no-untyped-def]
-        from w2m_core.pipeline import heuristic_method
-
         calls.append([p.n_walks for p in prepared])
         return heuristic_method(prepared, params)
 
@@ -255,5 +253,7 @@ def test_a_walk_that_does_not_register_clearly_is_recorded_but_not_fused() -> No
     assert p.evidence_walks == (p.walk_grid,) and p.evidence_idms.shape == (1, 64, 64)
     plan, alone = plan_prepared([p])[0], plan_walks([loop])
     assert plan.n_walks == 2 and len(plan.walks_grid) == 2  # both walks are on record
-    assert plan.extra["walks_not_fused"] == [1] and plan.extra["registration_margins"][0] is None
+    assert plan.registration is not None and plan.registration.walks_not_fused == (1,)
+    props = plan.registration.to_properties()
+    assert props["walks_not_fused"] == [1] and props["registration_margins"][0] is None
     assert _iou(plan.footprint, alone.footprint) > 0.99  # the plan is the loop's alone

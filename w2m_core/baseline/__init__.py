@@ -1,5 +1,19 @@
-"""The non-learned baseline: a floor plan from visited cells, morphology and door rules."""
+"""The baselines every model must beat: the non-learned heuristic and pix2pix (paper Sec. 7.3).
 
-from w2m_core.baseline._heuristic import HeuristicParams, heuristic_plan_grid, visited_cells
+The heuristic reads visited cells, morphology and door rules; the pix2pix-like one-network baseline
+is :mod:`w2m_core.baseline.pix2pix`.
+"""
 
-__all__ = ["HeuristicParams", "heuristic_plan_grid", "visited_cells"]
+from w2m_core.baseline._heuristic import heuristic_plan_grid
+from w2m_core.baseline._method import BASELINE_VERSION, heuristic_method, merge_heuristic_grids
+from w2m_core.baseline._params import HeuristicParams
+from w2m_core.baseline._walk_evidence import visited_cells
+
+__all__ = [
+    "BASELINE_VERSION",
+    "HeuristicParams",
+    "heuristic_method",
+    "heuristic_plan_grid",
+    "merge_heuristic_grids",
+    "visited_cells",
+]

@@ -20,9 +20,8 @@ from scipy import ndimage
 from w2m_core.grid import FOUR_CONNECTED, extract_boundary_loop, largest_component, make_grid
 from w2m_core.nn import UNet
 from w2m_core.params import GridParams
-from w2m_core.pipeline import Method, MethodResult, PreparedWalk
 from w2m_core.postprocess import clean_door_labels, loop_labels_to_door_masks
-from w2m_core.types import Cell, FloorPlanGrid, Seg
+from w2m_core.types import Cell, FloorPlanGrid, Method, MethodResult, PreparedRoom, Seg
 
 P2P_OUT, P2P_IN, P2P_FURN, P2P_WALL, P2P_DOOR = range(5)
 
@@ -71,7 +70,7 @@ def pix2pix_predict(model: UNet, idm: NDArray[np.floating], batch_size: int = 64
 def pix2pix_method(model: UNet, batch_size: int = 64) -> Method:
     """The baseline as a :data:`w2m_core.pipeline.Method` (no calibrated probabilities)."""
 
-    def method(prepared: Sequence[PreparedWalk], grid: GridParams) -> list[MethodResult]:
+    def method(prepared: Sequence[PreparedRoom], grid: GridParams) -> list[MethodResult]:
         idm = np.stack([p.idm for p in prepared])
         return [(g, None) for g in pix2pix_predict(model, idm, batch_size)]
 

@@ -6,8 +6,8 @@ import os
 from dataclasses import dataclass
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.geo import GeoAnchor
-from w2m_core.odometry._pdr import PdrParams, pdr_steps, pdr_walk
+from w2m_core.odometry._params import PdrParams
+from w2m_core.odometry._pipeline import pdr_steps, pdr_walk
 from w2m_core.recordings import (
     TrimParams,
     TrimReport,
@@ -22,7 +22,7 @@ from w2m_core.recordings import (
     validate_imu,
     validate_walk,
 )
-from w2m_core.types import Walk
+from w2m_core.types import FramedWalk, Walk, WalkFrame
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -36,14 +36,12 @@ class RecordingWalk:
     validation : warnings and rates of the raw recording.
     trim : how much standing still was cut at each end (None when trimming was off).
     format : ``"android-log"``, ``"imu-table"`` or ``"walk"``.
-    north_up : the walk's frame has x east and y north (dead reckoning headed by the Android rotation
-        vector or an IMU table's orientation quaternion); its heading is then comparable with other
-        north-up walks' (:func:`w2m_core.fusion.fuse_walks`). ``False`` for walk files in local
-        metres and for gyroscope-only headings, whose rotation is arbitrary; ``True`` for walk files
-        of ``lon_deg, lat_deg``.
-    anchor : for a walk file of ``lon_deg, lat_deg``, the WGS84 point at the walk frame's origin
-        (x east, y north; :mod:`w2m_core.geo`); ``None`` otherwise. Anchored walks of one room are
-        put in one frame before they are registered (:func:`w2m_core.fusion.fuse_walks`).
+    frame : what is known of the walk's frame (:class:`~w2m_core.types.WalkFrame`): north-up for
+        dead reckoning headed by the Android rotation vector or an IMU table's orientation
+        quaternion, and for walk files of ``lon_deg, lat_deg``, which also carry their anchor (the
+        WGS84 point at the frame's origin, :mod:`w2m_core.geo`); neither for walk files in local
+        metres and for gyroscope-only headings, whose rotation is arbitrary. Its ``to_room`` is the
+        identity: a recording is not yet placed in a room.
     """
 
     walk: Walk
@@ -51,8 +49,12 @@ class RecordingWalk:
     validation: ValidationReport
     trim: TrimReport | None
     format: str = "walk"
-    north_up: bool = False
-    anchor: GeoAnchor | None = None
+    frame: WalkFrame = WalkFrame()
+
+    @property
+    def framed_walk(self) -> FramedWalk:
+        """The walk with its frame, as planning takes it (:func:`w2m_core.pipeline.plan_walks`)."""
+        return FramedWalk(self.walk, self.frame)
 
 
 def read_recording(
@@ -98,14 +100,15 @@ def read_recording(
                 "was the phone carried through the room?"
             ) from exc
         north_up = pdr.use_rotation_vector and log.rotation_vector.n_samples >= 2
-        return RecordingWalk(walk, "imu", report, cut, "android-log" if android else "imu-table", north_up)
+        fmt = "android-log" if android else "imu-table"
+        return RecordingWalk(walk, "imu", report, cut, fmt, WalkFrame(north_up=north_up))
     walk, read_report = read_walk(path, return_report=True)
     report = validate_walk(walk)
     cut = None
     if trim is not None and trim_trajectory:
         walk, cut = trim_walk(walk, trim)
     anchor = read_report.anchor
-    return RecordingWalk(walk, "trajectory", report, cut, "walk", anchor is not None, anchor)
+    return RecordingWalk(walk, "trajectory", report, cut, "walk", WalkFrame(anchor is not None, anchor))
 
 
 def recording_to_walk(

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from w2m_core.fusion import fuse_walks
 from w2m_core.grid import walk_idm
 from w2m_core.synth.dataset import Sample, SampleSpec, make_sample
-from w2m_core.types import Walk
+from w2m_core.types import FramedWalk, Walk, WalkFrame
 
 __all__ = ["FusedSample", "fused_training_sample", "turned_walk"]
 
@@ -98,7 +98,7 @@ def fused_training_sample(index: int, spec: SampleSpec, rng: np.random.Generator
         moved = [walks[0]] + [
             turned_walk(w, float(rng.uniform(-np.pi, np.pi)), rng.uniform(-50.0, 50.0, 2)) for w in walks[1:]
         ]
-    f = fuse_walks(moved, spec.grid, north_up=[north] * n)
+    f = fuse_walks([FramedWalk(w, WalkFrame(north_up=north)) for w in moved], spec.grid)
     maps = [s.idm[0]]
     for k in range(1, n):
         if f.fused[k]:  # where the registration put walk k, in the first walk's (= the grid's) frame

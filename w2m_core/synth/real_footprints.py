@@ -31,15 +31,12 @@ from shapely import affinity
 from shapely.geometry import MultiPolygon, Polygon, shape
 
 from w2m_core.errors import DataNotFoundError, InvalidInputError
-from w2m_core.grid import mask_to_polygons
+from w2m_core.grid import largest_component, mask_to_polygons
 from w2m_core.params import GridParams
-from w2m_core.synth.rooms import (
-    RoomGenParams,
-    _footprint_to_mask,
-    _largest,
-    _longest_wall_cells,
-    room_mask_is_valid,
-)
+from w2m_core.synth.rooms import RoomGenParams, room_mask_is_valid
+from w2m_core.synth.rooms._doors import longest_wall_cells
+from w2m_core.synth.rooms._masks import crop
+from w2m_core.synth.rooms._real import footprint_to_mask
 
 __all__ = [
     "DEFAULT_ILC_ROOT",
@@ -184,12 +181,10 @@ def snap_footprint_to_cells(poly_m: Polygon, cell_size_m: float = 0.25) -> NDArr
     -------
     (h, w) bool, rows along y, the largest 4-connected component only, cropped to its bounding box.
     """
-    m = _largest(_footprint_to_mask(poly_m, cell_size_m))
+    m = largest_component(footprint_to_mask(poly_m, cell_size_m))
     if not m.any():
         return m
-    rows = np.flatnonzero(m.any(axis=1))
-    cols = np.flatnonzero(m.any(axis=0))
-    return m[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+    return crop(m)
 
 
 def _canonical_key(mask: NDArray[np.bool_]) -> bytes:
@@ -288,7 +283,7 @@ def load_ilc_footprints(
                 if key in seen:
                     continue
                 seen.add(key)
-            if not room_mask_is_valid(mask, min_side) or _longest_wall_cells(mask) < door_need:
+            if not room_mask_is_valid(mask, min_side) or longest_wall_cells(mask) < door_need:
                 continue
             polys = mask_to_polygons(mask, c)
             if len(polys.geoms) != 1:

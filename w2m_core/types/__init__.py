@@ -16,9 +16,13 @@ with x to the right and y up. Cell ``(i, j)`` (row ``i``, column ``j``) covers
 from __future__ import annotations
 
 from w2m_core.types._arrays import readonly_array
+from w2m_core.types._frame import FramedWalk, WalkFrame, framed
+from w2m_core.types._geo import GeoAnchor, check_lonlat
 from w2m_core.types._grid import Cell, CellConfidence, FloorPlanGrid, Seg
 from w2m_core.types._imu import AndroidLogReport, ImuLog, SensorSeries, Waypoints
+from w2m_core.types._method import Method, MethodResult, PreparedRoom
 from w2m_core.types._plan import Plan
+from w2m_core.types._registration import RoomRegistration
 from w2m_core.types._transform import RigidTransform
 from w2m_core.types._walk import Walk
 
@@ -27,12 +31,21 @@ __all__ = [
     "Cell",
     "CellConfidence",
     "FloorPlanGrid",
+    "FramedWalk",
+    "GeoAnchor",
     "ImuLog",
+    "Method",
+    "MethodResult",
     "Plan",
+    "PreparedRoom",
     "RigidTransform",
+    "RoomRegistration",
     "Seg",
     "SensorSeries",
     "Walk",
+    "WalkFrame",
     "Waypoints",
+    "check_lonlat",
+    "framed",
     "readonly_array",
 ]

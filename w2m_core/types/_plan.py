@@ -9,6 +9,7 @@ from shapely.geometry import LineString, MultiPolygon, Polygon
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.types._grid import CellConfidence, FloorPlanGrid
+from w2m_core.types._registration import RoomRegistration
 from w2m_core.types._transform import RigidTransform
 from w2m_core.types._walk import Walk
 
@@ -30,7 +31,9 @@ class Plan:
     model_version : which method and weights produced the plan.
     n_walks : how many walks went in.
     walks_grid : the input walks in the grid frame (for drawing and diagnostics).
-    extra : JSON-serialisable properties carried into the plan file.
+    registration : how the walks were registered to the first, for a plan of several walks
+        (``None`` for one walk).
+    extra : other JSON-serialisable properties carried into the plan file.
     """
 
     footprint: Polygon
@@ -45,6 +48,7 @@ class Plan:
     n_walks: int = 1
     confidence: CellConfidence | None = None
     walks_grid: tuple[Walk, ...] = ()
+    registration: RoomRegistration | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -62,6 +66,10 @@ class Plan:
             raise InvalidInputError("confidences must lie in [0, 1]")
         if self.n_walks < 1:
             raise InvalidInputError(f"n_walks={self.n_walks}; a plan needs at least one walk")
+        if self.registration is not None and self.registration.n_walks != self.n_walks:
+            raise InvalidInputError(
+                f"the registration is of {self.registration.n_walks} walks but the plan of {self.n_walks}"
+            )
 
     @property
     def cell_size_m(self) -> float:

@@ -287,8 +287,8 @@ def test_score_plan_of_the_truth_itself_is_perfect_and_a_shift_is_not() -> None:
 
     from tests.common import furnished_room
     from w2m_core.metrics import score_plan
-    from w2m_core.pipeline import grid_to_plan
     from w2m_core.types import RigidTransform
+    from w2m_core.vectorise import grid_to_plan
 
     g = furnished_room()
     plan = grid_to_plan(g, RigidTransform(), np.zeros((64, 64), np.float32), "truth")

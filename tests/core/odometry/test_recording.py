@@ -27,16 +27,16 @@ def android_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_a_phone_log_headed_by_the_rotation_vector_is_north_up(android_log: Path) -> None:
     rec = read_recording(android_log)
-    assert (rec.kind, rec.format, rec.north_up) == ("imu", "android-log", True)
+    assert (rec.kind, rec.format, rec.frame.north_up) == ("imu", "android-log", True)
 
 
 def test_gyroscope_headings_are_not_north_up(android_log: Path) -> None:
-    assert read_recording(android_log, PdrParams(use_rotation_vector=False)).north_up is False
+    assert read_recording(android_log, PdrParams(use_rotation_vector=False)).frame.north_up is False
 
 
 def test_a_trajectory_file_is_not_north_up(tmp_path: Path) -> None:
     rec = read_recording(write_walk_csv(_slow_loop(), tmp_path / "walk.csv"))
-    assert (rec.kind, rec.north_up) == ("trajectory", False)
+    assert (rec.kind, rec.frame.north_up) == ("trajectory", False)
 
 
 def test_a_log_too_short_for_a_walk_names_its_step_count(tmp_path: Path) -> None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import gzip
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +11,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.common import line_edits, mutate_lines
-from w2m_core.errors import RecordingError, RecordingNotFoundError, W2MError
-from w2m_core.recordings._android import ImuLog, read_android_log
+from tests.core.recordings.helpers import recording_error, write_recording
+from w2m_core.errors import RecordingNotFoundError, W2MError
+from w2m_core.recordings import read_android_log
+from w2m_core.types import ImuLog
 
 ILC = Path(__file__).resolve().parents[4] / "shared" / "data" / "ilc-site1"
 
@@ -39,20 +40,11 @@ GOOD = (
 
 
 def _write(tmp_path: Path, text: str | bytes, name: str = "log.txt") -> Path:
-    p = tmp_path / name
-    data = text.encode() if isinstance(text, str) else text
-    p.write_bytes(gzip.compress(data) if name.endswith(".gz") else data)
-    return p
+    return write_recording(tmp_path, text, name)
 
 
 def _error(path: Path, line: int | None) -> str:
-    with pytest.raises(RecordingError) as info:
-        read_android_log(path)
-    msg = str(info.value)
-    assert str(path) in msg, msg
-    if line is not None:
-        assert f"line {line}:" in msg, msg
-    return msg
+    return recording_error(read_android_log, path, None if line is None else f"line {line}")
 
 
 # ---------------------------------------------------------------------------------------------- parsing

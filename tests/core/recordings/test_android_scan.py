@@ -17,7 +17,8 @@ from tests.common import IMU_SERIES, line_edits, mutate_lines
 from tests.core.recordings.test_android import GOOD, ILC
 from w2m_core.errors import W2MError
 from w2m_core.recordings import _android
-from w2m_core.recordings._android import ImuLog
+from w2m_core.recordings._android_names import _NAMES
+from w2m_core.types import ImuLog
 
 needs_scanner = pytest.mark.skipif(
     _android._android_scan is None, reason="the compiled scanner is not built (no C compiler at install)"
@@ -183,7 +184,7 @@ _NUMBERS = st.one_of(
     st.lists(
         st.tuples(
             st.integers(1574561333000, 1574561333100),
-            st.sampled_from([*_android._NAMES[:8], "TYPE_WIFI", "TYPE_OTHER"]),
+            st.sampled_from([*_NAMES[:8], "TYPE_WIFI", "TYPE_OTHER"]),
             st.lists(_NUMBERS, min_size=1, max_size=7),
         ),
         min_size=1,

@@ -15,20 +15,22 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.common import line_edits, mutate_lines
+from tests.core.recordings.helpers import recording_error, write_recording
 from w2m_core.errors import InvalidInputError, RecordingError, RecordingNotFoundError, W2MError
-from w2m_core.odometry._pdr import pdr_walk
-from w2m_core.recordings._android import AndroidLogReport, ImuLog, SensorSeries, Waypoints, read_android_log
-from w2m_core.recordings._imu_table import (
+from w2m_core.odometry import pdr_walk
+from w2m_core.recordings import (
     IMU_COLUMNS,
     IMU_REQUIRED_COLUMNS,
     ImuTableReport,
     is_imu_table,
+    read_android_log,
     read_imu_table,
     sniff_recording_kind,
+    trim_imu,
+    validate_imu,
     write_imu_table,
 )
-from w2m_core.recordings._trim import trim_imu
-from w2m_core.recordings._validate import validate_imu
+from w2m_core.types import AndroidLogReport, ImuLog, SensorSeries, Waypoints
 
 ILC = Path(__file__).resolve().parents[4] / "shared" / "data" / "ilc-site1"
 ILC_LOG = ILC / "F1" / "path_data_files" / "5dd9e7d4c5b77e0006b17345.txt.gz"
@@ -74,20 +76,11 @@ def _log(n: int = 60, seed: int = 0, mag_every: int = 2, rv_every: int = 3) -> I
 
 
 def _csv(tmp_path: Path, text: str | bytes, name: str = "imu.csv") -> Path:
-    p = tmp_path / name
-    data = text.encode() if isinstance(text, str) else text
-    p.write_bytes(gzip.compress(data) if name.endswith(".gz") else data)
-    return p
+    return write_recording(tmp_path, text, name)
 
 
 def _error(path: Path, where: str | None = None) -> str:
-    with pytest.raises(RecordingError) as info:
-        read_imu_table(path)
-    msg = str(info.value)
-    assert str(path) in msg, msg
-    if where is not None:
-        assert f"{where}:" in msg, msg
-    return msg
+    return recording_error(read_imu_table, path, where)
 
 
 def _assert_same(a: SensorSeries, b: SensorSeries, atol: float = 0.0) -> None:
@@ -555,8 +548,7 @@ def test_ilc_log_through_the_table_gives_the_same_pdr_walk(tmp_path: Path, name:
 
 @pytest.mark.skipif(not ILC_LOG.exists(), reason="ILC data not present (../shared/data/ilc-site1)")
 def test_read_recording_dispatches_an_imu_table_to_odometry(tmp_path: Path) -> None:
-    from w2m_core.odometry import read_recording
-    from w2m_core.odometry._pdr import pdr_walk
+    from w2m_core.odometry import pdr_walk, read_recording
 
     log = read_android_log(ILC_LOG)
     table = write_imu_table(log, tmp_path / "walk_imu.csv")

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.recordings._android import AndroidLogReport, ImuLog, SensorSeries, Waypoints, read_android_log
+from w2m_core.recordings import read_android_log
 from w2m_core.recordings._trim import TrimParams, activity_variance, smoothed_speed, trim_imu, trim_walk
 from w2m_core.synth.walks import OdometryErrorParams, apply_odometry_error
-from w2m_core.types import Walk
+from w2m_core.types import AndroidLogReport, ImuLog, SensorSeries, Walk, Waypoints
 
 ILC_F1 = Path(__file__).resolve().parents[4] / "shared" / "data" / "ilc-site1" / "F1" / "path_data_files"
 G = 9.80665

@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 
 from w2m_core.errors import InvalidInputError, RecordingError
-from w2m_core.recordings._android import AndroidLogReport, ImuLog, SensorSeries, Waypoints, read_android_log
-from w2m_core.recordings._validate import ValidationParams, validate_imu, validate_walk
-from w2m_core.types import Walk
+from w2m_core.recordings import ValidationParams, read_android_log, validate_imu, validate_walk
+from w2m_core.types import AndroidLogReport, ImuLog, SensorSeries, Walk, Waypoints
 
 G = 9.80665
 

@@ -10,6 +10,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from tests.core.recordings.helpers import recording_error
 from w2m_core.errors import InvalidInputError, RecordingError, W2MError
 from w2m_core.recordings import (
     RecordingNotFoundError,
@@ -38,11 +39,7 @@ def _csv(tmp_path: Path, text: str, name: str = "walk.csv") -> Path:
 
 
 def _error(path: Path) -> str:
-    with pytest.raises(RecordingError) as info:
-        read_walk(path)
-    msg = str(info.value)
-    assert str(path) in msg, msg
-    return msg
+    return recording_error(read_walk, path)
 
 
 # ---------------------------------------------------------------------------------------------- round trips

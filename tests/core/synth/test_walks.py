@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -290,15 +291,16 @@ def straight_walk(length_m: float = 20.0, speed_mps: float = 1.0, rate_hz: float
     return Walk(t, np.c_[t * speed_mps, np.zeros_like(t)])
 
 
-ZERO = OdometryErrorParams(
+NO_ERROR = OdometryErrorParams(
     heading_bias_range_rad_per_s=(0.0, 0.0),
     heading_rw_rad_per_sqrt_s=0.0,
     scale_error_range=(0.0, 0.0),
     noise_std_m=0.0,
-    still_start_range_s=(2.0, 2.0),
-    still_end_range_s=(3.0, 3.0),
+    still_start_range_s=(0.0, 0.0),
+    still_end_range_s=(0.0, 0.0),
     jitter_std_m=0.0,
 )
+ZERO = replace(NO_ERROR, still_start_range_s=(2.0, 2.0), still_end_range_s=(3.0, 3.0))
 
 
 def test_zero_error_keeps_the_geometry_and_adds_still_periods() -> None:
@@ -317,15 +319,7 @@ def test_pure_heading_bias_rotates_a_straight_walk() -> None:
     # psi(t) = b t: the final heading turns by b T, the end point (seen from the start) by b T / 2,
     # and the end point lies at 2 v sin(b T / 2) / b from the start
     b, v, length = 0.01, 1.0, 20.0
-    p = OdometryErrorParams(
-        heading_bias_range_rad_per_s=(b, b),
-        heading_rw_rad_per_sqrt_s=0.0,
-        scale_error_range=(0.0, 0.0),
-        noise_std_m=0.0,
-        still_start_range_s=(0.0, 0.0),
-        still_end_range_s=(0.0, 0.0),
-        jitter_std_m=0.0,
-    )
+    p = replace(NO_ERROR, heading_bias_range_rad_per_s=(b, b))
     out = apply_odometry_error(straight_walk(length, v), np.random.default_rng(0), p)
     duration = length / v
     end = out.xy_m[-1]
@@ -336,15 +330,7 @@ def test_pure_heading_bias_rotates_a_straight_walk() -> None:
 
 
 def test_scale_error_stretches_the_walk() -> None:
-    p = OdometryErrorParams(
-        heading_bias_range_rad_per_s=(0.0, 0.0),
-        heading_rw_rad_per_sqrt_s=0.0,
-        scale_error_range=(0.05, 0.05),
-        noise_std_m=0.0,
-        still_start_range_s=(0.0, 0.0),
-        still_end_range_s=(0.0, 0.0),
-        jitter_std_m=0.0,
-    )
+    p = replace(NO_ERROR, scale_error_range=(0.05, 0.05))
     out = apply_odometry_error(straight_walk(), np.random.default_rng(0), p)
     assert out.xy_m[-1, 0] == pytest.approx(21.0)
 
