@@ -1,80 +1,43 @@
-"""Named canonical cases shared by many tests (as in shapely's tests/common.py)."""
+"""Named canonical cases shared by many tests (as in shapely's tests/common.py).
+
+The walks and rooms live in :mod:`w2m_core.testing` (public) and are re-exported here beside the
+fuzzing strategies, which need hypothesis.
+"""
 
 from __future__ import annotations
 
-import itertools
-
-import numpy as np
 from hypothesis import strategies as st
-from numpy.typing import NDArray
 
-from w2m_core.grid import make_grid
-from w2m_core.types import Cell, FloorPlanGrid, Walk
+from w2m_core.testing import (
+    C,
+    N,
+    furnished_room,
+    l_room,
+    moved_walk,
+    rect_cells,
+    rectangle_loop,
+    straight_walk,
+    u_room,
+    unsorted_time,
+    walk_with_nan,
+)
 
-N = 64
-C = 0.25
-
-
-def straight_walk(length_m: float = 20.0, speed_mps: float = 1.0, rate_hz: float = 10.0) -> Walk:
-    """A straight walk along +x, starting at the origin."""
-    t = np.arange(0.0, length_m / speed_mps + 1e-9, 1.0 / rate_hz)
-    return Walk(t, np.c_[t * speed_mps, np.zeros_like(t)])
-
-
-def rectangle_loop(w_m: float = 4.0, h_m: float = 3.0, step_m: float = 0.05) -> Walk:
-    """A closed counter-clockwise loop around a w x h rectangle with its corner at the origin."""
-    corners = np.array([[0, 0], [w_m, 0], [w_m, h_m], [0, h_m], [0, 0]], dtype=float)
-    pts = [corners[0]]
-    for a, b in itertools.pairwise(corners):
-        k = int(np.ceil(np.linalg.norm(b - a) / step_m))
-        pts.extend(a + (b - a) * (np.arange(1, k + 1) / k)[:, None])
-    xy = np.asarray(pts)
-    return Walk(np.arange(len(xy)) * 0.05, xy)
-
-
-def rect_cells(i0: int, i1: int, j0: int, j1: int, n: int = N) -> NDArray[np.uint8]:
-    """Cells with rows i0..i1-1 and columns j0..j1-1 inside."""
-    c = np.zeros((n, n), dtype=np.uint8)
-    c[i0:i1, j0:j1] = Cell.IN
-    return c
-
-
-def l_room(n: int = N) -> FloorPlanGrid:
-    """An L-shaped room: a 5 x 3 m block plus a 2 x 2 m arm above its left end; no doors."""
-    c = rect_cells(20, 32, 20, 40, n)
-    c[32:40, 20:28] = Cell.IN
-    return make_grid(c)
-
-
-def u_room(n: int = N) -> FloorPlanGrid:
-    """A U-shaped room: a 6 x 2 m base and two 2 x 3 m arms."""
-    c = rect_cells(20, 28, 20, 44, n)
-    c[28:40, 20:28] = Cell.IN
-    c[28:40, 36:44] = Cell.IN
-    return make_grid(c)
-
-
-def furnished_room(n: int = N) -> FloorPlanGrid:
-    """A 4 x 3 m room (rows 24..35, cols 24..39) with a 1 x 1 m block and a 1 m door in its bottom wall."""
-    c = rect_cells(24, 36, 24, 40, n)
-    c[28:32, 30:34] = Cell.FURN
-    door_h = np.zeros((n + 1, n), dtype=bool)
-    door_h[24, 26:30] = True
-    return make_grid(c, door_h=door_h)
-
-
-def walk_with_nan() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Arrays of a walk whose third sample is NaN."""
-    t = np.arange(5, dtype=float)
-    xy = np.c_[t, t]
-    xy[2, 0] = np.nan
-    return t, xy
-
-
-def unsorted_time() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Arrays of a walk whose time goes backwards at sample 3."""
-    t = np.array([0.0, 1.0, 2.0, 1.5, 3.0])
-    return t, np.c_[t, t]
+__all__ = [
+    "IMU_SERIES",
+    "C",
+    "N",
+    "furnished_room",
+    "l_room",
+    "line_edits",
+    "moved_walk",
+    "mutate_lines",
+    "rect_cells",
+    "rectangle_loop",
+    "straight_walk",
+    "u_room",
+    "unsorted_time",
+    "walk_with_nan",
+]
 
 
 def mutate_lines(lines: list[bytes], edits: list[tuple[int, int, str, bytes]]) -> list[bytes]:

@@ -35,6 +35,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("w2m_core.cascade", "w2m_core.pipeline"),
     ("w2m_core.synth",),
     ("w2m_core.training",),
+    ("w2m_core.testing",),
     ("storage",),
     ("flows",),
 )

@@ -17,6 +17,7 @@ from w2m_core.pipeline import (
     prepare_walk,
     prepare_walks,
 )
+from w2m_core.testing import assert_plan_follows_motion
 from w2m_core.types import Plan, PreparedRoom, RoomRegistration, Walk
 
 
@@ -102,6 +103,16 @@ def test_rotated_and_shifted_walk_gives_rotated_and_shifted_plan(deg: float) -> 
     assert p1.footprint.symmetric_difference(expected).area < 1e-6
     exp_furn = affinity.translate(affinity.rotate(p0.furniture, deg, origin=(0, 0)), 100.0, -50.0)
     assert p1.furniture.symmetric_difference(exp_furn).area < 1e-4  # furniture is snapped to 1 µm
+    # the shared invariance assert says the same (the heuristic's doors are not invariant: a quarter
+    # turn of this loop gives 2 doors instead of 3, see docs/benchmarks.md)
+    assert_plan_follows_motion(lambda w: plan_walks([w]), walk, deg, (100.0, -50.0), dt_s=50.0, doors=False)
+
+
+def test_the_invariance_assert_catches_a_plan_that_does_not_follow() -> None:
+    with pytest.raises(AssertionError, match="footprint did not follow"):
+        assert_plan_follows_motion(
+            lambda w: plan_walks([rectangle_loop(4.0, 3.0)]), rectangle_loop(), 90.0, (5.0, 0.0)
+        )
 
 
 def test_shifting_time_changes_nothing() -> None:
