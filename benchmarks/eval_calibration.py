@@ -15,10 +15,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from flows.train import _furniture_arrays, _near_walk, _predicted_graphs
 from storage.datasets import load_arrays
 from storage.models import load_cascade
 from w2m_core.training import expected_calibration_error, gcn_logits, unet_logits
+from w2m_core.training import furniture_arrays as _furniture_arrays
+from w2m_core.training import near_walk as _near_walk
+from w2m_core.training import predicted_door_graphs as _predicted_graphs
 from w2m_core.types import Cell
 
 

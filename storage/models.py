@@ -1,19 +1,23 @@
 """Shipped cascade models: weights (PyTorch state dicts, loaded with ``weights_only=True``) and a card.
 
 A model folder holds ``footprint.pt``, ``doors.pt``, ``furniture.pt`` and ``card.json`` (and, for rooms
-with several walks, optionally ``footprint_fused.pt`` and ``doors_fused.pt``); the card
-records data, seeds, widths, epochs, metrics, temperatures and the sha256 of every weight file, which
-is checked on load.
+with several walks, optionally ``footprint_fused.pt`` and ``doors_fused.pt``; the pix2pix-like
+baseline ``pix2pix.pt``); the card records data, seeds, widths, epochs, metrics, temperatures and the
+sha256 of every weight file, which is checked on load. While training, each network's state dict is
+written beside its history (``<name>.history.json``, :func:`save_stage`); the card is written last,
+by :func:`save_cascade`, or amended by one network (:func:`amend_card`).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 import torch
+from torch import Tensor
 
 import w2m_core
 from w2m_core.cascade import CascadeModels
@@ -22,7 +26,8 @@ from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
 
 DEFAULT_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v1"
 FILES = {"footprint": "footprint.pt", "doors": "doors.pt", "furniture": "furniture.pt"}
-EXTRA_FILES = ("pix2pix.pt",)  # the pix2pix-like baseline, shipped beside the cascade
+PIX2PIX_FILE = "pix2pix.pt"  # the pix2pix-like baseline, shipped beside the cascade
+EXTRA_FILES = (PIX2PIX_FILE,)
 FUSED_FILE = "footprint_fused.pt"  # the footprint network for rooms with several walks (optional)
 DOORS_FUSED_FILE = "doors_fused.pt"  # the door network for rooms with several walks (optional)
 
@@ -58,8 +63,77 @@ def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict
             **card.get("architecture", {}),
             "doors_fused_node_features": models.doors_fused.n_node_features,
         }
-    (out / "card.json").write_text(json.dumps(full, indent=2, sort_keys=True) + "\n")
+    _write_card(out, full)
     return full
+
+
+def _write_card(model_dir: Path, card: dict[str, Any]) -> None:
+    (model_dir / "card.json").write_text(json.dumps(card, indent=2, sort_keys=True) + "\n")
+
+
+def load_state(path: Path) -> dict[str, Tensor]:
+    """A state dict from a weight file, on the CPU, without checking it against a card."""
+    state: dict[str, Tensor] = torch.load(path, map_location="cpu", weights_only=True)
+    return state
+
+
+def save_stage(model_dir: Path, file: str, net: torch.nn.Module, history: Mapping[str, Any]) -> None:
+    """Write a trained network's state dict to ``model_dir / file`` and its history beside it.
+
+    The history goes to ``<stem>.history.json`` (``footprint.pt``: ``footprint.history.json``).
+    """
+    model_dir.mkdir(parents=True, exist_ok=True)
+    torch.save(net.state_dict(), model_dir / file)
+    (model_dir / f"{Path(file).stem}.history.json").write_text(json.dumps(history, indent=2) + "\n")
+
+
+def read_histories(model_dir: Path, names: Iterable[str]) -> dict[str, Any]:
+    """The training histories ``<name>.history.json`` of ``model_dir`` that exist, by name, in order."""
+    return {
+        name: json.loads((model_dir / f"{name}.history.json").read_text())
+        for name in names
+        if (model_dir / f"{name}.history.json").is_file()
+    }
+
+
+def amend_card(
+    model_dir: Path,
+    file: str,
+    stage: str,
+    calibration: tuple[float, dict[str, Any]],
+    budget: Mapping[str, Any],
+    data: tuple[str, dict[str, Any]],
+    version: str,
+    architecture: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Add one network (``file``, its history beside it) to the card of ``model_dir`` and rewrite it.
+
+    Parameters
+    ----------
+    file : the network's weight file in ``model_dir``; its sha256 and its history are recorded.
+    stage : the name of its temperature and ECE entries.
+    calibration : its temperature and ECE (:func:`w2m_core.training.stage_temperature`).
+    budget : budget entries to add or replace.
+    data : the name and content of its entry in the card's ``data``.
+    version : the card's new version.
+    architecture : architecture entries to add or replace.
+
+    Returns
+    -------
+    The card as written.
+    """
+    name = Path(file).stem
+    card = read_card(model_dir)
+    card["temperatures"][stage], card["calibration_ece_val"][stage] = calibration
+    card["sha256"][file] = sha256_of(model_dir / file)
+    card["history"][name] = json.loads((model_dir / f"{name}.history.json").read_text())
+    card["budget"] = {**card["budget"], **budget}
+    card["data"][data[0]] = data[1]
+    card["version"] = version
+    if architecture is not None:
+        card["architecture"].update(architecture)
+    _write_card(model_dir, card)
+    return card
 
 
 def read_card(model_dir: Path = DEFAULT_MODEL_DIR) -> dict[str, Any]:
@@ -114,7 +188,7 @@ def _load_checked(net: torch.nn.Module, path: Path, card: dict[str, Any]) -> Non
             f"{path}: sha256 {digest[:12]}... does not match its model card; the file is damaged or "
             "was replaced without updating card.json"
         )
-    net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+    net.load_state_dict(load_state(path))
 
 
 def load_pix2pix(model_dir: Path = DEFAULT_MODEL_DIR) -> UNet:
@@ -122,5 +196,5 @@ def load_pix2pix(model_dir: Path = DEFAULT_MODEL_DIR) -> UNet:
     card = read_card(model_dir)
     arch = card["architecture"]
     net = UNet(1, 5, width=arch["footprint_width"], levels=arch["levels"])
-    _load_checked(net, model_dir / "pix2pix.pt", card)
+    _load_checked(net, model_dir / PIX2PIX_FILE, card)
     return net.eval()

@@ -26,6 +26,8 @@ from sqlalchemy import (
     String,
     Text,
     UniqueConstraint,
+    false,
+    true,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
@@ -126,7 +128,12 @@ class RecordingRow(Base):
 
 
 class WalkRow(Base):
-    """A processed trajectory of a recording and its rigid transform into the room frame."""
+    """A processed trajectory of a recording and its frame (:class:`w2m_core.types.WalkFrame`).
+
+    ``north_up`` and the geo anchor (``anchor_lon_deg``, ``anchor_lat_deg``, both NULL for a walk
+    in a local frame) are what the recording said of the walk's frame; ``to_room_*`` its rigid
+    transform into the room frame.
+    """
 
     __tablename__ = "walks"
     __table_args__ = (UniqueConstraint("recording_id", "walk_index"), Index(None, "room_id"))
@@ -142,6 +149,9 @@ class WalkRow(Base):
     trim_start_s: Mapped[float | None] = mapped_column(Float)
     trim_end_s: Mapped[float | None] = mapped_column(Float)
     odometry: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
+    north_up: Mapped[bool] = mapped_column(Boolean, default=False, server_default=false())
+    anchor_lon_deg: Mapped[float | None] = mapped_column(Float)
+    anchor_lat_deg: Mapped[float | None] = mapped_column(Float)
     to_room_rotation_rad: Mapped[float] = mapped_column(Float, default=0.0)
     to_room_pivot_walk_x_m: Mapped[float] = mapped_column(Float, default=0.0)
     to_room_pivot_walk_y_m: Mapped[float] = mapped_column(Float, default=0.0)
@@ -223,13 +233,22 @@ class PlanFurnitureRow(Base):
 
 
 class PlanWalkRow(Base):
-    """The walks that went into a floor-plan version (``walk_id`` is NULL once a walk is erased)."""
+    """The walks that went into a floor-plan version and how each was registered to the first.
+
+    ``walk_id`` is NULL once a walk is erased. For a plan of several walks,
+    ``registration_score`` and ``registration_margin`` (NULL: the first walk, or a walk that was not
+    registered) and ``fused`` (whether its evidence was used) are its
+    :class:`w2m_core.types.RoomRegistration`; a plan of one walk has a NULL score.
+    """
 
     __tablename__ = "plan_walks"
     __table_args__ = (Index(None, "walk_id"),)
     plan_id: Mapped[int] = mapped_column(ForeignKey("floor_plans.id", ondelete="CASCADE"), primary_key=True)
     position: Mapped[int] = mapped_column(Integer, primary_key=True)
     walk_id: Mapped[int | None] = mapped_column(ForeignKey("walks.id", ondelete="SET NULL"))
+    registration_score: Mapped[float | None] = mapped_column(Float)
+    registration_margin: Mapped[float | None] = mapped_column(Float)
+    fused: Mapped[bool] = mapped_column(Boolean, default=True, server_default=true())
 
 
 class ConfidenceGridRow(Base):

@@ -8,36 +8,17 @@ from __future__ import annotations
 
 from hypothesis import strategies as st
 
-from w2m_core.testing import (
-    C,
-    N,
-    furnished_room,
-    l_room,
-    moved_walk,
-    rect_cells,
-    rectangle_loop,
-    straight_walk,
-    u_room,
-    unsorted_time,
-    walk_with_nan,
-)
-
-__all__ = [
-    "IMU_SERIES",
-    "C",
-    "N",
-    "furnished_room",
-    "l_room",
-    "line_edits",
-    "moved_walk",
-    "mutate_lines",
-    "rect_cells",
-    "rectangle_loop",
-    "straight_walk",
-    "u_room",
-    "unsorted_time",
-    "walk_with_nan",
-]
+from w2m_core.testing import C as C
+from w2m_core.testing import N as N
+from w2m_core.testing import furnished_room as furnished_room
+from w2m_core.testing import l_room as l_room
+from w2m_core.testing import moved_walk as moved_walk
+from w2m_core.testing import rect_cells as rect_cells
+from w2m_core.testing import rectangle_loop as rectangle_loop
+from w2m_core.testing import straight_walk as straight_walk
+from w2m_core.testing import u_room as u_room
+from w2m_core.testing import unsorted_time as unsorted_time
+from w2m_core.testing import walk_with_nan as walk_with_nan
 
 
 def mutate_lines(lines: list[bytes], edits: list[tuple[int, int, str, bytes]]) -> list[bytes]:

@@ -99,10 +99,8 @@ def plan_walks(
 
     Raises
     ------
-    InvalidInputError
-        If no walk is given.
-    WalkTooLargeError
-        If a walk, or the registered walks together, do not fit the grid.
+    InvalidInputError, WalkTooLargeError
+        As :func:`prepare_walks`.
     """
     if len(walks) == 0:
         raise InvalidInputError("no walk given; pass at least one walk of the room")

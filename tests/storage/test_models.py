@@ -1,10 +1,11 @@
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
-from storage.models import load_cascade, read_card, save_cascade
+from storage.models import amend_card, load_cascade, read_card, read_histories, save_cascade, save_stage
 from w2m_core.cascade import CascadeModels, run_cascade
 from w2m_core.errors import ModelNotFoundError
 from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
@@ -95,3 +96,35 @@ def test_the_shipped_models_have_fused_footprint_and_door_networks() -> None:
     models = load_cascade()
     assert models.footprint_fused is not None and models.doors_fused is not None
     assert models.doors_fused.n_node_features == n_walks_node_features()
+
+
+def test_a_stage_saved_then_amended_into_the_card_is_recorded_and_checked(tmp_path: Path) -> None:
+    card = {**CARD, "budget": {"seed": 0}, "history": {}, "calibration_ece_val": {}, "data": {}}
+    save_cascade(_models().eval(), tmp_path, card)
+    torch.manual_seed(4)
+    save_stage(tmp_path, "footprint_fused.pt", UNet(1, 2, width=4), {"main": [{"epoch": 1}], "seconds": 1.0})
+    assert json.loads((tmp_path / "footprint_fused.history.json").read_text())["main"] == [{"epoch": 1}]
+    ece = {"before": 0.2, "after": 0.1, "n": 9}
+    amended = amend_card(
+        tmp_path,
+        "footprint_fused.pt",
+        "interior_fused",
+        (1.3, ece),
+        {"n_fused": 4},
+        ("fused", {"family": "complex"}),
+        "t-2",
+        architecture={"extra": 1},
+    )
+    assert amended == read_card(tmp_path)
+    assert amended["version"] == "t-2" and amended["budget"] == {"seed": 0, "n_fused": 4}
+    assert (
+        amended["temperatures"]["interior_fused"] == 1.3
+        and amended["calibration_ece_val"]["interior_fused"] == ece
+    )
+    assert amended["history"]["footprint_fused"]["seconds"] == 1.0
+    assert amended["data"]["fused"] == {"family": "complex"} and amended["architecture"]["extra"] == 1
+    assert read_histories(tmp_path, ("footprint", "footprint_fused")) == {
+        "footprint_fused": amended["history"]["footprint_fused"]
+    }
+    loaded = load_cascade(tmp_path)  # the new file's sha256 is in the card
+    assert loaded.footprint_fused is not None and loaded.temperatures["interior_fused"] == 1.3

@@ -1,20 +1,9 @@
-from collections.abc import Iterator
-
 import pytest
 import torch
 from torch.nn import functional
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.nn import ADAM_BETAS, UNet, make_optimiser, masked_cross_entropy, unet_train_step
-
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread() -> Iterator[None]:
-    """Tiny tensors: intra-op threads only add overhead (and oversubscribe shared CI runners)."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
 
 
 @pytest.mark.parametrize(("width", "levels"), [(4, 1), (4, 2), (8, 3), (16, 3), (4, 4)])

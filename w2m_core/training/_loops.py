@@ -1,55 +1,27 @@
-"""Training loops, calibration and calibration error for the cascade's networks.
+"""Training loops of the cascade's networks: U-Nets on per-cell labels, the door GCN on boundary graphs.
 
-Pure functions of arrays and modules: data loading and saving live in ``storage`` and ``flows``.
 Adam with beta1 = 0.5, beta2 = 0.999 and "keep the epoch with the best validation score", as in the
 paper's Sec. 6; random quarter turns and flips as augmentation.
+
+References
+----------
+Mura et al., "Walk2Map: Extracting Floor Plans from Indoor Walk Trajectories", Eurographics 2021,
+Sec. 6.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
-import shapely
 import torch
 from numpy.typing import NDArray
-from shapely.geometry import LineString
 from torch import Tensor, nn
 from torch_geometric.data import Batch, Data  # type: ignore[import-untyped]
 
-from w2m_core.errors import InvalidInputError
-from w2m_core.grid import BoundaryLoop
 from w2m_core.nn import DoorGCN, UNet, door_loss, make_optimiser, masked_cross_entropy
-
-Log = Callable[[str], None]
-
-
-@dataclass(frozen=True, slots=True)
-class TrainParams:
-    """One training run.
-
-    Attributes
-    ----------
-    epochs : passes over the training arrays.
-    lr : Adam learning rate.
-    batch_size : samples (rooms) per step.
-    seed : seeds torch and the augmentation generator.
-    augment : random quarter turns and mirror images of every batch.
-    max_steps_per_epoch : cap on steps per epoch (None: the whole array).
-    """
-
-    epochs: int = 3
-    lr: float = 1e-3
-    batch_size: int = 32
-    seed: int = 0
-    augment: bool = True
-    max_steps_per_epoch: int | None = None
-
-    def __post_init__(self) -> None:
-        if self.epochs < 1 or self.batch_size < 1 or not self.lr > 0:
-            raise InvalidInputError(f"bad training parameters {self}")
+from w2m_core.training._params import Log, TrainParams
 
 
 def augment_maps(
@@ -220,80 +192,3 @@ def train_door_gcn(
         return _binary_f1(gcn_logits(model, val_graphs).argmax(dim=1).numpy().astype(bool), val_y)
 
     return _fit(model, opt, rng, len(graphs), params, step, score, "val node F1", log)
-
-
-def fit_temperature(logits: Tensor, y: Tensor, max_iter: int = 100) -> float:
-    """Temperature scaling (Guo et al., ICML 2017): the T > 0 minimising the NLL of softmax(logits / T).
-
-    Shape:
-        - logits: (N, 2); y: (N,) in {0, 1}.
-    """
-    if logits.ndim != 2 or logits.shape[0] != y.shape[0] or logits.shape[0] == 0:
-        raise InvalidInputError(f"logits {tuple(logits.shape)} and y {tuple(y.shape)} do not match")
-    log_t = torch.zeros(1, requires_grad=True)
-    opt = torch.optim.LBFGS([log_t], lr=0.1, max_iter=max_iter)
-    lg, yy = logits.detach().double(), y.long()
-
-    def closure() -> Tensor:
-        opt.zero_grad()
-        loss = nn.functional.cross_entropy(lg / torch.exp(log_t.double()), yy)
-        loss.backward()  # type: ignore[no-untyped-call]
-        return loss
-
-    opt.step(closure)  # type: ignore[no-untyped-call]
-    return float(torch.exp(log_t).item())
-
-
-def expected_calibration_error(p: NDArray[np.floating], y: NDArray[np.integer], n_bins: int = 15) -> float:
-    """Expected calibration error of binary probabilities (equal-width bins on the predicted class).
-
-    ECE = sum over bins of (bin weight) * |accuracy - mean confidence|, with the confidence of the
-    predicted class, max(p, 1 - p).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> round(expected_calibration_error(np.array([0.9, 0.9, 0.9, 0.9]), np.array([1, 1, 1, 0])), 3)
-    0.15
-    """
-    pp = np.asarray(p, dtype=np.float64).ravel()
-    yy = np.asarray(y).ravel().astype(bool)
-    if pp.size == 0 or pp.size != yy.size:
-        raise InvalidInputError(f"p has {pp.size} values and y {yy.size}; give one label per probability")
-    conf = np.maximum(pp, 1 - pp)
-    correct = (pp >= 0.5) == yy
-    bins = np.minimum(((conf - 0.5) / 0.5 * n_bins).astype(int), n_bins - 1)
-    ece = 0.0
-    for b in range(n_bins):
-        sel = bins == b
-        if sel.any():
-            ece += sel.mean() * abs(correct[sel].mean() - conf[sel].mean())
-    return float(ece)
-
-
-def transfer_door_labels(
-    loop: BoundaryLoop, true_doors: Sequence[LineString], max_dist_m: float = 0.5
-) -> NDArray[np.int64]:
-    """Door targets for a *predicted* boundary loop from the true doors.
-
-    The door network runs on the loops of predicted footprints, whose walls can sit a cell or two
-    away from the true ones; a loop segment is labelled door when it is parallel to a true door and
-    its midpoint lies within ``max_dist_m`` of it.
-
-    Returns
-    -------
-    (m,) int64, 1 = door, 0 = wall.
-    """
-    m = len(loop)
-    out = np.zeros(m, dtype=np.int64)
-    if not true_doors or m == 0:
-        return out
-    mid = (loop.start_m + loop.end_m) / 2
-    pts = shapely.points(mid[:, 0], mid[:, 1])
-    horizontal = loop.orientation == 0
-    for door in true_doors:
-        (x0, y0), (x1, y1) = door.coords[0], door.coords[-1]
-        door_is_h = abs(x1 - x0) >= abs(y1 - y0)
-        near = shapely.distance(pts, door) <= max_dist_m + 1e-9
-        out[near & (horizontal == door_is_h)] = 1
-    return out

@@ -1,0 +1,63 @@
+"""What the ``w2m`` commands share: the consoles, the one-line errors (exit status 2), progress bars.
+
+Exit status 0 on success; on bad input a one-line error on stderr naming the input, and status 2
+(see the contracts in the README).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from w2m_core.errors import W2MError
+
+console = Console(width=None if sys.stdout.isatty() else 120)
+err_console = Console(stderr=True)
+
+
+def fail(message: str) -> None:
+    """Print ``w2m: error: <message>`` on stderr and exit with status 2."""
+    err_console.print(f"w2m: error: {message}", markup=False, highlight=False, soft_wrap=True)
+    raise typer.Exit(2)
+
+
+@contextmanager
+def user_errors(what: str = "") -> Iterator[None]:
+    """Turn the project's errors into a one-line message and exit status 2."""
+    try:
+        yield
+    except W2MError as exc:
+        prefix = f"{what}: " if what and what not in str(exc) else ""
+        fail(f"{prefix}{exc}")
+
+
+def progress_bar() -> Progress:
+    """A progress bar on stderr: description, bar, done of total, elapsed time."""
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=False,
+    )
+
+
+def method_option(name: str, models: Path | None = None) -> tuple[Any, str]:
+    """The pipeline method and its version string for a ``--method`` choice (an unknown one: status 2).
+
+    ``auto`` is the learned cascade when its shipped models are present, else the heuristic
+    (:func:`flows.methods.select_method`).
+    """
+    from flows.methods import METHODS, select_method
+
+    if name not in METHODS:
+        fail(f"--method {name!r}: use {', '.join(METHODS)}")
+    return select_method(name, models)
