@@ -29,13 +29,13 @@ from sqlalchemy import text
 
 from w2m_core.errors import W2MError
 from w2m_core.metrics import aggregate_scores, score_plan
-from w2m_core.pipeline import grid_to_plan
 from w2m_core.planfile import write_plan_geojson
 from w2m_core.recordings import write_imu_table, write_walk_csv
 from w2m_core.synth.dataset import SampleSpec, make_sample_with_long_walks
 from w2m_core.synth.imu import ImuSimParams, simulate_imu, write_android_log
 from w2m_core.synth.real_footprints import load_ilc_footprints
 from w2m_core.types import FloorPlanGrid, RigidTransform
+from w2m_core.vectorise import grid_to_plan
 
 DEMO_QUERY = """SELECT room_key, version, ROUND(area_m2, 1) AS area_m2, n_doors,
        ROUND(furniture_area_m2, 1) AS furniture_m2, ROUND(mean_confidence, 2) AS confidence

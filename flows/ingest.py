@@ -130,11 +130,7 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
         "source": file.name,
         "warnings": list(rec.validation.warnings),
         "rate_hz": dict(rec.validation.rate_hz),
-        "north_up": rec.north_up,
     }
-    if rec.anchor is not None:  # a georeferenced trajectory: where its frame's origin lies (WGS84)
-        odometry["anchor_lon_deg"] = rec.anchor.lon_deg
-        odometry["anchor_lat_deg"] = rec.anchor.lat_deg
     if cut is not None:
         odometry["trimmed_start_s"] = cut.trimmed_start_s
         odometry["trimmed_end_s"] = cut.trimmed_end_s
@@ -144,6 +140,7 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
         format=_format(rec.format, file.name),
         contributor=contributor,
         walk=rec.walk,
+        frame=rec.frame,
         trim_start_s=None if cut is None else cut.t_start_s,
         trim_end_s=None if cut is None else cut.t_end_s,
         odometry=odometry,

@@ -11,7 +11,6 @@ completes the rest.
 
 from __future__ import annotations
 
-import functools
 import logging
 import os
 import time
@@ -24,26 +23,27 @@ from prefect import flow, task
 from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.common import RETRY_DELAYS_S, repository, retry_transient, settings_for
-from storage.models import DEFAULT_MODEL_DIR, load_cascade
+from flows.methods import select_method
+from storage.models import DEFAULT_MODEL_DIR
 from storage.repository import hash_params
 from storage.settings import StorageSettings
-from w2m_core.cascade import CascadeParams, cascade_method
+from w2m_core.cascade import CascadeParams
 from w2m_core.errors import StorageError, W2MError
+from w2m_core.frames import registered_to_first
 from w2m_core.fusion import GEO_TOLERANCE_M, MIN_MARGIN, NORTH_UP_TOLERANCE_DEG
-from w2m_core.geo import GeoAnchor
-from w2m_core.grid import walks_in_first_frame
 from w2m_core.params import GridParams
-from w2m_core.pipeline import Method, plan_many
-from w2m_core.types import Plan, RigidTransform, Walk
+from w2m_core.pipeline import plan_many
+from w2m_core.types import FramedWalk, Method, Plan
 
 log = logging.getLogger(__name__)
 
 Executor = Literal["threads", "dask"]
 DASK_ADDRESS_ENV = "W2M_DASK_ADDRESS"
 FUSION_RULE = "register-max-v3"
-"""Names the rule that fuses a room's walks (w2m_core.fusion); part of the parameter hash. v2: walks
-registered ambiguously are not fused, north-up walks are registered within a heading window; v3:
-georeferenced walks are placed through WGS84 and registered within a window around that pose."""
+"""Names the rule that fuses a room's walks (:func:`w2m_core.fusion.fuse_walks`: registration to the
+first walk, narrowed by north-up frames and geo anchors; ambiguous walks not fused; the pixel-wise
+maximum of the maps); part of the parameter hash, so a new rule re-plans every room. Its history:
+docs/benchmarks.md."""
 
 
 def run_params() -> dict[str, Any]:
@@ -61,10 +61,9 @@ def run_params() -> dict[str, Any]:
 PARAM_HASH = hash_params(run_params())
 
 
-@functools.lru_cache(maxsize=2)
 def _cascade(model_dir: str) -> tuple[Method, str]:
-    models = load_cascade(Path(model_dir))
-    return cascade_method(models), models.version
+    """The cascade of ``model_dir`` and its version, loaded once per process (:func:`flows.methods.select_method`)."""
+    return select_method("cascade", Path(model_dir))
 
 
 def model_version(model_dir: str | None = None) -> str:
@@ -107,23 +106,17 @@ class ReconstructSummary:
         return asdict(self)
 
 
-def _plan_all(
-    method: Method,
-    version: str,
-    rooms: Sequence[Sequence[Walk]],
-    north_up: Sequence[Sequence[bool]],
-    anchors: Sequence[Sequence[GeoAnchor | None]],
-) -> list[Plan | W2MError]:
+def _plan_all(method: Method, version: str, rooms: Sequence[Sequence[FramedWalk]]) -> list[Plan | W2MError]:
     """Plans of a batch in one pass; when the batch fails, room by room so that one bad room is named."""
     try:
-        return list(plan_many(rooms, method, version, north_up=north_up, anchors=anchors))
+        return list(plan_many(rooms, method, version))
     except StorageError:
         raise
     except W2MError:
         out: list[Plan | W2MError] = []
-        for walks, flags, geo in zip(rooms, north_up, anchors, strict=True):
+        for walks in rooms:
             try:
-                out.append(plan_many([walks], method, version, north_up=[flags], anchors=[geo])[0])
+                out.append(plan_many([walks], method, version)[0])
             except StorageError:
                 raise
             except W2MError as exc:
@@ -147,24 +140,14 @@ def plan_rooms(
     stored = {k: repo.walks_of_room(k) for k in room_keys}
     keys = [k for k in room_keys if stored[k]]
     results = [RoomResult(k, "unchanged") for k in room_keys if not stored[k]]
-    plans = _plan_all(
-        method,
-        version,
-        [[w.walk for w in stored[k]] for k in keys],
-        [[bool(w.odometry.get("north_up", False)) for w in stored[k]] for k in keys],
-        [[w.anchor for w in stored[k]] for k in keys],
-    )
+    plans = _plan_all(method, version, [[w.framed for w in stored[k]] for k in keys])
     for key, plan in zip(keys, plans, strict=True):
         walks = stored[key]
         try:
             if isinstance(plan, W2MError):
                 raise plan
-            frames: list[RigidTransform | None] | None = None
-            if len(plan.walks_grid) == len(walks) > 1:
-                # a walk the plan did not fuse keeps its stored frame: its registered pose is a guess
-                left_out = set(plan.extra.get("walks_not_fused", []))
-                fitted = walks_in_first_frame(plan.transform, [w.walk for w in walks], plan.walks_grid)
-                frames = [None if k in left_out else f for k, f in enumerate(fitted)]
+            # a walk the plan did not fuse keeps its stored frame: its registered pose is a guess
+            frames = registered_to_first(plan, [w.walk for w in walks])
             saved = repo.save_plan(
                 key, plan, walk_ids=[w.walk_id for w in walks], param_hash=PARAM_HASH, walk_frames=frames
             )

@@ -6,8 +6,7 @@ import datetime as dt
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from w2m_core.geo import GeoAnchor
-from w2m_core.types import Plan, RigidTransform, Walk
+from w2m_core.types import FramedWalk, GeoAnchor, Plan, RigidTransform, Walk, WalkFrame
 
 __all__ = [
     "ForgetReport",
@@ -68,7 +67,8 @@ class StoredWalk:
     ----------
     walk_id, recording_id, room_key, walk_index : identity.
     walk : the trajectory in its own (walk) frame.
-    to_room : walk frame to room frame (``pivot_to_m`` is the pivot in the room frame).
+    frame : what is known of that frame: north-up, its geo anchor, and ``to_room``, the walk frame to
+        the room frame.
     trim_start_s, trim_end_s : the part of the recording kept, seconds on its clock.
     odometry : free-form details of the odometry (JSON).
     """
@@ -78,22 +78,25 @@ class StoredWalk:
     room_key: str
     walk_index: int
     walk: Walk
-    to_room: RigidTransform = RigidTransform()
+    frame: WalkFrame = WalkFrame()
     trim_start_s: float | None = None
     trim_end_s: float | None = None
     odometry: dict[str, Any] = field(default_factory=dict)
 
     @property
+    def to_room(self) -> RigidTransform:
+        """The walk frame to the room frame (``frame.to_room``)."""
+        return self.frame.to_room
+
+    @property
     def anchor(self) -> GeoAnchor | None:
         """The WGS84 origin of the walk's frame, for a georeferenced (lon/lat) walk; else ``None``."""
-        return walk_anchor(self.odometry)
+        return self.frame.anchor
 
-
-def walk_anchor(odometry: dict[str, Any] | None) -> GeoAnchor | None:
-    """The anchor ingest records in a walk's odometry (``anchor_lon_deg``, ``anchor_lat_deg``), if any."""
-    odo = odometry or {}
-    lon, lat = odo.get("anchor_lon_deg"), odo.get("anchor_lat_deg")
-    return None if lon is None or lat is None else GeoAnchor(float(lon), float(lat))
+    @property
+    def framed(self) -> FramedWalk:
+        """The walk with its frame, as planning takes it (:func:`w2m_core.pipeline.plan_many`)."""
+        return FramedWalk(self.walk, self.frame)
 
 
 @dataclass(frozen=True, slots=True)

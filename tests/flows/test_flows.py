@@ -164,7 +164,9 @@ def test_ingest_records_which_walks_are_north_up(tmp_path: Path, w2m_env: Path) 
     s = nightly(str(tmp_path / "inbox"))
     assert (s.ingest.n_ingested, s.reconstruct.n_planned) == (2, 1)
     with _repo(w2m_env) as repo:
-        assert [w.odometry["north_up"] for w in repo.walks_of_room("room-a")] == [True, False]
+        walks = repo.walks_of_room("room-a")
+        assert [w.frame.north_up for w in walks] == [True, False]
+        assert all("north_up" not in w.odometry for w in walks)  # a typed column, not a JSON key
         plan = repo.current_plan("room-a")
         assert plan is not None and plan.summary.n_walks == 2
 
@@ -195,14 +197,16 @@ def test_georeferenced_trajectories_are_fused_through_their_anchors(tmp_path: Pa
     s = nightly(str(tmp_path / "inbox"))
     assert (s.ingest.n_ingested, s.reconstruct.n_planned) == (4, 2)
     with _repo(w2m_env) as repo:
-        odo = [w.odometry for w in repo.walks_of_room("room-geo")]
-        assert [o["north_up"] for o in odo] == [True, True]
-        assert odo[0]["anchor_lon_deg"] == pytest.approx(anchor.lon_deg)  # the loop starts at the origin
-        assert odo[1]["anchor_lat_deg"] == pytest.approx(anchor.lat_deg)
+        frames = [w.frame for w in repo.walks_of_room("room-geo")]
+        assert [f.north_up for f in frames] == [True, True]
+        assert frames[0].anchor is not None and frames[1].anchor is not None
+        assert frames[0].anchor.lon_deg == pytest.approx(anchor.lon_deg)  # the loop starts at the origin
+        assert frames[1].anchor.lat_deg == pytest.approx(anchor.lat_deg)
         geo, flat = repo.current_plan("room-geo"), repo.current_plan("room-plain")
         assert geo is not None and flat is not None
-        assert geo.plan.extra["walks_not_fused"] == []
-        assert flat.plan.extra["walks_not_fused"] == [1]
+        assert geo.plan.registration is not None and geo.plan.registration.walks_not_fused == ()
+        assert flat.plan.registration is not None and flat.plan.registration.walks_not_fused == (1,)
+        assert "walks_not_fused" not in flat.plan.extra  # typed columns, not the JSON of extra
 
 
 def test_a_lonlat_walk_in_a_georeferenced_room_is_placed_by_its_anchor(tmp_path: Path, w2m_env: Path) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import uuid
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from storage.engine import make_engine, normalise_url
 from storage.repository import Repository
 from tests.common import rect_cells, rectangle_loop
 from w2m_core.grid import make_grid
-from w2m_core.types import CellConfidence, Plan, RigidTransform
+from w2m_core.types import CellConfidence, GeoAnchor, Plan, RigidTransform, WalkFrame
 
 N_CELLS = 16
 ENABLE = (
@@ -109,16 +110,28 @@ def box_plan(
     )
 
 
-def add_walk(
+def ingest_walk(
     repo: Repository,
     room_key: str,
     contributor: str = "device-A",
     salt: str = "",
-    to_room: RigidTransform = RigidTransform(),
+    odometry: dict[str, Any] | None = None,
+    anchor: GeoAnchor | None = None,
 ) -> int:
-    """Upload a recording (bytes unique per salt) with one walk; returns the walk id."""
+    """Ingest a recording (bytes unique per salt) with its walk, as the flows do; returns the walk id.
+
+    The walk's ``to_room`` is the identity until a plan places it (``save_plan(walk_frames=...)``, or
+    its geo ``anchor`` in a georeferenced room).
+    """
     repo.ensure_room(room_key)
-    rec = repo.add_recording(
-        room_key, f"recording {room_key} {contributor} {salt}".encode(), format="csv", contributor=contributor
+    _, walk = repo.ingest_recording(
+        room_key,
+        f"recording {room_key} {contributor} {salt}".encode(),
+        format="csv",
+        contributor=contributor,
+        walk=rectangle_loop(),
+        odometry={"steps": 12} if odometry is None else odometry,
+        frame=WalkFrame(north_up=anchor is not None, anchor=anchor),
     )
-    return repo.add_walk(rec.recording_id, rectangle_loop(), to_room=to_room, odometry={"steps": 12}).walk_id
+    assert walk is not None
+    return walk.walk_id

@@ -12,7 +12,7 @@ from sqlalchemy.exc import ProgrammingError
 from storage.analyst_queries import QUERIES
 from storage.geo import Georeference
 from storage.repository import Repository
-from tests.storage.helpers import add_walk, box_plan, is_postgres
+from tests.storage.helpers import box_plan, ingest_walk, is_postgres
 
 
 @pytest.fixture
@@ -25,20 +25,23 @@ def city(repo: Repository) -> Repository:
     repo.ensure_room("worse", Georeference(8.5417, 47.3771))
     repo.ensure_room("local")
     repo.save_plan(
-        "big", box_plan(6, 5, n_doors=2, confidence=0.9), walk_ids=[add_walk(repo, "big")], param_hash="p"
+        "big", box_plan(6, 5, n_doors=2, confidence=0.9), walk_ids=[ingest_walk(repo, "big")], param_hash="p"
     )
     repo.save_plan(
-        "small", box_plan(4, 3, n_doors=1, confidence=0.4), walk_ids=[add_walk(repo, "small")], param_hash="p"
+        "small",
+        box_plan(4, 3, n_doors=1, confidence=0.4),
+        walk_ids=[ingest_walk(repo, "small")],
+        param_hash="p",
     )
     repo.save_plan(
-        "far", box_plan(8, 4, n_doors=3, furniture=False), walk_ids=[add_walk(repo, "far")], param_hash="p"
+        "far", box_plan(8, 4, n_doors=3, furniture=False), walk_ids=[ingest_walk(repo, "far")], param_hash="p"
     )
-    w = add_walk(repo, "worse")
+    w = ingest_walk(repo, "worse")
     repo.save_plan("worse", box_plan(5, 5, n_doors=2, confidence=0.9), walk_ids=[w], param_hash="p")
     repo.save_plan(
         "worse", box_plan(5, 5, n_doors=2, confidence=0.6, model_version="m2"), walk_ids=[w], param_hash="p"
     )
-    repo.save_plan("local", box_plan(7, 4, n_doors=2), walk_ids=[add_walk(repo, "local")], param_hash="p")
+    repo.save_plan("local", box_plan(7, 4, n_doors=2), walk_ids=[ingest_walk(repo, "local")], param_hash="p")
     return repo
 
 

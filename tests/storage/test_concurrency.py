@@ -10,7 +10,7 @@ from storage.blobs import LocalBlobStore
 from storage.engine import make_engine
 from storage.records import SavedPlan
 from storage.repository import Repository
-from tests.storage.helpers import KEY, add_walk, box_plan
+from tests.storage.helpers import KEY, box_plan, ingest_walk
 
 N_WRITERS = 6
 
@@ -36,7 +36,7 @@ def _race(db_url: str, tmp_path: Path, model_versions: list[str], walk_id: int) 
 def test_concurrent_writers_get_distinct_consecutive_versions(
     repo: Repository, db_url: str, tmp_path: Path
 ) -> None:
-    w = add_walk(repo, "r1")
+    w = ingest_walk(repo, "r1")
     results = _race(db_url, tmp_path, [f"model-{k}" for k in range(N_WRITERS)], w)
     assert all(r.created for r in results)
     assert sorted(r.version for r in results) == list(range(1, N_WRITERS + 1))
@@ -46,7 +46,7 @@ def test_concurrent_writers_get_distinct_consecutive_versions(
 def test_concurrent_writers_with_the_same_inputs_write_one_version(
     repo: Repository, db_url: str, tmp_path: Path
 ) -> None:
-    w = add_walk(repo, "r1")
+    w = ingest_walk(repo, "r1")
     results = _race(db_url, tmp_path, ["same"] * N_WRITERS, w)
     assert sum(r.created for r in results) == 1
     assert {r.version for r in results} == {1}

@@ -11,19 +11,19 @@ from typer.testing import CliRunner
 from storage.repository import Repository
 from storage.schema import RecordingRow, WalkRow
 from storage.settings import get_settings
-from tests.storage.helpers import KEY, add_walk, box_plan
+from tests.storage.helpers import KEY, box_plan, ingest_walk
 
 
 def _plan_both(repo: Repository) -> tuple[int, int]:
-    a = add_walk(repo, "r1", contributor="alice-phone")
-    b = add_walk(repo, "r1", contributor="bob-phone")
+    a = ingest_walk(repo, "r1", contributor="alice-phone")
+    b = ingest_walk(repo, "r1", contributor="bob-phone")
     repo.save_plan("r1", box_plan(n_walks=2), walk_ids=[a, b], param_hash="p")
     return a, b
 
 
 def test_forget_deletes_recordings_walks_blobs_and_marks_rooms(repo: Repository, engine: Engine) -> None:
     a, b = _plan_both(repo)
-    other = add_walk(repo, "r2", contributor="bob-phone")
+    other = ingest_walk(repo, "r2", contributor="bob-phone")
     repo.save_plan("r2", box_plan(), walk_ids=[other], param_hash="p")
     alice_rec = repo.recordings_of_room("r1")[0]
     assert repo.blobs.exists(alice_rec.sha256)

@@ -1,15 +1,24 @@
-"""Migrations on both backends: empty to head, no drift, one step down and up again."""
+"""Migrations on both backends: empty to head, no drift, one step down and up again, data kept."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 from sqlalchemy import Engine, inspect, text
 
+from storage.blobs import LocalBlobStore
 from storage.engine import make_engine
 from storage.migrate import check, current_revision, downgrade, ensure_schema, head_revision, upgrade
+from storage.repository import Repository
+from tests.storage.conftest import KEY
+from tests.storage.helpers import ingest_walk
 from w2m_core.errors import StorageError
+from w2m_core.pipeline import plan_walks
+from w2m_core.testing import moved_walk, rectangle_loop
+from w2m_core.types import GeoAnchor
 
 VIEWS = {"current_floor_plans", "floor_plan_history", "current_doors", "current_furniture"}
 
@@ -37,6 +46,8 @@ def test_upgrade_from_empty_to_head_and_no_drift(empty_engine: Engine) -> None:
 
 def test_downgrade_one_step_and_upgrade_again(empty_engine: Engine) -> None:
     upgrade(empty_engine)
+    downgrade(empty_engine)
+    assert current_revision(empty_engine) == "0002"
     downgrade(empty_engine)
     assert current_revision(empty_engine) == "0001"
     assert not (_views(empty_engine) & VIEWS)
@@ -73,3 +84,51 @@ def test_sqlite_pragmas(tmp_path: object) -> None:
         assert c.exec_driver_sql("PRAGMA foreign_keys").scalar() == 1
         assert c.exec_driver_sql("PRAGMA busy_timeout").scalar() == 30000
     eng.dispose()
+
+
+def test_walk_frames_and_registrations_move_between_json_and_columns(
+    empty_engine: Engine, tmp_path: Path
+) -> None:
+    """0003 moves a walk's north-up flag and anchor, and a plan's registration, out of JSON into
+    typed columns; one step down puts them back, and up again gives the same records."""
+    upgrade(empty_engine)
+    repo = Repository(empty_engine, LocalBlobStore(tmp_path / "blobs"), KEY)
+    repo.ensure_room("r1")
+    anchor = GeoAnchor(8.5418, 47.3770)
+    ids = [ingest_walk(repo, "r1", salt=str(k), anchor=anchor if k == 0 else None) for k in range(2)]
+    loop = rectangle_loop(5.0, 3.0)
+    plan = plan_walks([loop, moved_walk(loop, 90.0, (20.0, 3.0))])
+    assert plan.registration is not None
+    repo.save_plan("r1", plan, walk_ids=ids, param_hash="p")
+
+    def state() -> tuple[object, ...]:
+        walks = repo.walks_of_room("r1")
+        stored = repo.current_plan("r1")
+        assert stored is not None and stored.plan.registration is not None
+        reg = stored.plan.registration
+        return (
+            [(w.frame.north_up, w.frame.anchor) for w in walks],
+            reg.scores.tolist(),
+            reg.margins.tolist(),
+            reg.fused.tolist(),
+            stored.plan.extra,
+        )
+
+    before = state()
+    assert before[0] == [(True, anchor), (False, None)]
+    assert before[1] == pytest.approx(plan.registration.scores.tolist())
+    downgrade(empty_engine, "0002")
+    with empty_engine.connect() as conn:
+        odometry = [
+            json.loads(r[0]) if isinstance(r[0], str) else r[0]
+            for r in conn.execute(text("SELECT odometry FROM walks ORDER BY id"))
+        ]
+        (extra,) = conn.execute(text("SELECT extra FROM floor_plans")).one()
+        extra = json.loads(extra) if isinstance(extra, str) else extra
+        assert "fused" not in {c["name"] for c in inspect(conn).get_columns("plan_walks")}
+    assert odometry[0]["north_up"] is True and odometry[0]["anchor_lon_deg"] == pytest.approx(8.5418)
+    assert odometry[1]["north_up"] is False and "anchor_lon_deg" not in odometry[1]
+    assert extra["registration_scores"] == pytest.approx(plan.registration.scores.tolist())
+    assert extra["walks_not_fused"] == list(plan.registration.walks_not_fused)
+    upgrade(empty_engine)
+    assert state() == before

@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
+import hashlib
 import subprocess
 import sys
 import textwrap
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import pytest
 from shapely import affinity
 from sqlalchemy import Engine, func, select
+from sqlalchemy.exc import IntegrityError, OperationalError
 
-import storage.repository as repository_module
 from storage.geo import Georeference
 from storage.repository import Repository, hash_params
 from storage.schema import (
@@ -24,13 +27,17 @@ from storage.schema import (
     RecordingRow,
 )
 from tests.common import rectangle_loop
-from tests.storage.helpers import KEY, add_walk, box_plan
+from tests.storage.helpers import KEY, box_plan, ingest_walk
 from w2m_core.errors import InvalidInputError, StorageError
+from w2m_core.geo import GeoAnchor
 from w2m_core.params import GridParams
 from w2m_core.pipeline import plan_walks
 from w2m_core.types import RigidTransform
 
 P = hash_params(GridParams())
+ROOM = Georeference(8.5417, 47.3769, heading_deg=90.0)
+ANCHOR = GeoAnchor(8.5418, 47.3770)
+"""A walk's anchor (its frame's WGS84 origin) about 8 m east and 11 m north of ROOM's."""
 
 
 def _count(engine: Engine, table: type) -> int:
@@ -40,7 +47,7 @@ def _count(engine: Engine, table: type) -> int:
 
 def test_a_core_plan_round_trips(repo: Repository) -> None:
     plan = plan_walks([rectangle_loop()])
-    w = add_walk(repo, "r1")
+    w = ingest_walk(repo, "r1")
     saved = repo.save_plan("r1", plan, walk_ids=[w], param_hash=P)
     assert (saved.version, saved.created) == (1, True)
     stored = repo.current_plan("r1")
@@ -61,7 +68,7 @@ def test_a_core_plan_round_trips(repo: Repository) -> None:
 
 def test_confidence_arrays_round_trip_bit_exactly(repo: Repository) -> None:
     plan = box_plan(seed=7)
-    w = add_walk(repo, "r1")
+    w = ingest_walk(repo, "r1")
     repo.save_plan("r1", plan, walk_ids=[w], param_hash=P)
     stored = repo.current_plan("r1")
     assert stored is not None and stored.plan.confidence is not None and plan.confidence is not None
@@ -74,7 +81,7 @@ def test_confidence_arrays_round_trip_bit_exactly(repo: Repository) -> None:
 
 
 def test_same_inputs_again_create_nothing(repo: Repository, engine: Engine) -> None:
-    w = add_walk(repo, "r1")
+    w = ingest_walk(repo, "r1")
     first = repo.save_plan("r1", box_plan(), walk_ids=[w], param_hash=P)
     again = repo.save_plan("r1", box_plan(confidence=0.1), walk_ids=[w], param_hash=P)
     assert again.created is False and again.version == first.version == 1 and again.plan_id == first.plan_id
@@ -82,8 +89,8 @@ def test_same_inputs_again_create_nothing(repo: Repository, engine: Engine) -> N
 
 
 def test_new_version_when_model_parameters_or_walks_change(repo: Repository) -> None:
-    w1 = add_walk(repo, "r1", salt="1")
-    w2 = add_walk(repo, "r1", salt="2")
+    w1 = ingest_walk(repo, "r1", salt="1")
+    w2 = ingest_walk(repo, "r1", salt="2")
     versions = [
         repo.save_plan("r1", box_plan(), walk_ids=[w1], param_hash=P).version,
         repo.save_plan("r1", box_plan(model_version="test-2"), walk_ids=[w1], param_hash=P).version,
@@ -104,8 +111,8 @@ def test_new_version_when_model_parameters_or_walks_change(repo: Repository) -> 
 
 
 def test_save_plan_rejects_foreign_walks_and_wrong_counts(repo: Repository) -> None:
-    w_other = add_walk(repo, "other")
-    w = add_walk(repo, "r1")
+    w_other = ingest_walk(repo, "other")
+    w = ingest_walk(repo, "r1")
     with pytest.raises(InvalidInputError, match="not stored walks of room"):
         repo.save_plan("r1", box_plan(), walk_ids=[w_other], param_hash=P)
     with pytest.raises(InvalidInputError, match="walks"):
@@ -116,48 +123,71 @@ def test_save_plan_rejects_foreign_walks_and_wrong_counts(repo: Repository) -> N
 
 def test_duplicate_uploads_give_one_recording(repo: Repository, engine: Engine) -> None:
     repo.ensure_room("r1")
-    a = repo.add_recording("r1", b"same bytes", format="csv", contributor="device-A")
-    b = repo.add_recording("r1", b"same bytes", format="csv", contributor="device-A")
+    walk = rectangle_loop()
+    a, wa = repo.ingest_recording("r1", b"same bytes", format="csv", contributor="device-A", walk=walk)
+    b, wb = repo.ingest_recording("r1", b"same bytes", format="csv", contributor="device-A", walk=walk)
     assert a.created and not b.created and a.recording_id == b.recording_id
+    assert wa is not None and wb is not None and wa.walk_id == wb.walk_id
     assert _count(engine, RecordingRow) == 1
     assert repo.recording_bytes(a.recording_id) == b"same bytes"
     assert a.contributor_id != "device-A" and len(a.contributor_id) == 64
-    assert a.sha256 == repository_module.hashlib.sha256(b"same bytes").hexdigest()
+    assert a.sha256 == hashlib.sha256(b"same bytes").hexdigest()
 
 
 def test_quarantined_recordings_keep_their_error_and_give_no_walks(repo: Repository) -> None:
     repo.ensure_room("r1")
-    rec = repo.add_recording(
-        "r1", b"t_s,x_m\n1,oops", format="csv", contributor="d", status="quarantined", error="line 2: x"
-    )
-    assert rec.status == "quarantined" and rec.error == "line 2: x"
-    with pytest.raises(InvalidInputError, match="quarantined"):
-        repo.add_walk(rec.recording_id, rectangle_loop())
-    ok = repo.add_recording("r1", b"good", format="csv", contributor="d")
+    bad = b"t_s,x_m\n1,oops"
+    rec, walk = repo.ingest_recording("r1", bad, format="csv", contributor="d", error="line 2: x")
+    assert rec.status == "quarantined" and rec.error == "line 2: x" and walk is None
+    # the same bytes again, now with a walk, stay quarantined and give none
+    again, walk = repo.ingest_recording("r1", bad, format="csv", contributor="d", walk=rectangle_loop())
+    assert again.recording_id == rec.recording_id and again.status == "quarantined" and walk is None
+    ok, _ = repo.ingest_recording("r1", b"good", format="csv", contributor="d", walk=rectangle_loop())
     repo.quarantine_recording(ok.recording_id, "odometry diverged")
     assert repo.get_recording(ok.recording_id).status == "quarantined"
+    assert repo.walks_of_room("r1") == []
+    with pytest.raises(InvalidInputError, match="either the walk"):
+        repo.ingest_recording("r1", b"both", format="csv", contributor="d", walk=rectangle_loop(), error="x")
 
 
-def test_walks_round_trip_with_their_room_transform(repo: Repository) -> None:
+def test_walks_round_trip_with_their_trim_odometry_and_room_transform(repo: Repository) -> None:
     repo.ensure_room("r1")
-    rec = repo.add_recording("r1", b"x", format="android-log", contributor="d")
-    t = RigidTransform(0.3, (1.0, 2.0), (5.0, -1.0))
     walk = rectangle_loop()
-    a = repo.add_walk(
-        rec.recording_id, walk, to_room=t, trim_start_s=0.5, trim_end_s=9.0, odometry={"n_steps": 3}
+    _, a = repo.ingest_recording(
+        "r1",
+        b"x",
+        format="android-log",
+        contributor="d",
+        walk=walk,
+        trim_start_s=0.5,
+        trim_end_s=9.0,
+        odometry={"n_steps": 3},
     )
-    b = repo.add_walk(rec.recording_id, walk, to_room=t)
-    assert a.walk_id == b.walk_id
+    again, b = repo.ingest_recording("r1", b"x", format="android-log", contributor="d", walk=walk)
+    assert a is not None and b is not None and a.walk_id == b.walk_id and not again.created
+    assert a.to_room.is_identity
     (got,) = repo.walks_of_room("r1")
     assert np.array_equal(got.walk.t_s, walk.t_s) and np.array_equal(got.walk.xy_m, walk.xy_m)
-    assert got.to_room == t and got.trim_start_s == 0.5 and got.odometry == {"n_steps": 3}
+    assert got.trim_start_s == 0.5 and got.trim_end_s == 9.0 and got.odometry == {"n_steps": 3}
+    # a plan that registered a second walk stores that walk's frame, read back as it was given
+    t = RigidTransform(0.3, (1.0, 2.0), (5.0, -1.0))
+    w2 = ingest_walk(repo, "r1")
+    repo.save_plan(
+        "r1", box_plan(n_walks=2), walk_ids=[a.walk_id, w2], param_hash=P, walk_frames=[RigidTransform(), t]
+    )
+    assert {w.walk_id: w.to_room for w in repo.walks_of_room("r1")} == {a.walk_id: a.to_room, w2: t}
 
 
 def test_plans_are_stored_in_the_room_frame(repo: Repository) -> None:
-    t = RigidTransform(np.pi / 2, (0.0, 0.0), (10.0, 0.0))
-    w = add_walk(repo, "r1", to_room=t)
+    """An anchored walk in a georeferenced room is placed by its anchor; the plan follows it."""
+    repo.ensure_room("r1", ROOM)
+    w = ingest_walk(repo, "r1", anchor=ANCHOR)
     plan = box_plan()
     repo.save_plan("r1", plan, walk_ids=[w], param_hash=P)
+    (walk,) = repo.walks_of_room("r1")
+    t = walk.to_room
+    assert t == ROOM.frame_of(ANCHOR)
+    assert t.rotation_rad == pytest.approx(np.pi / 2) and min(np.abs(t.apply(np.zeros((1, 2)))[0])) > 5.0
     stored = repo.current_plan("r1")
     assert stored is not None
     expected = affinity.affine_transform(plan.footprint, t.shapely_coefficients())
@@ -172,9 +202,9 @@ def test_georeferenced_rooms_get_wgs84_geometry_and_bbox_queries(repo: Repositor
     repo.ensure_room("zurich", Georeference(8.5417, 47.3769, heading_deg=30.0), site="ETH", building="HG")
     repo.ensure_room("bern", Georeference(7.4474, 46.9480))
     for key in ("zurich", "bern"):
-        repo.save_plan(key, box_plan(), walk_ids=[add_walk(repo, key)], param_hash=P)
+        repo.save_plan(key, box_plan(), walk_ids=[ingest_walk(repo, key)], param_hash=P)
     repo.ensure_room("local")
-    repo.save_plan("local", box_plan(), walk_ids=[add_walk(repo, "local")], param_hash=P)
+    repo.save_plan("local", box_plan(), walk_ids=[ingest_walk(repo, "local")], param_hash=P)
     hits = repo.current_plans_in_bbox(8.54, 47.37, 8.55, 47.38)
     assert [h.room_key for h in hits] == ["zurich"]
     assert [h.room_key for h in repo.current_plans_in_bbox(7.0, 46.0, 9.0, 48.0)] == ["bern", "zurich"]
@@ -185,13 +215,13 @@ def test_georeferenced_rooms_get_wgs84_geometry_and_bbox_queries(repo: Repositor
 def test_a_failure_in_the_middle_of_a_plan_leaves_nothing(
     repo: Repository, engine: Engine, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    w = add_walk(repo, "r1")
+    w = ingest_walk(repo, "r1")
     repo.save_plan("r1", box_plan(), walk_ids=[w], param_hash=P)
 
     def boom(*args: object) -> None:
         raise RuntimeError("power cut")
 
-    monkeypatch.setattr(repository_module, "_grid_row", boom)  # after the plan, door and walk rows
+    monkeypatch.setattr("storage.repository._plans.grid_row", boom)  # after the plan, door and walk rows
     with pytest.raises(RuntimeError, match="power cut"):
         repo.save_plan("r1", box_plan(model_version="test-2"), walk_ids=[w], param_hash=P)
     for table, n in (
@@ -209,20 +239,21 @@ def test_a_failure_in_the_middle_of_a_plan_leaves_nothing(
 def test_a_killed_writer_leaves_no_half_plan(
     repo: Repository, engine: Engine, db_url: str, tmp_path: Path
 ) -> None:
-    w = add_walk(repo, "r1")
+    w = ingest_walk(repo, "r1")
     script = textwrap.dedent(
         f"""
         import os
-        import storage.repository as rm
+        import storage.repository._plans as plans
         from storage.blobs import LocalBlobStore
         from storage.engine import make_engine
+        from storage.repository import Repository
         from tests.storage.helpers import box_plan
 
         def die(*args):
             os._exit(3)  # no rollback, no cleanup: as if the machine lost power
 
-        rm._grid_row = die
-        repo = rm.Repository(make_engine({db_url!r}), LocalBlobStore({str(tmp_path / "blobs")!r}), {KEY!r})
+        plans.grid_row = die
+        repo = Repository(make_engine({db_url!r}), LocalBlobStore({str(tmp_path / "blobs")!r}), {KEY!r})
         repo.save_plan("r1", box_plan(), walk_ids=[{w}], param_hash="p")
         """
     )
@@ -253,12 +284,82 @@ def test_damaged_arrays_raise_storage_error() -> None:
 
 def test_a_walk_frame_left_as_none_keeps_the_walks_stored_frame(repo: Repository) -> None:
     """A walk the plan did not fuse (its pose only a guess) keeps its to_room; the others are updated."""
+    repo.ensure_room("r1", ROOM)
+    ids = [ingest_walk(repo, "r1", salt=str(k), anchor=ANCHOR) for k in range(3)]
     kept = RigidTransform(0.3, (1.0, 1.0), (5.0, 5.0))
-    ids = [add_walk(repo, "r1", salt=str(k), to_room=kept) for k in range(3)]
+    repo.save_plan(
+        "r1", box_plan(n_walks=3), walk_ids=ids, param_hash=P, walk_frames=[RigidTransform(), kept, kept]
+    )
+    before = {w.walk_id: w.to_room for w in repo.walks_of_room("r1")}
+    first = before[ids[0]]  # placed by its anchor
+    assert not first.is_identity and np.allclose(before[ids[2]].matrix, first.matrix @ kept.matrix)
     moved = RigidTransform(0.5, (0.0, 0.0), (2.0, -1.0))
     repo.save_plan(
-        "r1", box_plan(n_walks=3), walk_ids=ids, param_hash=P, walk_frames=[RigidTransform(), moved, None]
+        "r1",
+        box_plan(n_walks=3, model_version="test-2"),
+        walk_ids=ids,
+        param_hash=P,
+        walk_frames=[RigidTransform(), moved, None],
     )
     got = {w.walk_id: w.to_room for w in repo.walks_of_room("r1")}
-    assert got[ids[2]] == kept
-    assert np.allclose(got[ids[1]].matrix, kept.matrix @ moved.matrix)
+    assert got[ids[0]] == first and got[ids[2]] == before[ids[2]]
+    assert np.allclose(got[ids[1]].matrix, first.matrix @ moved.matrix)
+
+
+CLASH = IntegrityError(
+    "INSERT", {}, Exception("UNIQUE constraint failed: floor_plans.room_id, floor_plans.version")
+)
+OTHER = IntegrityError("INSERT", {}, Exception("NOT NULL constraint failed: floor_plans.area_m2"))
+LOCKED = OperationalError("BEGIN", {}, Exception("database is locked"))
+
+
+@pytest.mark.parametrize(
+    ("write", "error", "raised", "match", "attempts"),
+    [
+        ("plan", CLASH, StorageError, "after 3 attempts", 3),
+        ("plan", LOCKED, StorageError, "after 3 attempts", 3),
+        ("plan", OTHER, StorageError, "cannot store the plan of room 'r1'", 1),
+        ("room", OTHER, IntegrityError, "NOT NULL", 3),
+        ("room", LOCKED, StorageError, "the database failed", 3),
+        ("recording", OTHER, IntegrityError, "NOT NULL", 3),
+        ("recording", LOCKED, OperationalError, "locked", 1),
+    ],
+)
+def test_each_write_retries_its_own_failures(
+    repo: Repository,
+    monkeypatch: pytest.MonkeyPatch,
+    write: str,
+    error: Exception,
+    raised: type[Exception],
+    match: str,
+    attempts: int,
+) -> None:
+    """Plans retry version clashes and transient failures; rooms retry both but re-raise the last;
+    recordings retry only a duplicate upload (an integrity error)."""
+    w = ingest_walk(repo, "r1")
+    repo.max_retries = 3
+    calls: list[int] = []
+
+    @contextmanager
+    def failing_write() -> Iterator[object]:
+        calls.append(1)
+        raise error
+        yield
+
+    writes = {
+        "plan": lambda: repo.save_plan("r1", box_plan(), walk_ids=[w], param_hash=P),
+        "room": lambda: repo.ensure_room("r2"),
+        "recording": lambda: repo.ingest_recording(
+            "r1", b"new", format="csv", contributor="d", walk=rectangle_loop()
+        ),
+    }
+    monkeypatch.setattr(repo, "_write", failing_write)
+    with pytest.raises(raised, match=match):
+        writes[write]()
+    assert len(calls) == attempts
+
+
+def test_no_attempts_left_gives_up_with_a_storage_error(repo: Repository) -> None:
+    repo.max_retries = 0
+    with pytest.raises(StorageError, match="could not create room 'r1'"):
+        repo.ensure_room("r1")

@@ -1,0 +1,178 @@
+"""Recordings (raw uploads, kept in the blob store under their sha256) and the walks read from them."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from sqlalchemy import exists, or_, select, update
+from sqlalchemy.exc import DBAPIError, IntegrityError
+from sqlalchemy.orm import Session
+
+from storage.records import RecordingInfo, RecordingStatus, StoredWalk
+from storage.repository._erasure import pseudonym
+from storage.repository._rooms import find_room, rows_of_room
+from storage.repository._rows import jsonable_extra, recording_info, stored_walk, walk_row
+from storage.repository._session import Sessions
+from storage.schema import RecordingRow, RoomRow, WalkRow
+from w2m_core.errors import InvalidInputError
+from w2m_core.types import Walk, WalkFrame
+
+__all__ = ["Recordings"]
+
+
+def _retry_duplicate_upload(exc: DBAPIError, attempt: int, last: bool) -> bool:
+    """Retry an upload that another writer stored at the same time (a unique sha256), until the last."""
+    return isinstance(exc, IntegrityError) and not last
+
+
+class Recordings(Sessions):
+    """Uploads in, with their walk or their error, in one transaction; recordings and walks out."""
+
+    def ingest_recording(
+        self,
+        room_key: str,
+        data: bytes,
+        *,
+        format: str,
+        contributor: str,
+        walk: Walk | None = None,
+        error: str | None = None,
+        trim_start_s: float | None = None,
+        trim_end_s: float | None = None,
+        odometry: dict[str, Any] | None = None,
+        frame: WalkFrame = WalkFrame(),
+    ) -> tuple[RecordingInfo, StoredWalk | None]:
+        """Keep an upload and its walk together, in one transaction: both or neither.
+
+        The bytes go to the blob store under their sha256 and a row to ``recordings``;
+        ``contributor`` is the raw device id or name, of which only the keyed hash is stored. Give
+        ``walk`` for a recording that was read (stored as walk 0 with ``frame``, what the recording says
+        of its frame: north-up, geo anchor; its ``to_room`` is kept until
+        :meth:`~storage.repository.Repository.save_plan` places it), or ``error`` for
+        one that could not be (it is kept quarantined with the error; its bytes are kept too). Bytes
+        seen before return the first recording (``created=False``) and its walk; an accepted
+        recording whose walk is missing (an interrupted older run) gets ``walk`` now.
+
+        Raises
+        ------
+        InvalidInputError
+            Both or neither of ``walk`` and ``error``, or an unknown room.
+        """
+        if (walk is None) == (error is None):
+            raise InvalidInputError("give either the walk of the recording or the error that stopped it")
+        pseudonym_id = pseudonym(self._key, contributor)
+        sha = self.blobs.put(data)
+        odo = jsonable_extra(odometry or {})
+
+        def write(s: Session) -> tuple[RecordingInfo, StoredWalk | None]:
+            room = find_room(s, room_key)
+            rec = s.scalars(select(RecordingRow).where(RecordingRow.sha256 == sha)).one_or_none()
+            created = rec is None
+            if rec is None:
+                rec = RecordingRow(
+                    sha256=sha,
+                    room_id=room.id,
+                    format=format,
+                    size_bytes=len(data),
+                    contributor_id=pseudonym_id,
+                    status="accepted" if walk is not None else "quarantined",
+                    error=error,
+                )
+                s.add(rec)
+                s.flush()
+            key = s.scalar(select(RoomRow.room_key).where(RoomRow.id == rec.room_id)) or room_key
+            info = recording_info(rec, key, created=created)
+            if rec.status != "accepted":
+                return info, None
+            row = s.scalars(
+                select(WalkRow).where(WalkRow.recording_id == rec.id).order_by(WalkRow.walk_index)
+            ).first()
+            if row is None and walk is not None:
+                row = walk_row(rec, 0, walk, trim_start_s, trim_end_s, odo, frame)
+                s.add(row)
+                s.flush()
+            return info, None if row is None else stored_walk(row, key)
+
+        return self._run_in_transaction(
+            write, retry_if=_retry_duplicate_upload, gave_up="could not store the recording"
+        )
+
+    def quarantine_recording(self, recording_id: int, error: str) -> None:
+        """Mark a recording quarantined with the error that put it there."""
+        with self._write() as s:
+            n = s.execute(
+                update(RecordingRow)
+                .where(RecordingRow.id == recording_id)
+                .values(status="quarantined", error=error)
+            ).rowcount  # type: ignore[attr-defined]
+            if n != 1:
+                raise InvalidInputError(f"no recording {recording_id}")
+
+    def processed_recordings(self, sha256s: Sequence[str]) -> dict[str, RecordingStatus]:
+        """Of the given content hashes, those whose recording is fully processed, with its status.
+
+        Processed means quarantined, or accepted with at least one stored walk. A recording that was
+        stored but whose walk was not (a run killed between the two) is not processed, so a re-run
+        finishes it.
+        """
+        out: dict[str, RecordingStatus] = {}
+        has_walk = exists().where(WalkRow.recording_id == RecordingRow.id)
+        uniq = sorted(set(sha256s))
+        with self._read() as s:
+            for k in range(0, len(uniq), 500):
+                chunk = uniq[k : k + 500]
+                rows = s.execute(
+                    select(RecordingRow.sha256, RecordingRow.status).where(
+                        RecordingRow.sha256.in_(chunk),
+                        or_(RecordingRow.status == "quarantined", has_walk),
+                    )
+                ).all()
+                for sha, status in rows:
+                    out[sha] = "quarantined" if status == "quarantined" else "accepted"
+        return out
+
+    def quarantined_recordings(self) -> list[RecordingInfo]:
+        """Every quarantined recording with its error, oldest first."""
+        with self._read() as s:
+            rows = s.execute(
+                select(RecordingRow, RoomRow.room_key)
+                .join(RoomRow, RoomRow.id == RecordingRow.room_id)
+                .where(RecordingRow.status == "quarantined")
+                .order_by(RecordingRow.id)
+            ).all()
+            return [recording_info(r, k) for r, k in rows]
+
+    def get_recording(self, recording_id: int) -> RecordingInfo:
+        """The recording ``recording_id``."""
+        with self._read() as s:
+            row = s.execute(
+                select(RecordingRow, RoomRow.room_key)
+                .join(RoomRow, RoomRow.id == RecordingRow.room_id)
+                .where(RecordingRow.id == recording_id)
+            ).one_or_none()
+            if row is None:
+                raise InvalidInputError(f"no recording {recording_id}")
+            return recording_info(row[0], row[1])
+
+    def recordings_of_room(self, room_key: str) -> list[RecordingInfo]:
+        """The room's recordings, oldest first."""
+        with self._read() as s:
+            rows = rows_of_room(s, room_key, RecordingRow, RecordingRow.id)
+            return [recording_info(r, room_key) for r in rows]
+
+    def recording_bytes(self, recording_id: int) -> bytes:
+        """The raw bytes of a recording, from the blob store."""
+        return self.blobs.get(self.get_recording(recording_id).sha256)
+
+    def walks_of_room(self, room_key: str) -> list[StoredWalk]:
+        """The room's walks (of accepted recordings), in the order they were stored."""
+        with self._read() as s:
+            room = find_room(s, room_key)
+            rows = s.scalars(
+                select(WalkRow)
+                .join(RecordingRow, RecordingRow.id == WalkRow.recording_id)
+                .where(WalkRow.room_id == room.id, RecordingRow.status == "accepted")
+                .order_by(WalkRow.id)
+            )
+            return [stored_walk(r, room_key) for r in rows]
