@@ -5,9 +5,10 @@ from __future__ import annotations
 import functools
 import logging
 import os
-from typing import Any
+from collections.abc import Callable
+from typing import Any, ParamSpec, TypeVar
 
-from prefect import Task
+from prefect import Task, task
 from prefect.client.schemas.objects import State, TaskRun
 from sqlalchemy.exc import DBAPIError
 
@@ -86,3 +87,21 @@ def retry_transient(task: Task[..., Any], task_run: TaskRun, state: State[Any]) 
         )
         return retry
     return False
+
+
+P = ParamSpec("P")
+R = TypeVar("R")
+
+
+def retrying_task(name: str, task_run_name: str | None = None) -> Callable[[Callable[P, R]], Task[P, R]]:
+    """A Prefect task retried on transient failures, never on bad data.
+
+    Retries follow :func:`retry_transient`, waiting :data:`RETRY_DELAYS_S` between attempts.
+    """
+    return task(
+        name=name,
+        task_run_name=task_run_name,
+        retries=len(RETRY_DELAYS_S),
+        retry_delay_seconds=RETRY_DELAYS_S,
+        retry_condition_fn=retry_transient,
+    )

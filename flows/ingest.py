@@ -14,10 +14,10 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
-from prefect import flow, task
+from prefect import flow
 from prefect.task_runners import ThreadPoolTaskRunner
 
-from flows.common import RETRY_DELAYS_S, repository, resolve_inbox, retry_transient, settings_for
+from flows.common import repository, resolve_inbox, retrying_task, settings_for
 from storage.blobs import sha256_hex
 from storage.inbox import (
     InboxFile,
@@ -83,13 +83,7 @@ def _guess_format(name: str) -> str:
     return "walk-csv" if low.endswith((".csv", ".csv.gz")) else "unknown"
 
 
-@task(
-    name="ingest-room",
-    retries=len(RETRY_DELAYS_S),
-    retry_delay_seconds=RETRY_DELAYS_S,
-    retry_condition_fn=retry_transient,
-    task_run_name="ingest {room_key} ({n_files} files)",
-)
+@retrying_task("ingest-room", "ingest {room_key} ({n_files} files)")
 def ingest_room(
     room_key: str, files: list[InboxFile], settings: StorageSettings, trim_imu: bool = True, n_files: int = 0
 ) -> list[FileResult]:
@@ -158,12 +152,7 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
     )
 
 
-@task(
-    name="find-new-files",
-    retries=len(RETRY_DELAYS_S),
-    retry_delay_seconds=RETRY_DELAYS_S,
-    retry_condition_fn=retry_transient,
-)
+@retrying_task("find-new-files")
 def find_new_files(inbox: str, settings: StorageSettings) -> tuple[list[InboxFile], list[InboxFile]]:
     """The inbox's files split into (new, seen before), by content hash.
 

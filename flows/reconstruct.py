@@ -19,10 +19,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from prefect import flow, task
+from prefect import flow
 from prefect.task_runners import ThreadPoolTaskRunner
 
-from flows.common import RETRY_DELAYS_S, repository, retry_transient, settings_for
+from flows.common import repository, retrying_task, settings_for
 from flows.methods import select_method
 from storage.models import DEFAULT_MODEL_DIR
 from storage.repository import hash_params
@@ -124,13 +124,7 @@ def _plan_all(method: Method, version: str, rooms: Sequence[Sequence[FramedWalk]
         return out
 
 
-@task(
-    name="plan-rooms",
-    retries=len(RETRY_DELAYS_S),
-    retry_delay_seconds=RETRY_DELAYS_S,
-    retry_condition_fn=retry_transient,
-    task_run_name="plan {room_keys[0]} (+{n_more})",
-)
+@retrying_task("plan-rooms", "plan {room_keys[0]} (+{n_more})")
 def plan_rooms(
     room_keys: list[str], settings: StorageSettings, model_dir: str, n_more: int = 0
 ) -> list[RoomResult]:
@@ -163,12 +157,7 @@ def plan_rooms(
     return results
 
 
-@task(
-    name="find-changed-rooms",
-    retries=len(RETRY_DELAYS_S),
-    retry_delay_seconds=RETRY_DELAYS_S,
-    retry_condition_fn=retry_transient,
-)
+@retrying_task("find-changed-rooms")
 def find_changed_rooms(settings: StorageSettings, version: str) -> list[str]:
     """The rooms whose evidence changed since their current plan (see the module docstring)."""
     return repository(settings).rooms_to_replan(version, PARAM_HASH)

@@ -76,7 +76,7 @@ __all__ = [
 ]
 
 VERSION = "w2m-cascade-1.2"
-"""The version of the models this training writes (its history: docs/moved/training.md)."""
+"""The version of the models this training writes (its history: docs/benchmarks.md, design history)."""
 
 
 def _stack(*arrays: StageArrays) -> StageArrays:

@@ -16,16 +16,9 @@ from shapely import affinity
 from sqlalchemy import Engine, func, select
 from sqlalchemy.exc import IntegrityError, OperationalError
 
+from storage import schema
 from storage.geo import Georeference
 from storage.repository import Repository, hash_params
-from storage.schema import (
-    ConfidenceGridRow,
-    FloorPlanRow,
-    PlanDoorRow,
-    PlanFurnitureRow,
-    PlanWalkRow,
-    RecordingRow,
-)
 from tests.common import rectangle_loop
 from tests.storage.helpers import KEY, box_plan, ingest_walk
 from w2m_core.errors import InvalidInputError, StorageError
@@ -85,7 +78,7 @@ def test_same_inputs_again_create_nothing(repo: Repository, engine: Engine) -> N
     first = repo.save_plan("r1", box_plan(), walk_ids=[w], param_hash=P)
     again = repo.save_plan("r1", box_plan(confidence=0.1), walk_ids=[w], param_hash=P)
     assert again.created is False and again.version == first.version == 1 and again.plan_id == first.plan_id
-    assert _count(engine, FloorPlanRow) == 1
+    assert _count(engine, schema.FloorPlanRow) == 1
 
 
 def test_new_version_when_model_parameters_or_walks_change(repo: Repository) -> None:
@@ -128,7 +121,7 @@ def test_duplicate_uploads_give_one_recording(repo: Repository, engine: Engine) 
     b, wb = repo.ingest_recording("r1", b"same bytes", format="csv", contributor="device-A", walk=walk)
     assert a.created and not b.created and a.recording_id == b.recording_id
     assert wa is not None and wb is not None and wa.walk_id == wb.walk_id
-    assert _count(engine, RecordingRow) == 1
+    assert _count(engine, schema.RecordingRow) == 1
     assert repo.recording_bytes(a.recording_id) == b"same bytes"
     assert a.contributor_id != "device-A" and len(a.contributor_id) == 64
     assert a.sha256 == hashlib.sha256(b"same bytes").hexdigest()
@@ -225,11 +218,11 @@ def test_a_failure_in_the_middle_of_a_plan_leaves_nothing(
     with pytest.raises(RuntimeError, match="power cut"):
         repo.save_plan("r1", box_plan(model_version="test-2"), walk_ids=[w], param_hash=P)
     for table, n in (
-        (FloorPlanRow, 1),
-        (PlanDoorRow, 1),
-        (PlanFurnitureRow, 1),
-        (PlanWalkRow, 1),
-        (ConfidenceGridRow, 1),
+        (schema.FloorPlanRow, 1),
+        (schema.PlanDoorRow, 1),
+        (schema.PlanFurnitureRow, 1),
+        (schema.PlanWalkRow, 1),
+        (schema.ConfidenceGridRow, 1),
     ):
         assert _count(engine, table) == n, table
     monkeypatch.undo()
@@ -262,9 +255,9 @@ def test_a_killed_writer_leaves_no_half_plan(
     )
     assert proc.returncode == 3
     assert (
-        _count(engine, FloorPlanRow) == 0
-        and _count(engine, PlanDoorRow) == 0
-        and _count(engine, PlanWalkRow) == 0
+        _count(engine, schema.FloorPlanRow) == 0
+        and _count(engine, schema.PlanDoorRow) == 0
+        and _count(engine, schema.PlanWalkRow) == 0
     )
     assert repo.save_plan("r1", box_plan(), walk_ids=[w], param_hash="p").version == 1
 

@@ -4,19 +4,9 @@ import torch
 from numpy.typing import NDArray
 
 from tests.common import furnished_room, l_room, u_room
+from w2m_core import nn
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import HORIZONTAL, VERTICAL, BoundaryLoop, extract_boundary_loop, make_grid
-from w2m_core.nn import (
-    N_EDGE_FEATURES,
-    N_NODE_FEATURES,
-    DoorGraph,
-    build_door_graph,
-    build_walks_door_graph,
-    door_graph_to_pyg,
-    door_labels,
-    n_node_features,
-    n_walks_node_features,
-)
 from w2m_core.nn._door_graph import COL_CORNER_M, COL_IDM, COL_ORIENTATION
 
 N = 64
@@ -42,24 +32,24 @@ def _node(loop: BoundaryLoop, orientation: int, i: int, j: int) -> int:
     return int(hit[0])
 
 
-def _edge_set(g: DoorGraph) -> set[tuple[int, int]]:
+def _edge_set(g: nn.DoorGraph) -> set[tuple[int, int]]:
     return {(int(a), int(b)) for a, b in g.edge_index.T}
 
 
 def test_node_count_is_perimeter_and_shapes() -> None:
     loop = _l_loop()
-    g = build_door_graph(loop, np.zeros((N, N), dtype=np.float32))
+    g = nn.build_door_graph(loop, np.zeros((N, N), dtype=np.float32))
     # A rectilinear L has the perimeter of its 20 x 20 bounding box.
     assert g.n_nodes == len(loop) == 80
-    assert g.x.shape == (80, N_NODE_FEATURES) == (80, 16)
+    assert g.x.shape == (80, nn.N_NODE_FEATURES) == (80, 16)
     assert g.x.dtype == np.float32 and g.edge_attr.dtype == np.float32 and g.edge_index.dtype == np.int64
-    assert g.edge_attr.shape == (g.n_edges, N_EDGE_FEATURES)
+    assert g.edge_attr.shape == (g.n_edges, nn.N_EDGE_FEATURES)
     assert np.all(np.isfinite(g.x)) and np.all(np.isfinite(g.edge_attr))
-    assert n_node_features(3) == 9
+    assert nn.n_node_features(3) == 9
 
 
 def test_every_node_has_prev_and_next_edges_and_edges_are_symmetric_and_unique() -> None:
-    g = build_door_graph(_l_loop(), _coded_idm())
+    g = nn.build_door_graph(_l_loop(), _coded_idm())
     edges = _edge_set(g)
     m = g.n_nodes
     for k in range(m):
@@ -74,7 +64,7 @@ def test_every_node_has_prev_and_next_edges_and_edges_are_symmetric_and_unique()
 
 def test_opposite_edges_connect_facing_parallel_segments() -> None:
     loop = _l_loop()
-    g = build_door_graph(loop, np.zeros((N, N)))
+    g = nn.build_door_graph(loop, np.zeros((N, N)))
     edges = _edge_set(g)
     opp = loop.opposite()
     d = loop.direction
@@ -94,7 +84,7 @@ def test_opposite_edges_connect_facing_parallel_segments() -> None:
 
 def test_neighbour_edge_features() -> None:
     loop = _l_loop()
-    g = build_door_graph(loop, np.zeros((N, N)))
+    g = nn.build_door_graph(loop, np.zeros((N, N)))
     m = len(loop)
     src, dst = g.edge_index
     neighbour = (dst == (src + 1) % m) | (src == (dst + 1) % m)
@@ -106,7 +96,7 @@ def test_neighbour_edge_features() -> None:
 
 def test_corner_distance_feature() -> None:
     loop = _l_loop()
-    g = build_door_graph(loop, np.zeros((N, N)))
+    g = nn.build_door_graph(loop, np.zeros((N, N)))
     next_to_corner = loop.is_corner_after | np.roll(loop.is_corner_after, 1)
     assert np.allclose(g.x[next_to_corner, COL_CORNER_M], 0.125)
     assert np.all(g.x[~next_to_corner, COL_CORNER_M] >= 0.375 - 1e-6)
@@ -116,7 +106,7 @@ def test_corner_distance_feature() -> None:
 
 def test_orientation_and_coordinate_features() -> None:
     loop = _l_loop()
-    g = build_door_graph(loop, np.zeros((N, N)))
+    g = nn.build_door_graph(loop, np.zeros((N, N)))
     assert np.array_equal(g.x[:, COL_ORIENTATION], loop.orientation.astype(np.float32))
     k = _node(loop, HORIZONTAL, 20, 30)  # bottom wall, traversed west: from x = 31 c to x = 30 c
     assert g.x[k, -4:].tolist() == pytest.approx(
@@ -128,7 +118,7 @@ def test_orientation_and_coordinate_features() -> None:
 def test_idm_features_read_the_cells_to_the_right() -> None:
     loop = _l_loop()
     idm = _coded_idm()
-    g = build_door_graph(loop, idm)
+    g = nn.build_door_graph(loop, idm)
     cols = slice(COL_IDM, COL_IDM + 10)
     # Bottom wall at column 30: into the interior upwards, rows 20..29.
     assert np.array_equal(g.x[_node(loop, HORIZONTAL, 20, 30), cols], idm[20:30, 30])
@@ -147,21 +137,23 @@ def test_walks_graph_reads_the_fused_map_the_mean_and_the_share_of_walks() -> No
     a = _coded_idm()
     b = np.zeros_like(a)
     b[20, :] = 0.5
-    g = build_walks_door_graph(loop, np.stack([a, b]))
-    assert g.x.shape == (len(loop), n_walks_node_features()) == (80, 36)
-    fused = build_door_graph(loop, np.maximum(a, b))
-    assert np.array_equal(g.x[:, :N_NODE_FEATURES], fused.x)
+    g = nn.build_walks_door_graph(loop, np.stack([a, b]))
+    assert g.x.shape == (len(loop), nn.n_walks_node_features()) == (80, 36)
+    fused = nn.build_door_graph(loop, np.maximum(a, b))
+    assert np.array_equal(g.x[:, : nn.N_NODE_FEATURES], fused.x)
     assert np.array_equal(g.edge_index, fused.edge_index) and np.array_equal(g.edge_attr, fused.edge_attr)
     k = _node(loop, HORIZONTAL, 20, 30)  # bottom wall at column 30: rows 20..29 upwards
-    mean = g.x[k, N_NODE_FEATURES : N_NODE_FEATURES + 10]
-    share = g.x[k, N_NODE_FEATURES + 10 :]
+    mean = g.x[k, nn.N_NODE_FEATURES : nn.N_NODE_FEATURES + 10]
+    share = g.x[k, nn.N_NODE_FEATURES + 10 :]
     assert np.allclose(mean, (a[20:30, 30] + np.r_[0.5, np.zeros(9)]) / 2)
     assert np.array_equal(share, np.r_[1.0, np.full(9, 0.5)].astype(np.float32))
     # one walk: its own graph, its mean, and a share of 1 wherever it came near
-    one = build_walks_door_graph(loop, b[None])
-    assert np.array_equal(one.x[:, COL_IDM : COL_IDM + 10], one.x[:, N_NODE_FEATURES : N_NODE_FEATURES + 10])
+    one = nn.build_walks_door_graph(loop, b[None])
+    assert np.array_equal(
+        one.x[:, COL_IDM : COL_IDM + 10], one.x[:, nn.N_NODE_FEATURES : nn.N_NODE_FEATURES + 10]
+    )
     with pytest.raises(InvalidInputError, match="walk_idms"):
-        build_walks_door_graph(loop, a)
+        nn.build_walks_door_graph(loop, a)
 
 
 def test_idm_ray_stops_at_the_first_wall() -> None:
@@ -173,7 +165,7 @@ def test_idm_ray_stops_at_the_first_wall() -> None:
     cells[6:9, 0:10] = 1
     loop = extract_boundary_loop(make_grid(cells).interior)
     idm = np.ones((n, n), dtype=np.float32)
-    g = build_door_graph(loop, idm)
+    g = nn.build_door_graph(loop, idm)
     row = g.x[_node(loop, HORIZONTAL, 0, 5), COL_IDM : COL_IDM + 10]
     assert row.tolist() == [1.0, 1.0, 1.0] + [0.0] * 7
     # At the grid border the ray leaves the grid: the top wall of the lower bar at row 3 reads down.
@@ -187,7 +179,7 @@ def test_room_with_a_one_cell_wide_corridor() -> None:
     cells[25, 30:40] = 1  # a 1-cell-wide, 10-cell-long corridor
     loop = extract_boundary_loop(make_grid(cells).interior)
     idm = _coded_idm()
-    g = build_door_graph(loop, idm)
+    g = nn.build_door_graph(loop, idm)
     assert g.n_nodes == 40 + 20
     assert np.all(np.isfinite(g.x)) and np.all(np.isfinite(g.edge_attr))
     edges = _edge_set(g)
@@ -204,7 +196,7 @@ def test_room_with_a_one_cell_wide_corridor() -> None:
 def test_single_cell_room() -> None:
     cells = np.zeros((4, 4), dtype=np.uint8)
     cells[1, 1] = 1
-    g = build_door_graph(extract_boundary_loop(make_grid(cells).interior), np.zeros((4, 4)))
+    g = nn.build_door_graph(extract_boundary_loop(make_grid(cells).interior), np.zeros((4, 4)))
     assert g.n_nodes == 4
     assert g.n_edges == 12  # every pair of the 4 segments but none twice: 4 prev/next pairs + 2 opposite
     assert np.allclose(g.x[:, COL_CORNER_M], 0.125)
@@ -213,7 +205,7 @@ def test_single_cell_room() -> None:
 @pytest.mark.parametrize("room", [l_room, u_room, furnished_room], ids=["L", "U", "furnished"])
 def test_canonical_rooms_build(room: object) -> None:
     grid = room()  # type: ignore[operator]
-    g = build_door_graph(extract_boundary_loop(grid.interior), _coded_idm())
+    g = nn.build_door_graph(extract_boundary_loop(grid.interior), _coded_idm())
     assert np.all(np.isfinite(g.x))
     assert 2 * g.n_nodes <= g.n_edges <= 4 * g.n_nodes
 
@@ -221,22 +213,22 @@ def test_canonical_rooms_build(room: object) -> None:
 def test_door_labels_and_pyg_conversion() -> None:
     grid = furnished_room()
     loop = extract_boundary_loop(grid.interior)
-    y = door_labels(loop, grid.seg_h, grid.seg_v)
+    y = nn.door_labels(loop, grid.seg_h, grid.seg_v)
     assert y.shape == (len(loop),) and y.sum() == 4
     assert set(np.nonzero(y)[0]) == {_node(loop, HORIZONTAL, 24, j) for j in range(26, 30)}
-    g = build_door_graph(loop, _coded_idm())
-    data = door_graph_to_pyg(g, y)
+    g = nn.build_door_graph(loop, _coded_idm())
+    data = nn.door_graph_to_pyg(g, y)
     assert data.num_nodes == g.n_nodes
     assert data.x.dtype == torch.float32 and data.edge_index.dtype == torch.int64
     assert torch.equal(data.y, torch.from_numpy(y))
     assert torch.equal(data.edge_index, torch.from_numpy(np.array(g.edge_index)))
-    assert "y" not in door_graph_to_pyg(g)
+    assert "y" not in nn.door_graph_to_pyg(g)
     with pytest.raises(InvalidInputError, match="y has shape"):
-        door_graph_to_pyg(g, y[:-1])
+        nn.door_graph_to_pyg(g, y[:-1])
 
 
 def test_graph_arrays_are_read_only() -> None:
-    g = build_door_graph(_l_loop(), np.zeros((N, N)))
+    g = nn.build_door_graph(_l_loop(), np.zeros((N, N)))
     with pytest.raises(ValueError, match="read-only"):
         g.x[0, 0] = 1.0
 
@@ -244,10 +236,10 @@ def test_graph_arrays_are_read_only() -> None:
 def test_bad_inputs_raise() -> None:
     loop = _l_loop()
     with pytest.raises(InvalidInputError, match="square"):
-        build_door_graph(loop, np.zeros((N, N + 1)))
+        nn.build_door_graph(loop, np.zeros((N, N + 1)))
     with pytest.raises(InvalidInputError, match="does not fit"):
-        build_door_graph(loop, np.zeros((16, 16)))
+        nn.build_door_graph(loop, np.zeros((16, 16)))
     bad = np.zeros((N, N))
     bad[0, 0] = np.nan
     with pytest.raises(InvalidInputError, match="non-finite"):
-        build_door_graph(loop, bad)
+        nn.build_door_graph(loop, bad)

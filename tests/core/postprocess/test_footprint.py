@@ -3,16 +3,9 @@ import itertools
 import numpy as np
 import pytest
 
+from w2m_core import postprocess
 from w2m_core.errors import EmptyGeometryError, InvalidInputError
 from w2m_core.grid import extract_boundary_loop, largest_component, wall_masks
-from w2m_core.postprocess import (
-    FootprintRegParams,
-    close_wall_loop,
-    footprint_unary_costs,
-    graph_cut_labels,
-    mrf_energy,
-    regularise_footprint,
-)
 
 
 def _rectangle(n: int = 16) -> np.ndarray:
@@ -44,8 +37,8 @@ def _all_labelings(shape: tuple[int, int]) -> np.ndarray:
     return bits.reshape(-1, *shape)
 
 
-def _energies(labs: np.ndarray, pred: np.ndarray, params: FootprintRegParams) -> np.ndarray:
-    cost_in, cost_out = footprint_unary_costs(pred, params)
+def _energies(labs: np.ndarray, pred: np.ndarray, params: postprocess.FootprintRegParams) -> np.ndarray:
+    cost_in, cost_out = postprocess.footprint_unary_costs(pred, params)
     data = np.where(labs, cost_in, cost_out).sum(axis=(1, 2))
     cuts = (labs[:, 1:] != labs[:, :-1]).sum(axis=(1, 2)) + (labs[:, :, 1:] != labs[:, :, :-1]).sum(
         axis=(1, 2)
@@ -55,7 +48,7 @@ def _energies(labs: np.ndarray, pred: np.ndarray, params: FootprintRegParams) ->
 
 def test_noisy_rectangle_comes_back_as_the_rectangle() -> None:
     truth, pred = _noisy_rectangle()
-    out = regularise_footprint(pred)
+    out = postprocess.regularise_footprint(pred)
     np.testing.assert_array_equal(out, truth)
 
 
@@ -65,37 +58,37 @@ def test_noisy_probability_rectangle_comes_back_as_the_rectangle() -> None:
     # OUT cells need a clearly low probability: with cost_out = 4 p and cost_in = 1 - p a cell is
     # indifferent at p = 0.2, and the rectangle's 40 border edges (cost 80) must be paid for.
     p = np.where(pred, rng.uniform(0.8, 1.0, pred.shape), rng.uniform(0.0, 0.05, pred.shape))
-    np.testing.assert_array_equal(regularise_footprint(p), truth)
+    np.testing.assert_array_equal(postprocess.regularise_footprint(p), truth)
 
 
 def test_probability_map_leans_in_above_one_fifth() -> None:
     # No smoothness: each cell is IN exactly when 4 p > 1 - p, i.e. p > 0.2.
     p = np.array([[0.1, 0.19], [0.21, 0.6]])
-    params = FootprintRegParams(gamma_border=0.0)
-    cut = graph_cut_labels(*footprint_unary_costs(p, params), params.gamma_border)
+    params = postprocess.FootprintRegParams(gamma_border=0.0)
+    cut = postprocess.graph_cut_labels(*postprocess.footprint_unary_costs(p, params), params.gamma_border)
     assert cut.tolist() == [[False, False], [True, True]]
 
 
 def test_result_is_locally_and_globally_better() -> None:
     truth, pred = _noisy_rectangle()
-    params = FootprintRegParams()
-    out = regularise_footprint(pred, params)
-    e = mrf_energy(out, pred, params)
-    assert e <= mrf_energy(pred, pred, params)
-    assert e <= mrf_energy(truth, pred, params)
+    params = postprocess.FootprintRegParams()
+    out = postprocess.regularise_footprint(pred, params)
+    e = postprocess.mrf_energy(out, pred, params)
+    assert e <= postprocess.mrf_energy(pred, pred, params)
+    assert e <= postprocess.mrf_energy(truth, pred, params)
     rng = np.random.default_rng(1)
     for _ in range(200):
         flipped = out.copy()
         i, j = rng.integers(0, out.shape[0], size=2)
         flipped[i, j] = ~flipped[i, j]
-        assert e <= mrf_energy(flipped, pred, params) + 1e-12
+        assert e <= postprocess.mrf_energy(flipped, pred, params) + 1e-12
 
 
 def test_energy_known_value() -> None:
     truth, pred = _noisy_rectangle()
     # truth vs pred: 4 + 4 + 2 pepper/notch cells labelled IN at 1 each, 5 specks OUT at 4 each;
     # the truth's border is 40 unit edges (none on the grid border).
-    assert mrf_energy(truth, pred) == pytest.approx(10 * 1.0 + 5 * 4.0 + 40 * 2.0)
+    assert postprocess.mrf_energy(truth, pred) == pytest.approx(10 * 1.0 + 5 * 4.0 + 40 * 2.0)
 
 
 @pytest.mark.parametrize("shape", [(3, 3), (4, 4)])
@@ -103,26 +96,26 @@ def test_energy_known_value() -> None:
 def test_graph_cut_equals_brute_force_minimum(shape: tuple[int, int], seed: int) -> None:
     rng = np.random.default_rng(seed)
     labs = _all_labelings(shape)
-    for params in (FootprintRegParams(), FootprintRegParams(3.0, 2.0, 1.5)):
+    for params in (postprocess.FootprintRegParams(), postprocess.FootprintRegParams(3.0, 2.0, 1.5)):
         for pred in (rng.random(shape) < 0.5, rng.random(shape)):
-            cost_in, cost_out = footprint_unary_costs(pred, params)
-            cut = graph_cut_labels(cost_in, cost_out, params.gamma_border)
+            cost_in, cost_out = postprocess.footprint_unary_costs(pred, params)
+            cut = postprocess.graph_cut_labels(cost_in, cost_out, params.gamma_border)
             brute = _energies(labs, pred, params).min()
-            assert mrf_energy(cut, pred, params) == pytest.approx(brute, abs=1e-9)
+            assert postprocess.mrf_energy(cut, pred, params) == pytest.approx(brute, abs=1e-9)
 
 
 def test_graph_cut_known_answers_3x3() -> None:
-    params = FootprintRegParams()
+    params = postprocess.FootprintRegParams()
     labs = _all_labelings((3, 3))
     # A lone IN cell in the centre: keeping it costs 4 borders x 2 = 8, dropping it costs 4.
     speck = np.zeros((3, 3), dtype=bool)
     speck[1, 1] = True
-    cut = graph_cut_labels(*footprint_unary_costs(speck, params), params.gamma_border)
+    cut = postprocess.graph_cut_labels(*postprocess.footprint_unary_costs(speck, params), params.gamma_border)
     assert not cut.any()
     assert _energies(labs, speck, params).min() == pytest.approx(4.0)
     # A full square with its centre predicted OUT: filling costs 1, the hole would cost 8.
     ring = ~speck
-    cut = graph_cut_labels(*footprint_unary_costs(ring, params), params.gamma_border)
+    cut = postprocess.graph_cut_labels(*postprocess.footprint_unary_costs(ring, params), params.gamma_border)
     assert cut.all()
     assert _energies(labs, ring, params).min() == pytest.approx(1.0)
 
@@ -141,13 +134,13 @@ def test_thin_protrusion_follows_the_gammas(length: int) -> None:
     body[8:, :] = False
     # Keeping the protrusion adds 2 * length border edges; removing it costs gamma_in_to_out * length.
     # gamma_border = 1.5: keep 3 L < remove 4 L; gamma_border = 2.5: remove 4 L < keep 5 L.
-    kept = regularise_footprint(pred, FootprintRegParams(4.0, 1.0, 1.5))
+    kept = postprocess.regularise_footprint(pred, postprocess.FootprintRegParams(4.0, 1.0, 1.5))
     np.testing.assert_array_equal(kept, pred)
-    removed = regularise_footprint(pred, FootprintRegParams(4.0, 1.0, 2.5))
+    removed = postprocess.regularise_footprint(pred, postprocess.FootprintRegParams(4.0, 1.0, 2.5))
     np.testing.assert_array_equal(removed, body)
     # With the paper's gammas both cost 4 L: a tie, either answer has the same energy.
-    out = regularise_footprint(pred)
-    assert mrf_energy(out, pred) == pytest.approx(mrf_energy(pred, pred))
+    out = postprocess.regularise_footprint(pred)
+    assert postprocess.mrf_energy(out, pred) == pytest.approx(postprocess.mrf_energy(pred, pred))
 
 
 def test_thin_notch_is_filled_with_paper_gammas() -> None:
@@ -157,28 +150,28 @@ def test_thin_notch_is_filled_with_paper_gammas() -> None:
     truth[2:10, 2:12] = True
     pred = truth.copy()
     pred[6:10, 6] = False
-    np.testing.assert_array_equal(regularise_footprint(pred), truth)
+    np.testing.assert_array_equal(postprocess.regularise_footprint(pred), truth)
 
 
 def test_isolated_speck_is_removed() -> None:
     pred = _rectangle()
     pred[0, 0] = True
-    np.testing.assert_array_equal(regularise_footprint(pred), _rectangle())
+    np.testing.assert_array_equal(postprocess.regularise_footprint(pred), _rectangle())
 
 
 def test_hole_is_filled() -> None:
     ring = _rectangle()
-    ring[5:11, 6:12] = False  # a 6 x 6 hole: the MRF keeps it, close_wall_loop fills it
-    out = close_wall_loop(ring)
+    ring[5:11, 6:12] = False  # a 6 x 6 hole: the MRF keeps it, postprocess.close_wall_loop fills it
+    out = postprocess.close_wall_loop(ring)
     np.testing.assert_array_equal(out, _rectangle())
-    np.testing.assert_array_equal(regularise_footprint(ring), _rectangle())
+    np.testing.assert_array_equal(postprocess.regularise_footprint(ring), _rectangle())
 
 
 def test_diagonal_connection_is_repaired_into_one_loop() -> None:
     m = np.zeros((12, 12), dtype=bool)
     m[1:5, 1:5] = True
     m[5:9, 5:9] = True  # touches the first square only at the corner between (4, 4) and (5, 5)
-    out = close_wall_loop(m)
+    out = postprocess.close_wall_loop(m)
     expected = m.copy()
     expected[4, 5] = True  # both gap cells have 4 IN 8-neighbours: the lower row wins
     np.testing.assert_array_equal(out, expected)
@@ -191,7 +184,7 @@ def test_regularise_keeps_both_diagonal_squares_in_one_loop() -> None:
     m = np.zeros((12, 12), dtype=bool)
     m[1:5, 1:5] = True
     m[5:9, 5:9] = True
-    out = regularise_footprint(m)
+    out = postprocess.regularise_footprint(m)
     assert out[m].all()  # the MRF only grows it here (it fills part of the two concave corners)
     assert (largest_component(out) == out).all()
     loop = extract_boundary_loop(out)
@@ -201,11 +194,13 @@ def test_regularise_keeps_both_diagonal_squares_in_one_loop() -> None:
 
 def test_regularise_repairs_a_diagonal_the_mrf_leaves() -> None:
     # With bridging as dear as shrinking, the MRF keeps the two squares touching at a corner and
-    # close_wall_loop adds the single bridge cell.
+    # postprocess.close_wall_loop adds the single bridge cell.
     m = np.zeros((12, 12), dtype=bool)
     m[1:5, 1:5] = True
     m[5:9, 5:9] = True
-    out = regularise_footprint(m, FootprintRegParams(gamma_in_to_out=4.0, gamma_out_to_in=4.0))
+    out = postprocess.regularise_footprint(
+        m, postprocess.FootprintRegParams(gamma_in_to_out=4.0, gamma_out_to_in=4.0)
+    )
     expected = m.copy()
     expected[4, 5] = True
     np.testing.assert_array_equal(out, expected)
@@ -216,7 +211,7 @@ def test_close_wall_loop_keeps_one_cell_necks() -> None:
     m[1:5, 1:5] = True
     m[1:5, 7:11] = True
     m[2, 5:7] = True  # one-cell-wide corridor of length 2
-    out = close_wall_loop(m)
+    out = postprocess.close_wall_loop(m)
     np.testing.assert_array_equal(out, m)
     loop = extract_boundary_loop(out)
     wall_h, wall_v = wall_masks(out)
@@ -229,7 +224,7 @@ def test_close_wall_loop_keeps_largest_component() -> None:
     m[5:9, 5:9] = True
     expected = np.zeros_like(m)
     expected[5:9, 5:9] = True
-    np.testing.assert_array_equal(close_wall_loop(m), expected)
+    np.testing.assert_array_equal(postprocess.close_wall_loop(m), expected)
 
 
 def test_close_wall_loop_fills_pinch_inside_one_component() -> None:
@@ -244,7 +239,7 @@ def test_close_wall_loop_fills_pinch_inside_one_component() -> None:
         ],
         dtype=bool,
     )[::-1]
-    out = close_wall_loop(m)
+    out = postprocess.close_wall_loop(m)
     loop = extract_boundary_loop(out)
     wall_h, wall_v = wall_masks(out)
     assert len(loop) == wall_h.sum() + wall_v.sum()
@@ -253,24 +248,24 @@ def test_close_wall_loop_fills_pinch_inside_one_component() -> None:
 
 def test_empty_input_raises() -> None:
     with pytest.raises(EmptyGeometryError, match="empty"):
-        regularise_footprint(np.zeros((8, 8), dtype=bool))
+        postprocess.regularise_footprint(np.zeros((8, 8), dtype=bool))
     with pytest.raises(EmptyGeometryError, match="no IN cell"):
-        close_wall_loop(np.zeros((8, 8), dtype=bool))
+        postprocess.close_wall_loop(np.zeros((8, 8), dtype=bool))
     p = np.zeros((8, 8))
     p[3, 3] = 0.5  # keeping it costs 8, dropping it 2
     with pytest.raises(EmptyGeometryError, match="every cell OUT"):
-        regularise_footprint(p)
+        postprocess.regularise_footprint(p)
 
 
 def test_bad_input_raises() -> None:
     with pytest.raises(InvalidInputError, match="square"):
-        regularise_footprint(np.ones((3, 4), dtype=bool))
+        postprocess.regularise_footprint(np.ones((3, 4), dtype=bool))
     with pytest.raises(InvalidInputError, match=r"\[0, 1\]"):
-        regularise_footprint(np.full((3, 3), 1.5))
+        postprocess.regularise_footprint(np.full((3, 3), 1.5))
     with pytest.raises(InvalidInputError, match="gamma_border"):
-        FootprintRegParams(gamma_border=-1.0)
+        postprocess.FootprintRegParams(gamma_border=-1.0)
     with pytest.raises(InvalidInputError, match="same"):
-        graph_cut_labels(np.zeros((2, 2)), np.zeros((2, 3)), 1.0)
+        postprocess.graph_cut_labels(np.zeros((2, 2)), np.zeros((2, 3)), 1.0)
 
 
 def test_close_wall_loop_random_masks_give_one_loop_along_every_wall() -> None:
@@ -279,8 +274,8 @@ def test_close_wall_loop_random_masks_give_one_loop_along_every_wall() -> None:
         m = rng.random((10, 10)) < rng.uniform(0.3, 0.7)
         if not m.any():
             continue
-        out = close_wall_loop(m)
+        out = postprocess.close_wall_loop(m)
         assert (largest_component(out) == out).all()
         wall_h, wall_v = wall_masks(out)
         assert len(extract_boundary_loop(out)) == wall_h.sum() + wall_v.sum()
-        np.testing.assert_array_equal(close_wall_loop(out), out)  # idempotent
+        np.testing.assert_array_equal(postprocess.close_wall_loop(out), out)  # idempotent

@@ -28,7 +28,7 @@ phase ``phi = 2 pi int f dt``. The vertical acceleration is
 (``h = heel_strike_harmonic_ratio``, ``k = weinberg_k``, ``s`` a per-walker factor, ``j_k`` a per-step
 jitter): Weinberg's law read backwards, so that the Weinberg estimate of PDR recovers ``L``. The default
 ``k = 0.41`` is tuned so that :func:`~w2m_core.odometry.pdr_walk` with its defaults measures the
-straight walks of a steady walker about right (the tuning: ``docs/moved/synth.md``). Forward and
+straight walks of a steady walker about right (the tuning: ``docs/benchmarks.md``, design history). Forward and
 lateral accelerations follow the steps (``forward_accel_ratio``, ``lateral_sway_ratio``; lateral at
 half the cadence).
 
