@@ -10,14 +10,14 @@ from typing import Any, Literal
 import numpy as np
 from shapely.geometry import mapping, shape
 
-from storage.geo import Georeference
 from storage.records import RoomInfo, StoredPlan, StoredWalk
 from w2m_core.errors import InvalidInputError
+from w2m_core.frames import walks_on_plan_grid
+from w2m_core.geo import Georeference
 from w2m_core.grid import walk_idm
 from w2m_core.params import GridParams
 from w2m_core.planfile import plan_to_geojson
 from w2m_core.render import render_plan_png
-from w2m_core.types import Walk
 
 __all__ = ["ExportCrs", "plan_geojson", "write_plan_png", "write_stored_geojson"]
 
@@ -77,20 +77,17 @@ def write_plan_png(
     used = [by_id[w] for w in stored.walk_ids if w is not None and w in by_id]
     n = plan.grid.cells.shape[0]
     grid = GridParams(n_cells=n, cell_size_m=plan.grid.cell_size_m)
-    xy = [plan.transform.apply(w.to_room.apply(w.walk.xy_m)) for w in used]
-    if xy:
-        idm = np.max(
-            np.stack([walk_idm(Walk(w.walk.t_s, p), grid) for w, p in zip(used, xy, strict=True)]), 0
-        )
-    else:
-        idm = np.zeros((n, n), np.float32)
+    on_grid = walks_on_plan_grid(plan, [w.framed for w in used])
+    idm = (
+        np.max(np.stack([walk_idm(w, grid) for w in on_grid]), 0) if on_grid else np.zeros((n, n), np.float32)
+    )
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     return render_plan_png(
         out,
         idm=idm,
         plan_grid=plan.grid,
-        walk_xy_grid_m=np.concatenate(xy) if xy else None,
+        walk_xy_grid_m=np.concatenate([w.xy_m for w in on_grid]) if on_grid else None,
         title=title or f"{stored.summary.room_key} v{stored.version} ({plan.model_version})",
         confidence=plan.confidence,
     )

@@ -1,7 +1,7 @@
 """Geometry text (WKT, GeoJSON) for the database and the analyst views.
 
 Where a room lies on the earth, and its local metres in WGS84, is the core's
-:class:`w2m_core.geo.Georeference` (re-exported here).
+:class:`w2m_core.geo.Georeference`.
 """
 
 from __future__ import annotations
@@ -11,9 +11,7 @@ import json
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from w2m_core.geo import Georeference
-
-__all__ = ["Georeference", "to_geojson_text", "to_wkt_text"]
+__all__ = ["to_geojson_text", "to_wkt_text"]
 
 
 def to_wkt_text(geom: BaseGeometry, digits: int = 6) -> str:

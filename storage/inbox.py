@@ -28,8 +28,8 @@ from typing import Any
 
 import fsspec
 
-from storage.geo import Georeference
 from w2m_core.errors import InvalidInputError, RecordingError, StorageError
+from w2m_core.geo import Georeference
 
 __all__ = [
     "ANONYMOUS",

@@ -20,9 +20,15 @@ from shapely.geometry import LineString, MultiPolygon, Polygon
 from w2m_core.errors import InvalidInputError
 from w2m_core.geo import Georeference
 from w2m_core.grid import walks_in_first_frame
-from w2m_core.types import Plan, RigidTransform, Walk, WalkFrame
+from w2m_core.types import FramedWalk, Plan, RigidTransform, Walk, WalkFrame
 
-__all__ = ["RoomPlacement", "place_walks_in_room", "plan_in_frame", "registered_to_first"]
+__all__ = [
+    "RoomPlacement",
+    "place_walks_in_room",
+    "plan_in_frame",
+    "registered_to_first",
+    "walks_on_plan_grid",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,3 +153,18 @@ def plan_in_frame(plan: Plan, to_frame: RigidTransform) -> Plan:
         registration=plan.registration,
         extra=dict(plan.extra),
     )
+
+
+def walks_on_plan_grid(plan: Plan, walks: Sequence[FramedWalk]) -> tuple[Walk, ...]:
+    """Walks on the grid of a plan stored in their room's frame (for drawing them with it).
+
+    Parameters
+    ----------
+    plan : a plan in the room frame (``plan.transform``: room to grid).
+    walks : walks in their own frames, each placed in the room by its ``frame.to_room``.
+
+    Returns
+    -------
+    The walks' samples in the plan's grid frame, metres, same times.
+    """
+    return tuple(Walk(w.walk.t_s, plan.transform.apply(w.frame.to_room.apply(w.walk.xy_m))) for w in walks)

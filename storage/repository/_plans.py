@@ -26,7 +26,7 @@ from sqlalchemy import insert, select, update
 from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.orm import Session
 
-from storage.geo import Georeference, to_geojson_text, to_wkt_text
+from storage.geo import to_geojson_text, to_wkt_text
 from storage.records import SavedPlan
 from storage.repository._plan_reads import latest_plan_row
 from storage.repository._rooms import find_room
@@ -42,6 +42,7 @@ from storage.repository._session import RetryIf, Sessions, database_error, is_tr
 from storage.schema import FloorPlanRow, PlanDoorRow, PlanFurnitureRow, PlanWalkRow, WalkRow
 from w2m_core.errors import InvalidInputError, StorageError
 from w2m_core.frames import place_walks_in_room, plan_in_frame
+from w2m_core.geo import Georeference
 from w2m_core.types import Plan, RigidTransform
 
 __all__ = ["PlanWriter", "hash_params", "mean_confidence"]

@@ -8,12 +8,12 @@ from sqlalchemy import exists, func, or_, select
 from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.orm import InstrumentedAttribute, Session, aliased
 
-from storage.geo import Georeference
 from storage.records import RoomInfo
 from storage.repository._rows import room_info
 from storage.repository._session import Sessions, database_error, is_transient
 from storage.schema import Building, FloorPlanRow, PlanWalkRow, RecordingRow, RoomRow, Site, WalkRow
 from w2m_core.errors import InvalidInputError
+from w2m_core.geo import Georeference
 
 __all__ = ["Rooms", "find_room", "rows_of_room"]
 

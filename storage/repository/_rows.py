@@ -9,7 +9,6 @@ from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 import numpy as np
 from shapely.geometry import LineString, MultiPolygon, Polygon
 
-from storage.geo import Georeference
 from storage.records import (
     PlanSummary,
     RecordingInfo,
@@ -29,6 +28,7 @@ from storage.schema import (
     WalkRow,
 )
 from w2m_core.errors import StorageError
+from w2m_core.geo import Georeference
 from w2m_core.types import (
     CellConfidence,
     FloorPlanGrid,

@@ -10,9 +10,9 @@ from sqlalchemy import Engine, text
 from sqlalchemy.exc import ProgrammingError
 
 from storage.analyst_queries import QUERIES
-from storage.geo import Georeference
 from storage.repository import Repository
 from tests.storage.helpers import box_plan, ingest_walk, is_postgres
+from w2m_core.geo import Georeference
 
 
 @pytest.fixture

@@ -6,7 +6,7 @@ import pytest
 from pyproj import Transformer
 from shapely.geometry import Point
 
-from storage.geo import Georeference
+from w2m_core.geo import Georeference
 
 
 def test_local_to_wgs84_matches_the_azimuthal_equidistant_projection() -> None:

@@ -17,12 +17,11 @@ from sqlalchemy import Engine, func, select
 from sqlalchemy.exc import IntegrityError, OperationalError
 
 from storage import schema
-from storage.geo import Georeference
 from storage.repository import Repository, hash_params
 from tests.common import rectangle_loop
 from tests.storage.helpers import KEY, box_plan, ingest_walk
 from w2m_core.errors import InvalidInputError, StorageError
-from w2m_core.geo import GeoAnchor
+from w2m_core.geo import GeoAnchor, Georeference
 from w2m_core.params import GridParams
 from w2m_core.pipeline import plan_walks
 from w2m_core.types import RigidTransform
