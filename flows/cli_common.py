@@ -22,10 +22,10 @@ console = Console(width=None if sys.stdout.isatty() else 120)
 err_console = Console(stderr=True)
 
 
-def fail(message: str) -> None:
-    """Print ``w2m: error: <message>`` on stderr and exit with status 2."""
+def fail(message: str, code: int = 2) -> None:
+    """Print ``w2m: error: <message>`` on stderr and exit with status ``code`` (2: bad input)."""
     err_console.print(f"w2m: error: {message}", markup=False, highlight=False, soft_wrap=True)
-    raise typer.Exit(2)
+    raise typer.Exit(code)
 
 
 @contextmanager

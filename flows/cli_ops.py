@@ -9,27 +9,20 @@ database stayed away through every retry).
 from __future__ import annotations
 
 import contextlib
-import sys
 import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from flows.cli_common import console as _out
+from flows.cli_common import fail as _fail
+from flows.cli_common import progress_bar
 from w2m_core.errors import PlanNotFoundError, W2MError
 
 plans_app = typer.Typer(no_args_is_help=True, help="Stored floor plans: list, show, export.")
-_err = Console(stderr=True)
-_out = Console(width=None if sys.stdout.isatty() else 120)
-
-
-def _fail(message: str, code: int = 2) -> None:
-    _err.print(f"w2m: error: {message}", markup=False, highlight=False, soft_wrap=True)
-    raise typer.Exit(code)
 
 
 Counter = Callable[[], tuple[int, int | None]]
@@ -75,13 +68,7 @@ def _run(fn: Any, *args: Any, bars: Sequence[tuple[str, Callable[[], Counter]]] 
     except W2MError as exc:
         _fail(str(exc))
     worker = threading.Thread(target=target, name=f"w2m-{fn.name}", daemon=True)
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=_err,
-    ) as bar:
+    with progress_bar() as bar:
         tasks = [bar.add_task(label, total=None) for label, _ in counters]
         worker.start()
         while worker.is_alive():
@@ -98,28 +85,41 @@ def _run(fn: Any, *args: Any, bars: Sequence[tuple[str, Callable[[], Counter]]] 
     return box["result"]
 
 
+def _run_planning(
+    fn: Any,
+    *args: Any,
+    batch_size: int,
+    executor: str,
+    workers: int,
+    bars: Sequence[tuple[str, Callable[[], Counter]]],
+) -> Any:
+    """:func:`_run` for a flow that plans rooms: ``--executor`` checked, the batch options passed on."""
+    if executor not in ("threads", "dask"):
+        _fail(f"--executor {executor!r}: use threads or dask")
+    return _run(fn, *args, batch_size=batch_size, executor=executor, n_workers=workers, bars=bars)
+
+
+def _counts_table(title: str, columns: Sequence[str], counts: Sequence[int], seconds: float) -> Table:
+    """One row of right-aligned counts under ``columns``, then the run's seconds."""
+    t = Table(title=title)
+    for col in (*columns, "seconds"):
+        t.add_column(col, justify="right")
+    t.add_row(*(str(v) for v in counts), f"{seconds:.1f}")
+    return t
+
+
 def ingest_summary_table(s: Any) -> Table:
     """The ingest summary as a rich table."""
-    t = Table(title=f"ingest {s.inbox}")
-    for col in ("files", "ingested", "seen before", "quarantined", "failed", "seconds"):
-        t.add_column(col, justify="right")
-    t.add_row(
-        *(str(v) for v in (s.n_files, s.n_ingested, s.n_skipped, s.n_quarantined, s.n_failed)),
-        f"{s.seconds:.1f}",
-    )
-    return t
+    columns = ("files", "ingested", "seen before", "quarantined", "failed")
+    counts = (s.n_files, s.n_ingested, s.n_skipped, s.n_quarantined, s.n_failed)
+    return _counts_table(f"ingest {s.inbox}", columns, counts, s.seconds)
 
 
 def reconstruct_summary_table(s: Any) -> Table:
     """The reconstruct summary as a rich table."""
-    t = Table(title=f"reconstruct ({s.executor})")
-    for col in ("rooms", "re-planned", "unchanged", "rejected", "failed", "seconds"):
-        t.add_column(col, justify="right")
-    t.add_row(
-        *(str(v) for v in (s.n_rooms, s.n_planned, s.n_unchanged, s.n_rejected, s.n_failed)),
-        f"{s.seconds:.1f}",
-    )
-    return t
+    columns = ("rooms", "re-planned", "unchanged", "rejected", "failed")
+    counts = (s.n_rooms, s.n_planned, s.n_unchanged, s.n_rejected, s.n_failed)
+    return _counts_table(f"reconstruct ({s.executor})", columns, counts, s.seconds)
 
 
 def print_problems(quarantined: dict[str, str], rejected: dict[str, str], failed: dict[str, str]) -> None:
@@ -155,15 +155,8 @@ def reconstruct_cmd(
     """Plan every room whose evidence changed since its current plan."""
     from flows.reconstruct import reconstruct
 
-    if executor not in ("threads", "dask"):
-        _fail(f"--executor {executor!r}: use threads or dask")
-    s = _run(
-        reconstruct,
-        batch_size=batch_size,
-        executor=executor,
-        n_workers=workers,
-        bars=[("re-planning rooms", _reconstruct_counter)],
-    )
+    bars = [("re-planning rooms", _reconstruct_counter)]
+    s = _run_planning(reconstruct, batch_size=batch_size, executor=executor, workers=workers, bars=bars)
     _out.print(reconstruct_summary_table(s))
     print_problems({}, s.rejected, s.failed)
     if s.n_failed:
@@ -179,19 +172,8 @@ def nightly_cmd(
     """Ingest, then reconstruct: what the scheduled nightly deployment runs."""
     from flows.nightly import nightly
 
-    if executor not in ("threads", "dask"):
-        _fail(f"--executor {executor!r}: use threads or dask")
-    s = _run(
-        nightly,
-        inbox,
-        batch_size=batch_size,
-        executor=executor,
-        n_workers=workers,
-        bars=[
-            ("storing new recordings", _ingest_counter),
-            ("re-planning rooms", _reconstruct_counter),
-        ],
-    )
+    bars = [("storing new recordings", _ingest_counter), ("re-planning rooms", _reconstruct_counter)]
+    s = _run_planning(nightly, inbox, batch_size=batch_size, executor=executor, workers=workers, bars=bars)
     _out.print(ingest_summary_table(s.ingest))
     _out.print(reconstruct_summary_table(s.reconstruct))
     print_problems(s.ingest.quarantined, s.reconstruct.rejected, {})

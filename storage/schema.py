@@ -202,34 +202,39 @@ class FloorPlanRow(Base):
     extra: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
 
 
-class PlanDoorRow(Base):
+class _PlanFeatureColumns:
+    """The columns every feature table of a plan version shares (a declarative mixin).
+
+    A table adds its index column (``sort_order=-1``: second in the primary key) and its size
+    column (``sort_order=1``), so that the columns stand in the order of the migrations:
+    ``plan_id``, index, ``geom`` ... ``lonlat_geojson``, size, ``confidence``.
+    """
+
+    plan_id: Mapped[int] = mapped_column(
+        ForeignKey("floor_plans.id", ondelete="CASCADE"), primary_key=True, sort_order=-2
+    )
+    geom: Mapped[BaseGeometry] = mapped_column(Geometry(0))
+    geom_wgs84: Mapped[BaseGeometry | None] = mapped_column(Geometry(4326))
+    wkt: Mapped[str] = mapped_column(Text)
+    geojson: Mapped[str] = mapped_column(Text)
+    lonlat_geojson: Mapped[str | None] = mapped_column(Text)
+    confidence: Mapped[float] = mapped_column(Float, sort_order=2)
+
+
+class PlanDoorRow(_PlanFeatureColumns, Base):
     """A door of a floor-plan version (a straight segment on the footprint boundary)."""
 
     __tablename__ = "plan_doors"
-    plan_id: Mapped[int] = mapped_column(ForeignKey("floor_plans.id", ondelete="CASCADE"), primary_key=True)
-    door_index: Mapped[int] = mapped_column(Integer, primary_key=True)
-    geom: Mapped[BaseGeometry] = mapped_column(Geometry(0))
-    geom_wgs84: Mapped[BaseGeometry | None] = mapped_column(Geometry(4326))
-    wkt: Mapped[str] = mapped_column(Text)
-    geojson: Mapped[str] = mapped_column(Text)
-    lonlat_geojson: Mapped[str | None] = mapped_column(Text)
-    width_m: Mapped[float] = mapped_column(Float)
-    confidence: Mapped[float] = mapped_column(Float)
+    door_index: Mapped[int] = mapped_column(Integer, primary_key=True, sort_order=-1)
+    width_m: Mapped[float] = mapped_column(Float, sort_order=1)
 
 
-class PlanFurnitureRow(Base):
+class PlanFurnitureRow(_PlanFeatureColumns, Base):
     """A furniture polygon of a floor-plan version."""
 
     __tablename__ = "plan_furniture"
-    plan_id: Mapped[int] = mapped_column(ForeignKey("floor_plans.id", ondelete="CASCADE"), primary_key=True)
-    furniture_index: Mapped[int] = mapped_column(Integer, primary_key=True)
-    geom: Mapped[BaseGeometry] = mapped_column(Geometry(0))
-    geom_wgs84: Mapped[BaseGeometry | None] = mapped_column(Geometry(4326))
-    wkt: Mapped[str] = mapped_column(Text)
-    geojson: Mapped[str] = mapped_column(Text)
-    lonlat_geojson: Mapped[str | None] = mapped_column(Text)
-    area_m2: Mapped[float] = mapped_column(Float)
-    confidence: Mapped[float] = mapped_column(Float)
+    furniture_index: Mapped[int] = mapped_column(Integer, primary_key=True, sort_order=-1)
+    area_m2: Mapped[float] = mapped_column(Float, sort_order=1)
 
 
 class PlanWalkRow(Base):

@@ -1,4 +1,9 @@
-"""Frozen parameter sets with defaults, units in every name.
+"""Frozen parameter sets with defaults, units in every name, and the checks they share.
+
+:class:`GridParams` is the floor-plan grid. :func:`check_range` checks a ``(low, high)`` range
+parameter; :func:`check_fields` checks scalar fields against a table of :class:`Interval`
+(:data:`POSITIVE`, :data:`NON_NEGATIVE`, :data:`UNIT` ...); the parameter classes of every stage call
+them in ``__post_init__``.
 
 References
 ----------
@@ -9,6 +14,7 @@ Computer Graphics Forum (Eurographics), 2021. Sections 3.1 and 6.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from w2m_core.errors import InvalidInputError
@@ -35,10 +41,7 @@ class GridParams:
     def __post_init__(self) -> None:
         if self.n_cells < 4:
             raise InvalidInputError(f"n_cells={self.n_cells}; the grid needs at least 4 cells per side")
-        if not self.cell_size_m > 0:
-            raise InvalidInputError(f"cell_size_m={self.cell_size_m}; it must be positive")
-        if not self.idm_cutoff_m > 0:
-            raise InvalidInputError(f"idm_cutoff_m={self.idm_cutoff_m}; it must be positive")
+        check_fields(self, dict.fromkeys(("cell_size_m", "idm_cutoff_m"), POSITIVE))
         if not 0 <= self.margin_cells < self.n_cells // 2:
             raise InvalidInputError(f"margin_cells={self.margin_cells}; use 0 <= margin < n_cells / 2")
 
@@ -97,3 +100,77 @@ def check_range(
         left = f"{lo} {'<' if strict_lo else '<='} " if lo > -math.inf else ""
         right = f" <= {hi}" if hi < math.inf else ""
         raise InvalidInputError(f"{name}={r}; use {left}low <= high{right}")
+
+
+@dataclass(frozen=True, slots=True)
+class Interval:
+    """The allowed values of one scalar parameter: ``lo <= x <= hi``, or ``<`` at an open end.
+
+    Attributes
+    ----------
+    lo, hi : the ends (infinite: no bound on that side).
+    lo_open, hi_open : exclude that end (``lo < x``, ``x < hi``).
+
+    Examples
+    --------
+    >>> Interval(0.0, 1.0, hi_open=True).contains(1.0)
+    False
+    >>> POSITIVE.describe("rate_hz")
+    '0 < rate_hz'
+    """
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def contains(self, x: float) -> bool:
+        """Whether ``x`` lies in the interval (never for NaN)."""
+        above = self.lo < x if self.lo_open else self.lo <= x
+        return above and (x < self.hi if self.hi_open else x <= self.hi)
+
+    def describe(self, name: str) -> str:
+        """The interval as a condition on ``name``, e.g. ``"0 <= name < 1"``."""
+        left = f"{self.lo:g} {'<' if self.lo_open else '<='} " if self.lo > -math.inf else ""
+        right = f" {'<' if self.hi_open else '<='} {self.hi:g}" if self.hi < math.inf else ""
+        return f"{left}{name}{right}"
+
+
+POSITIVE = Interval(0.0, lo_open=True)
+"""``x > 0`` (infinity included unless the check asks for finite values)."""
+NON_NEGATIVE = Interval(0.0)
+"""``x >= 0``."""
+UNIT = Interval(0.0, 1.0)
+"""``0 <= x <= 1``: a probability or a fraction."""
+
+
+def check_fields(obj: object, rules: Mapping[str, Interval], *, finite: bool = False) -> None:
+    """Check scalar fields of a parameter object against a table of intervals, in the table's order.
+
+    Parameters
+    ----------
+    obj : the parameter object (a frozen dataclass in ``__post_init__``).
+    rules : field name -> the interval its value must lie in.
+    finite : also reject infinite values (NaN is always rejected).
+
+    Raises
+    ------
+    InvalidInputError
+        At the first field outside its interval (or, with ``finite``, infinite); the message names
+        the field, its value and the allowed range.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> check_fields(SimpleNamespace(rate_hz=50.0), {"rate_hz": Interval(20.0, 200.0)})
+    >>> check_fields(SimpleNamespace(rate_hz=0.0), {"rate_hz": POSITIVE})
+    Traceback (most recent call last):
+    ...
+    w2m_core.errors.InvalidInputError: rate_hz=0.0; use 0 < rate_hz
+    """
+    for name, interval in rules.items():
+        value = getattr(obj, name)
+        if not interval.contains(value):
+            raise InvalidInputError(f"{name}={value}; use {interval.describe(name)}")
+        if finite and not math.isfinite(float(value)):
+            raise InvalidInputError(f"{name}={value}; it must be finite")

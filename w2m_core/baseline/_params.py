@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from w2m_core.errors import InvalidInputError
+from w2m_core.params import NON_NEGATIVE, POSITIVE, UNIT, Interval, check_fields
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,9 +74,6 @@ class HeuristicParams:
             "door_heading_window_m",
             "resample_step_m",
         )
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise InvalidInputError(f"{name}={getattr(self, name)}; it must be positive")
         non_negative = (
             "wall_offset_m",
             "max_bump_width_m",
@@ -90,15 +87,15 @@ class HeuristicParams:
             "touch_zone_m",
             "touch_wall_offset_m",
         )
-        for name in non_negative:
-            if not getattr(self, name) >= 0:
-                raise InvalidInputError(f"{name}={getattr(self, name)}; it must be >= 0")
-        if not 0 <= self.furniture_max_fraction <= 1:
-            raise InvalidInputError(f"furniture_max_fraction={self.furniture_max_fraction}; use [0, 1]")
-        if not -1 <= self.reversal_cos <= 1:
-            raise InvalidInputError(f"reversal_cos={self.reversal_cos}; use [-1, 1]")
-        if not -1 <= self.door_heading_cos <= 1:
-            raise InvalidInputError(f"door_heading_cos={self.door_heading_cos}; use [-1, 1]")
+        cosine = Interval(-1.0, 1.0)
+        rules = {
+            **dict.fromkeys(positive, POSITIVE),
+            **dict.fromkeys(non_negative, NON_NEGATIVE),
+            "furniture_max_fraction": UNIT,
+            "reversal_cos": cosine,
+            "door_heading_cos": cosine,
+        }
+        check_fields(self, rules)
 
 
 # -------------------------------------------------------------------------------------- morphology

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from w2m_core.errors import InvalidInputError
+from w2m_core.params import POSITIVE, UNIT, Interval, check_fields
 
 __all__ = ["PdrParams"]
 
@@ -78,8 +79,7 @@ class PdrParams:
     def __post_init__(self) -> None:
         if not self.lowpass_hz > 0 or self.lowpass_order < 1:
             raise InvalidInputError("lowpass_hz must be positive and lowpass_order at least 1")
-        if not self.min_step_interval_s > 0:
-            raise InvalidInputError(f"min_step_interval_s={self.min_step_interval_s}; it must be positive")
+        check_fields(self, {"min_step_interval_s": POSITIVE})
         if not self.max_step_interval_s > self.min_step_interval_s:
             raise InvalidInputError(
                 f"max_step_interval_s={self.max_step_interval_s} must exceed "
@@ -95,8 +95,7 @@ class PdrParams:
                 )
             if not getattr(self, f"step_relative_{kind}") >= 0.0:
                 raise InvalidInputError(f"step_relative_{kind} must be non-negative")
-        if not (self.step_energy_window_s > 0 and self.step_periodicity_window_s > 0):
-            raise InvalidInputError("step_energy_window_s and step_periodicity_window_s must be positive")
+        check_fields(self, dict.fromkeys(("step_energy_window_s", "step_periodicity_window_s"), POSITIVE))
         if not -1.0 <= self.step_min_periodicity <= 1.0:
             raise InvalidInputError(
                 f"step_min_periodicity={self.step_min_periodicity}; use a value in [-1, 1] (-1: no test)"
@@ -105,11 +104,12 @@ class PdrParams:
             raise InvalidInputError(
                 f"min_bout_steps={self.min_bout_steps}; use 1 or more (1 keeps lone steps)"
             )
-        if not self.weinberg_k > 0:
-            raise InvalidInputError(f"weinberg_k={self.weinberg_k}; it must be positive")
-        if not 0.0 <= self.manhattan_strength <= 1.0:
-            raise InvalidInputError(f"manhattan_strength={self.manhattan_strength}; use a value in [0, 1]")
-        if not 0.0 <= self.manhattan_threshold_deg <= 45.0:
-            raise InvalidInputError(f"manhattan_threshold_deg={self.manhattan_threshold_deg}; use 0..45")
-        if not self.track_rate_hz > 0:
-            raise InvalidInputError(f"track_rate_hz={self.track_rate_hz}; it must be positive")
+        check_fields(
+            self,
+            {
+                "weinberg_k": POSITIVE,
+                "manhattan_strength": UNIT,
+                "manhattan_threshold_deg": Interval(0.0, 45.0),
+                "track_rate_hz": POSITIVE,
+            },
+        )

@@ -5,8 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from w2m_core.errors import InvalidInputError
-from w2m_core.params import check_range
+from w2m_core.params import POSITIVE, UNIT, Interval, check_fields, check_range
 
 __all__ = ["ImuSimParams"]
 
@@ -121,85 +120,42 @@ class ImuSimParams:
         check_range("heading_offset_range_rad", self.heading_offset_range_rad, lo=-half_pi, hi=half_pi)
         check_range("walk_frame_rotation_range_rad", self.walk_frame_rotation_range_rad)
         check_range("waypoint_interval_range_s", self.waypoint_interval_range_s, lo=0.05)
-        checks: list[tuple[str, float, bool]] = [
-            ("rate_hz", self.rate_hz, 20.0 <= self.rate_hz <= 200.0),
-            ("start_unix_s", self.start_unix_s, 0.0 <= self.start_unix_s < 1e11),
-            ("cadence_at_1mps_hz", self.cadence_at_1mps_hz, 0.5 <= self.cadence_at_1mps_hz <= 3.0),
-            (
-                "cadence_speed_exponent",
-                self.cadence_speed_exponent,
-                0.0 <= self.cadence_speed_exponent <= 1.0,
-            ),
-            ("cadence_jitter_frac", self.cadence_jitter_frac, 0.0 <= self.cadence_jitter_frac <= 0.3),
-            ("weinberg_k", self.weinberg_k, 0.05 <= self.weinberg_k <= 2.0),
-            (
-                "step_amplitude_jitter_frac",
-                self.step_amplitude_jitter_frac,
-                0.0 <= self.step_amplitude_jitter_frac <= 0.5,
-            ),
-            (
-                "heel_strike_harmonic_ratio",
-                self.heel_strike_harmonic_ratio,
-                0.0 <= self.heel_strike_harmonic_ratio <= 1.0,
-            ),
-            ("forward_accel_ratio", self.forward_accel_ratio, 0.0 <= self.forward_accel_ratio <= 2.0),
-            ("lateral_sway_ratio", self.lateral_sway_ratio, 0.0 <= self.lateral_sway_ratio <= 2.0),
-            (
-                "yaw_sway_amplitude_rad",
-                self.yaw_sway_amplitude_rad,
-                0.0 <= self.yaw_sway_amplitude_rad <= 0.5,
-            ),
-            (
-                "pitch_bob_amplitude_rad",
-                self.pitch_bob_amplitude_rad,
-                0.0 <= self.pitch_bob_amplitude_rad <= 0.5,
-            ),
-            ("body_smoothing_s", self.body_smoothing_s, 0.0 <= self.body_smoothing_s <= 2.0),
-            (
-                "tilt_variation_std_rad",
-                self.tilt_variation_std_rad,
-                0.0 <= self.tilt_variation_std_rad <= 0.3,
-            ),
-            (
-                "heading_offset_variation_std_rad",
-                self.heading_offset_variation_std_rad,
-                0.0 <= self.heading_offset_variation_std_rad <= 0.3,
-            ),
-            ("pose_corr_time_s", self.pose_corr_time_s, self.pose_corr_time_s > 0.0),
-            ("fiddle_angle_std_rad", self.fiddle_angle_std_rad, 0.0 <= self.fiddle_angle_std_rad <= 0.5),
-            ("fiddle_accel_std_mps2", self.fiddle_accel_std_mps2, 0.0 <= self.fiddle_accel_std_mps2 <= 5.0),
-            ("pocket_prob", self.pocket_prob, 0.0 <= self.pocket_prob <= 1.0),
-            ("pocket_transfer_s", self.pocket_transfer_s, 0.2 <= self.pocket_transfer_s <= 10.0),
-            ("pocket_lift_m", self.pocket_lift_m, 0.0 <= self.pocket_lift_m <= 2.0),
-            ("accel_noise_std_mps2", self.accel_noise_std_mps2, 0.0 <= self.accel_noise_std_mps2 <= 5.0),
-            ("accel_bias_std_mps2", self.accel_bias_std_mps2, 0.0 <= self.accel_bias_std_mps2 <= 2.0),
-            ("gyro_noise_std_radps", self.gyro_noise_std_radps, 0.0 <= self.gyro_noise_std_radps <= 1.0),
-            ("gyro_bias_std_radps", self.gyro_bias_std_radps, 0.0 <= self.gyro_bias_std_radps <= 0.5),
-            ("mag_field_ut", self.mag_field_ut, 0.0 < self.mag_field_ut <= 200.0),
-            (
-                "mag_inclination_rad",
-                self.mag_inclination_rad,
-                -half_pi <= self.mag_inclination_rad <= half_pi,
-            ),
-            ("mag_noise_std_ut", self.mag_noise_std_ut, 0.0 <= self.mag_noise_std_ut <= 50.0),
-            (
-                "mag_disturbance_std_ut",
-                self.mag_disturbance_std_ut,
-                0.0 <= self.mag_disturbance_std_ut <= 100.0,
-            ),
-            ("mag_disturbance_corr_s", self.mag_disturbance_corr_s, self.mag_disturbance_corr_s > 0.0),
-            (
-                "rv_heading_rw_rad_per_sqrt_s",
-                self.rv_heading_rw_rad_per_sqrt_s,
-                0.0 <= self.rv_heading_rw_rad_per_sqrt_s <= 0.5,
-            ),
-            (
-                "rv_heading_noise_std_rad",
-                self.rv_heading_noise_std_rad,
-                0.0 <= self.rv_heading_noise_std_rad <= 0.5,
-            ),
-            ("rv_tilt_error_std_rad", self.rv_tilt_error_std_rad, 0.0 <= self.rv_tilt_error_std_rad <= 0.3),
-        ]
-        for name, value, ok in checks:
-            if not (ok and math.isfinite(float(value))):
-                raise InvalidInputError(f"{name}={value} is out of range; see ImuSimParams' docstring")
+        check_fields(
+            self,
+            {
+                "rate_hz": Interval(20.0, 200.0),
+                "start_unix_s": Interval(0.0, 1e11, hi_open=True),
+                "cadence_at_1mps_hz": Interval(0.5, 3.0),
+                "cadence_speed_exponent": UNIT,
+                "cadence_jitter_frac": Interval(0.0, 0.3),
+                "weinberg_k": Interval(0.05, 2.0),
+                "step_amplitude_jitter_frac": Interval(0.0, 0.5),
+                "heel_strike_harmonic_ratio": UNIT,
+                "forward_accel_ratio": Interval(0.0, 2.0),
+                "lateral_sway_ratio": Interval(0.0, 2.0),
+                "yaw_sway_amplitude_rad": Interval(0.0, 0.5),
+                "pitch_bob_amplitude_rad": Interval(0.0, 0.5),
+                "body_smoothing_s": Interval(0.0, 2.0),
+                "tilt_variation_std_rad": Interval(0.0, 0.3),
+                "heading_offset_variation_std_rad": Interval(0.0, 0.3),
+                "pose_corr_time_s": POSITIVE,
+                "fiddle_angle_std_rad": Interval(0.0, 0.5),
+                "fiddle_accel_std_mps2": Interval(0.0, 5.0),
+                "pocket_prob": UNIT,
+                "pocket_transfer_s": Interval(0.2, 10.0),
+                "pocket_lift_m": Interval(0.0, 2.0),
+                "accel_noise_std_mps2": Interval(0.0, 5.0),
+                "accel_bias_std_mps2": Interval(0.0, 2.0),
+                "gyro_noise_std_radps": Interval(0.0, 1.0),
+                "gyro_bias_std_radps": Interval(0.0, 0.5),
+                "mag_field_ut": Interval(0.0, 200.0, lo_open=True),
+                "mag_inclination_rad": Interval(-half_pi, half_pi),
+                "mag_noise_std_ut": Interval(0.0, 50.0),
+                "mag_disturbance_std_ut": Interval(0.0, 100.0),
+                "mag_disturbance_corr_s": POSITIVE,
+                "rv_heading_rw_rad_per_sqrt_s": Interval(0.0, 0.5),
+                "rv_heading_noise_std_rad": Interval(0.0, 0.5),
+                "rv_tilt_error_std_rad": Interval(0.0, 0.3),
+            },
+            finite=True,
+        )

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.params import check_range
+from w2m_core.params import NON_NEGATIVE, POSITIVE, UNIT, Interval, check_fields, check_range
 
 RoomFamily = Literal["simple", "complex", "real"]
 RoomShape = Literal["rect", "L", "T", "U", "Z", "notch", "closet"]
@@ -106,19 +106,19 @@ class FamilyParams:
     furniture_weights: tuple[float, ...]
 
     def __post_init__(self) -> None:
-        if not self.bbox_area_median_m2 > 0:
-            raise InvalidInputError(f"bbox_area_median_m2={self.bbox_area_median_m2}; it must be positive")
-        if not self.bbox_area_sigma_log >= 0:
-            raise InvalidInputError(f"bbox_area_sigma_log={self.bbox_area_sigma_log}; it must be >= 0")
+        check_fields(
+            self,
+            {
+                "bbox_area_median_m2": POSITIVE,
+                "bbox_area_sigma_log": NON_NEGATIVE,
+                "aspect_max": Interval(1.0),
+                "min_bbox_side_m": POSITIVE,
+                "extra_feature_prob": UNIT,
+            },
+        )
         check_range("bbox_area_range_m2", self.bbox_area_range_m2, lo=1e-9, allow_inf=True)
         check_range("area_range_m2", self.area_range_m2, lo=0.0, allow_inf=True)
-        if not self.aspect_max >= 1.0:
-            raise InvalidInputError(f"aspect_max={self.aspect_max}; it must be >= 1")
-        if not self.min_bbox_side_m > 0:
-            raise InvalidInputError(f"min_bbox_side_m={self.min_bbox_side_m}; it must be positive")
         _check_weights("shape_weights", self.shape_weights, len(ROOM_SHAPES))
-        if not 0.0 <= self.extra_feature_prob <= 1.0:
-            raise InvalidInputError(f"extra_feature_prob={self.extra_feature_prob}; it must lie in [0, 1]")
         _check_weights("n_doors_weights", self.n_doors_weights, 3)
         check_range("furniture_fraction_range", self.furniture_fraction_range, lo=0.0, hi=0.9)
         _check_weights("furniture_weights", self.furniture_weights, len(FURNITURE_CATALOGUE))
@@ -210,13 +210,9 @@ class RoomGenParams:
 
     def __post_init__(self) -> None:
         check_range("door_width_range_m", self.door_width_range_m, lo=1e-9)
-        for name in ("door_corner_gap_m", "door_spacing_m", "door_clearance_depth_m", "island_gap_m"):
-            if not getattr(self, name) >= 0:
-                raise InvalidInputError(f"{name}={getattr(self, name)}; it must be >= 0")
-        if not self.min_side_m > 0:
-            raise InvalidInputError(f"min_side_m={self.min_side_m}; it must be positive")
-        if not self.min_passage_m >= 0:
-            raise InvalidInputError(f"min_passage_m={self.min_passage_m}; it must be >= 0")
+        gaps = ("door_corner_gap_m", "door_spacing_m", "door_clearance_depth_m", "island_gap_m")
+        rules = {**dict.fromkeys(gaps, NON_NEGATIVE), "min_side_m": POSITIVE, "min_passage_m": NON_NEGATIVE}
+        check_fields(self, rules)
         if self.margin_cells < 0:
             raise InvalidInputError(f"margin_cells={self.margin_cells}; it must be >= 0")
         if self.max_furniture_attempts < 1 or self.max_retries < 1:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Literal, cast, get_args
@@ -10,7 +9,7 @@ from typing import Literal, cast, get_args
 import numpy as np
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.params import check_range
+from w2m_core.params import NON_NEGATIVE, POSITIVE, UNIT, Interval, check_fields, check_range
 
 __all__ = ["BEHAVIOURS", "Behaviour", "OdometryErrorParams", "WalkSimParams"]
 
@@ -125,33 +124,30 @@ class WalkSimParams:
         check_range("visits_n_poi_range", self.visits_n_poi_range, lo=0.0)
         check_range("wander_coverage_range", self.wander_coverage_range, lo=0.0, hi=1.0)
         check_range("wander_clearance_range_m", self.wander_clearance_range_m, lo=0.0, strict_lo=True)
-        checks: list[tuple[str, float, bool]] = [
-            ("speed_variation_frac", self.speed_variation_frac, 0 <= self.speed_variation_frac < 1),
-            ("block_size_m", self.block_size_m, self.block_size_m > 0),
-            ("wall_buffer_cells", self.wall_buffer_cells, self.wall_buffer_cells >= 0),
-            ("outside_shrunk_cost", self.outside_shrunk_cost, self.outside_shrunk_cost >= 1),
-            ("los_clearance_m", self.los_clearance_m, self.los_clearance_m >= 0),
-            ("smoothing_cut_m", self.smoothing_cut_m, self.smoothing_cut_m >= 0),
-            ("smoothing_passes", self.smoothing_passes, self.smoothing_passes >= 0),
-            ("end_at_door_prob", self.end_at_door_prob, 0 <= self.end_at_door_prob <= 1),
-            ("pause_prob_per_s", self.pause_prob_per_s, self.pause_prob_per_s >= 0),
-            ("sway_amplitude_m", self.sway_amplitude_m, self.sway_amplitude_m >= 0),
-            ("min_speed_factor", self.min_speed_factor, 0 < self.min_speed_factor <= 1),
-            ("ramp_m", self.ramp_m, self.ramp_m >= 0),
-            ("turn_window_m", self.turn_window_m, self.turn_window_m > 0),
-            ("visits_n_furniture_max", self.visits_n_furniture_max, self.visits_n_furniture_max >= 0),
-            ("visits_return_prob", self.visits_return_prob, 0 <= self.visits_return_prob <= 1),
-            (
-                "wander_turn_rad_per_sqrt_m",
-                self.wander_turn_rad_per_sqrt_m,
-                self.wander_turn_rad_per_sqrt_m >= 0,
-            ),
-            ("wander_goal_pull_per_m", self.wander_goal_pull_per_m, 0 <= self.wander_goal_pull_per_m <= 5),
-            ("wander_max_length_m", self.wander_max_length_m, self.wander_max_length_m > 0),
-        ]
-        for name, value, ok in checks:
-            if not (ok and math.isfinite(float(value))):
-                raise InvalidInputError(f"{name}={value} is out of range; see WalkSimParams' docstring")
+        check_fields(
+            self,
+            {
+                "speed_variation_frac": Interval(0.0, 1.0, hi_open=True),
+                "block_size_m": POSITIVE,
+                "wall_buffer_cells": NON_NEGATIVE,
+                "outside_shrunk_cost": Interval(1.0),
+                "los_clearance_m": NON_NEGATIVE,
+                "smoothing_cut_m": NON_NEGATIVE,
+                "smoothing_passes": NON_NEGATIVE,
+                "end_at_door_prob": UNIT,
+                "pause_prob_per_s": NON_NEGATIVE,
+                "sway_amplitude_m": NON_NEGATIVE,
+                "min_speed_factor": Interval(0.0, 1.0, lo_open=True),
+                "ramp_m": NON_NEGATIVE,
+                "turn_window_m": POSITIVE,
+                "visits_n_furniture_max": NON_NEGATIVE,
+                "visits_return_prob": UNIT,
+                "wander_turn_rad_per_sqrt_m": NON_NEGATIVE,
+                "wander_goal_pull_per_m": Interval(0.0, 5.0),
+                "wander_max_length_m": POSITIVE,
+            },
+            finite=True,
+        )
         probs = dict(self.behaviour_probs)
         unknown = set(probs) - set(BEHAVIOURS)
         if unknown:
@@ -198,7 +194,5 @@ class OdometryErrorParams:
         check_range("scale_error_range", self.scale_error_range, lo=-1.0, strict_lo=True)
         check_range("still_start_range_s", self.still_start_range_s, lo=0.0)
         check_range("still_end_range_s", self.still_end_range_s, lo=0.0)
-        for name in ("heading_rw_rad_per_sqrt_s", "noise_std_m", "noise_corr_time_s", "jitter_std_m"):
-            v = float(getattr(self, name))
-            if not (math.isfinite(v) and v >= 0):
-                raise InvalidInputError(f"{name}={v}; it must be finite and >= 0")
+        scales = ("heading_rw_rad_per_sqrt_s", "noise_std_m", "noise_corr_time_s", "jitter_std_m")
+        check_fields(self, dict.fromkeys(scales, NON_NEGATIVE), finite=True)
