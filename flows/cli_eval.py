@@ -13,6 +13,11 @@ from rich.table import Table
 from flows.cli_common import console, err_console, fail, method_option, progress_bar, user_errors
 from w2m_core.errors import W2MError
 
+ALL = ("cascade", "pix2pix", "heuristic")
+"""``--method all``: the learned methods and the heuristic."""
+RULE_NAMES = ("rule-box", "rule-walk", "rule-unvisited")
+"""The trivial rules (:data:`flows.methods.RULES`), added by ``--method rules``."""
+
 
 def _score_table(title: str, tables: Sequence[Any]) -> Table:
     t = Table(title=title)
@@ -35,16 +40,32 @@ def _score_table(title: str, tables: Sequence[Any]) -> Table:
 
 
 def evaluate_split(
-    root: Path, split: str, n: int | None, align: str, method: tuple[Any, str], label: str
+    root: Path,
+    split: str,
+    n: int | None,
+    align: str,
+    method: tuple[Any, str],
+    label: str,
+    behaviour: str | None = None,
 ) -> tuple[Any, float]:
-    """Score a method end to end (walk in, plan in the walk's frame out) on a stored split."""
+    """Score a method end to end (walk in, plan in the walk's frame out) on a stored split.
+
+    With ``behaviour``, only the rooms whose (first) walk has that behaviour are scored (the first
+    ``n`` of them).
+    """
     from storage.datasets import iter_split
     from w2m_core.metrics import aggregate_scores, score_plan
     from w2m_core.pipeline import plan_many
 
-    samples = list(iter_split(root, split, n))  # type: ignore[arg-type]
+    samples = list(iter_split(root, split, None if behaviour else n))  # type: ignore[arg-type]
+    if behaviour is not None:
+        if samples and not samples[0].behaviours:
+            raise W2MError(f"{root}: its shards record no walk behaviours; make the data set again")
+        samples = [s for s in samples if s.behaviours[0] == behaviour][:n]
     if not samples:
-        raise W2MError(f"{root}: split {split!r} is empty")
+        raise W2MError(
+            f"{root}: split {split!r} is empty" + (f" of {behaviour!r} walks" if behaviour else "")
+        )
     scores = []
     t0 = time.perf_counter()
     batch = 64
@@ -72,8 +93,17 @@ def eval_cmd(
         Path | None, typer.Option(help="folder of ground-truth plan GeoJSON files (same names)")
     ] = None,
     markdown: Annotated[Path | None, typer.Option(help="also write the table as Markdown")] = None,
-    method: Annotated[str, typer.Option(help="with --data: cascade, pix2pix, heuristic, or all")] = "all",
+    method: Annotated[
+        str,
+        typer.Option(
+            help="with --data: cascade, pix2pix, heuristic, rule-box, rule-walk, rule-unvisited, "
+            "all (the first three), or rules (all and the three rules)"
+        ),
+    ] = "all",
     models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
+    behaviour: Annotated[
+        str | None, typer.Option(help="with --data: score only the rooms of tour, visits or wander walks")
+    ] = None,
 ) -> None:
     """The paper-style precision / recall / F1 table (Sec. 7.1), plus footprint IoU."""
     from w2m_core.metrics import aggregate_scores, score_plan_features
@@ -87,13 +117,18 @@ def eval_cmd(
             manifest = read_manifest(data)
             if align == "auto":
                 align = "bbox_centre" if manifest["spec"].get("noise") == "measured" else "none"
-            names = ["cascade", "pix2pix", "heuristic"] if method == "all" else [method]
+            if behaviour is not None and behaviour not in ("tour", "visits", "wander"):
+                fail(f"--behaviour {behaviour!r}: use tour, visits or wander")
+            names = {"all": ALL, "rules": (*ALL, *RULE_NAMES)}.get(method, (method,))
             tables, times = [], []
             for name in names:
-                table, dt = evaluate_split(data, split, n, align, method_option(name, models), name)
+                table, dt = evaluate_split(
+                    data, split, n, align, method_option(name, models), name, behaviour
+                )
                 tables.append(table)
                 times.append(f"{name} {dt:.1f} s")
-            title = f"{data} [{split}], {tables[0].n_rooms} rooms, align {align} ({', '.join(times)})"
+            which = f", {behaviour} walks" if behaviour else ""
+            title = f"{data} [{split}{which}], {tables[0].n_rooms} rooms, align {align} ({', '.join(times)})"
         else:
             from w2m_core.planfile import read_plan_geojson
 

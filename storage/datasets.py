@@ -14,6 +14,8 @@ idm             (b, w, n, n) f16  inverse-distance map of each walk
 walk_offsets    (b*w+1,) int64    walk k's samples are rows offsets[k]:offsets[k+1]
 walk_t_s        (total,) float64  sample times, seconds
 walk_xy_m       (total, 2) f32    positions, grid frame, metres
+behaviour       (b*w,) uint8      walk k's behaviour, index into BEHAVIOURS (tour, visits, wander);
+                                  absent in shards written before it was recorded
 =============== ================= ===========================================================
 """
 
@@ -32,6 +34,7 @@ import numpy as np
 from w2m_core.errors import InvalidInputError, W2MError
 from w2m_core.synth.dataset import SPLITS, Sample, SampleSpec, Split, make_sample, split_of
 from w2m_core.synth.real_footprints import load_ilc_footprints
+from w2m_core.synth.walks import BEHAVIOURS
 from w2m_core.types import FloorPlanGrid, Walk
 
 FORMAT_VERSION = 1
@@ -54,6 +57,9 @@ def _pack(samples: Sequence[Sample]) -> dict[str, np.ndarray]:
         "walk_offsets": np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
         "walk_t_s": np.concatenate([w.t_s for w in walks]),
         "walk_xy_m": np.concatenate([w.xy_m for w in walks]).astype(np.float32),
+        "behaviour": np.array(
+            [BEHAVIOURS.index(b) for s in samples for b in s.behaviours], dtype=np.uint8
+        ).reshape(-1),
     }
 
 
@@ -83,7 +89,9 @@ def read_shard(path: Path, cell_size_m: float = 0.25) -> list[Sample]:
             for q in range(w)
         )
         grid = FloorPlanGrid(d["cells"][k], d["seg_h"][k], d["seg_v"][k], cell_size_m)
-        out.append(Sample(int(d["index"][k]), grid, walks, d["idm"][k].astype(np.float32)))
+        codes = d["behaviour"][k * w : (k + 1) * w] if d.get("behaviour", np.zeros(0)).size == b * w else ()
+        behaviours = tuple(BEHAVIOURS[int(c)] for c in codes)
+        out.append(Sample(int(d["index"][k]), grid, walks, d["idm"][k].astype(np.float32), behaviours))
     return out
 
 

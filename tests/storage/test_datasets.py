@@ -70,3 +70,28 @@ def test_measured_noise_changes_the_walk_not_the_room() -> None:
 def test_missing_dataset_names_the_folder(tmp_path: Path) -> None:
     with pytest.raises(DatasetNotFoundError, match="w2m data make"):
         read_manifest(tmp_path / "nope")
+
+
+def test_shards_keep_each_walks_behaviour_and_older_shards_read_without(tmp_path: Path) -> None:
+    from storage.datasets import write_shard
+    from w2m_core.synth.walks import BEHAVIOURS, simulate_walk
+
+    spec = SampleSpec(family="complex", seed=5, walks_per_room=2)
+    samples = [make_sample(k, spec) for k in range(6)]
+    assert all(len(s.behaviours) == 2 and set(s.behaviours) <= set(BEHAVIOURS) for s in samples)
+    write_shard(tmp_path / "shard-00000.npz", samples)
+    back = read_shard(tmp_path / "shard-00000.npz")
+    assert [s.behaviours for s in back] == [s.behaviours for s in samples]
+    # the behaviour drawn first is the one simulate_walk would have drawn: the same walk
+    rng_a, rng_b = np.random.default_rng(1), np.random.default_rng(1)
+    grid = samples[0].grid
+    from w2m_core.synth.walks import draw_behaviour
+
+    assert np.array_equal(
+        simulate_walk(grid, rng_a).xy_m, simulate_walk(grid, rng_b, draw_behaviour(rng_b)).xy_m
+    )
+    # a shard without the key (written before behaviours were recorded) reads with none
+    with np.load(tmp_path / "shard-00000.npz") as z:
+        arrays = {k: z[k] for k in z.files if k != "behaviour"}
+    np.savez_compressed(tmp_path / "old.npz", **arrays)
+    assert all(s.behaviours == () for s in read_shard(tmp_path / "old.npz"))

@@ -24,6 +24,7 @@ from w2m_core.synth.walks import (
     OdometryErrorParams,
     WalkSimParams,
     apply_odometry_error,
+    draw_behaviour,
     simulate_walk,
 )
 from w2m_core.types import Cell, FloorPlanGrid, Walk
@@ -78,12 +79,15 @@ class Sample:
     walks : the walks in the grid frame; for ``measured`` noise they carry odometry errors, so
         they only approximately match ``grid``.
     idm : (w, n, n) float32, the inverse-distance map of each walk.
+    behaviours : each walk's behaviour (``tour``, ``visits``, ``wander``); empty when not known (data
+        sets written before it was recorded).
     """
 
     index: int
     grid: FloorPlanGrid
     walks: tuple[Walk, ...]
     idm: NDArray[np.float32]
+    behaviours: tuple[str, ...] = ()
 
     @property
     def split(self) -> Split:
@@ -131,7 +135,10 @@ def _make_sample(
     index: int, spec: SampleSpec, rng: np.random.Generator, footprints: Sequence[Polygon] | None
 ) -> Sample:
     room = generate_room(rng, spec.family, spec.grid, spec.room, footprints=footprints)
-    walks = [simulate_walk(room, rng, params=spec.walk) for _ in range(spec.walks_per_room)]
+    behaviours, walks = [], []
+    for _ in range(spec.walks_per_room):  # the behaviour is drawn first, as simulate_walk draws it
+        behaviours.append(draw_behaviour(rng, spec.walk))
+        walks.append(simulate_walk(room, rng, behaviours[-1], spec.walk))
     if spec.noise == "measured":
         walks = [apply_odometry_error(w, rng, spec.odometry) for w in walks]
     c = spec.grid.cell_size_m
@@ -143,7 +150,7 @@ def _make_sample(
     offset = np.array([dj * c, di * c])
     moved = tuple(Walk(w.t_s, w.xy_m + offset) for w in walks)
     idm = np.stack([walk_idm(w, spec.grid) for w in moved]).astype(np.float32)
-    return Sample(index, room, moved, idm)
+    return Sample(index, room, moved, idm, tuple(behaviours))
 
 
 def _clamp_shift(room: FloorPlanGrid, di: int, dj: int) -> tuple[int, int]:

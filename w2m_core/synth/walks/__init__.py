@@ -40,7 +40,7 @@ IROS 2019.
 
 from w2m_core.synth.walks._odometry_error import apply_odometry_error
 from w2m_core.synth.walks._params import BEHAVIOURS, Behaviour, OdometryErrorParams, WalkSimParams
-from w2m_core.synth.walks._plan import plan_path, simulate_walk
+from w2m_core.synth.walks._plan import draw_behaviour, plan_path, simulate_walk
 from w2m_core.synth.walks._timing import time_path
 
 __all__ = [
@@ -49,6 +49,7 @@ __all__ = [
     "OdometryErrorParams",
     "WalkSimParams",
     "apply_odometry_error",
+    "draw_behaviour",
     "plan_path",
     "simulate_walk",
     "time_path",

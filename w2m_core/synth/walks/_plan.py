@@ -86,8 +86,16 @@ def simulate_walk(
         See :func:`plan_path`.
     """
     if behaviour is None:
-        names = list(params.behaviour_probs)
-        w = np.array([params.behaviour_probs[k] for k in names], dtype=np.float64)
-        behaviour = cast(Behaviour, names[int(rng.choice(len(names), p=w / w.sum()))])
+        behaviour = draw_behaviour(rng, params)
     path = plan_path(grid, rng, behaviour, params)
     return time_path(path, rng, params)
+
+
+def draw_behaviour(rng: np.random.Generator, params: WalkSimParams = WalkSimParams()) -> Behaviour:
+    """One behaviour drawn with ``params.behaviour_probs``, one draw of ``rng``.
+
+    :func:`simulate_walk` draws its behaviour so when given none.
+    """
+    names = list(params.behaviour_probs)
+    w = np.array([params.behaviour_probs[k] for k in names], dtype=np.float64)
+    return cast(Behaviour, names[int(rng.choice(len(names), p=w / w.sum()))])
