@@ -26,6 +26,7 @@ from w2m_core.nn._door_graph import (
     n_node_features,
     n_walks_node_features,
 )
+from w2m_core.nn._inputs import N_WALK_CHANNELS, WalkChannelParams, walk_channels
 from w2m_core.nn._unet import ADAM_BETAS, UNet, make_optimiser, masked_cross_entropy, unet_train_step
 
 __all__ = [
@@ -35,9 +36,11 @@ __all__ = [
     "K_CELLS",
     "N_EDGE_FEATURES",
     "N_NODE_FEATURES",
+    "N_WALK_CHANNELS",
     "DoorGCN",
     "DoorGraph",
     "UNet",
+    "WalkChannelParams",
     "balanced_door_weight",
     "build_door_graph",
     "build_walks_door_graph",
@@ -50,4 +53,5 @@ __all__ = [
     "n_node_features",
     "n_walks_node_features",
     "unet_train_step",
+    "walk_channels",
 ]
