@@ -105,3 +105,16 @@ def test_an_upward_import_is_caught(tmp_path: Path) -> None:
     assert _imports(bad) == [(1, "w2m_core.pipeline")]
     assert LEVEL["w2m_core.pipeline"] > LEVEL["w2m_core.grid"]
     assert _unit("w2m_core.grid._walk") == "w2m_core.grid" and _unit("numpy") is None
+
+
+@pytest.mark.parametrize("path", _sources(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_package_imports_the_benchmarks(path: Path) -> None:
+    """The independent test generator (benchmarks/independent) must stay unseen by training."""
+    for line, module in _imports(path):
+        assert module.split(".")[0] != "benchmarks", f"{path.relative_to(ROOT)}:{line} imports {module}"
+
+
+def test_the_independent_generator_imports_nothing_of_ours() -> None:
+    for path in sorted((ROOT / "benchmarks" / "independent").rglob("*.py")):
+        for line, module in _imports(path):
+            assert module.split(".")[0] not in (*PACKAGES, "tests"), f"{path.name}:{line} imports {module}"

@@ -111,7 +111,7 @@ def align_walk(
     Returns
     -------
     aligned : the walk in the grid frame (same ``t_s``).
-    transform : walk frame to grid frame; ``transform.grid_to_walk`` maps results back.
+    transform : walk frame to grid frame; ``transform.apply_inverse`` maps results back.
 
     Raises
     ------
