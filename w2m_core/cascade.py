@@ -68,6 +68,7 @@ from w2m_core.postprocess import (
     endpoint_door_labels,
     loop_labels_to_door_masks,
     regularise_footprint,
+    snap_walls_to_points,
 )
 from w2m_core.types import Cell, CellConfidence, FloorPlanGrid, Method, MethodResult, PreparedRoom
 
@@ -106,6 +107,9 @@ class CascadeParams:
     fused_furniture_threshold : calibrated furniture probability from which an interior cell of a
         room with several fused walks is furniture (one walk: ``furniture_threshold``); chosen on
         the validation rooms (docs/benchmarks.md).
+    snap_walls_to_ends_m : if > 0, a straight wall run at most this far beyond a walk's end is moved
+        onto the end before the doors are classified (people enter and leave through doors:
+        :func:`w2m_core.postprocess.snap_walls_to_points`); 0 keeps the paper's cascade.
     """
 
     door_threshold: float = 0.35
@@ -117,6 +121,7 @@ class CascadeParams:
     fused_interior_threshold: float = 0.5
     fused_door_threshold: float = 0.5
     fused_furniture_threshold: float = 0.1
+    snap_walls_to_ends_m: float = 0.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -129,6 +134,11 @@ class CascadeParams:
             value = getattr(self, name)
             if not 0.0 < value < 1.0:
                 raise InvalidInputError(f"{name}={value}; it must lie in (0, 1)")
+        if not (self.snap_walls_to_ends_m >= 0 and self.endpoint_door_radius_m >= 0):
+            raise InvalidInputError(
+                f"snap_walls_to_ends_m={self.snap_walls_to_ends_m} and endpoint_door_radius_m="
+                f"{self.endpoint_door_radius_m}; they must be >= 0"
+            )
         if self.door_pooling not in get_args(DoorPooling):
             raise InvalidInputError(
                 f"door_pooling={self.door_pooling!r}; use one of {', '.join(get_args(DoorPooling))}"
@@ -302,7 +312,13 @@ def run_cascade(
         if not predicted.any():
             # Nothing predicted inside: the walk's own cells are the only safe interior.
             predicted = x[b] > 0
-        interiors.append(regularise_footprint(predicted, params.footprint))
+        interior = regularise_footprint(predicted, params.footprint)
+        if params.snap_walls_to_ends_m > 0 and endpoints_m is not None:
+            walked = x[b] >= 1.0 - 0.5 * grid.cell_size_m / grid.idm_cutoff_m  # within half a cell
+            interior = snap_walls_to_points(
+                interior, np.asarray(endpoints_m[b]), walked, grid.cell_size_m, params.snap_walls_to_ends_m
+            )
+        interiors.append(interior)
 
     loops = [extract_boundary_loop(m, grid.cell_size_m) for m in interiors]
     p_node_rooms = _door_probabilities(models, loops, door_maps, several)

@@ -308,3 +308,16 @@ def test_mixed_batch_of_one_and_three_walk_rooms(models: CascadeModels) -> None:
     # the three walks are the same loop: the fused footprint is the one-walk footprint
     inter = plans[1].footprint.intersection(plans[2].footprint).area
     assert inter / plans[1].footprint.union(plans[2].footprint).area > 0.9
+
+
+def test_wall_snapping_only_moves_walls_inward(models: CascadeModels) -> None:
+    """The snapping only moves walls inward (the plan's interior shrinks or stays); it is checked."""
+    prep = prepare_walk(rectangle_loop(4, 3))
+    ends = prep.walk_grid.xy_m[[0, -1]][None]
+    ((plain, _),) = run_cascade(models, prep.idm[None], CascadeParams(), endpoints_m=ends)
+    ((snapped, _),) = run_cascade(
+        models, prep.idm[None], CascadeParams(snap_walls_to_ends_m=0.75), endpoints_m=ends
+    )
+    assert snapped.interior.sum() <= plain.interior.sum()  # walls only ever move inward
+    with pytest.raises(InvalidInputError, match="snap_walls_to_ends_m"):
+        CascadeParams(snap_walls_to_ends_m=-0.1)

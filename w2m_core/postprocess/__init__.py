@@ -20,6 +20,7 @@ from w2m_core.postprocess._footprint import (
     regularise_footprint,
 )
 from w2m_core.postprocess._furniture import drop_isolated_furniture
+from w2m_core.postprocess._walls import snap_walls_to_points
 
 __all__ = [
     "FootprintRegParams",
@@ -34,4 +35,5 @@ __all__ = [
     "loop_labels_to_door_masks",
     "mrf_energy",
     "regularise_footprint",
+    "snap_walls_to_points",
 ]
