@@ -94,7 +94,8 @@ class CascadeParams:
     endpoint_door_radius_m : if > 0, a door is also put on the wall nearest to each end of the walk,
         when within this distance (the nearest straight run of at least two segments,
         :func:`w2m_core.postprocess.endpoint_door_labels`; people enter and leave through doors, paper
-        Sec. 7.2); 0 keeps the paper's cascade.
+        Sec. 7.2); 1.0 m, chosen on two validation sets (docs/benchmarks.md, "Cascade v2"); 0 keeps
+        the paper's cascade.
     door_pooling : how a room with several walks pools its per-walk door probabilities (see the
         module docstring); no effect on one walk, nor when the model set has ``doors_fused``. ``"mean"`` was best on the validation rooms
         (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
@@ -116,7 +117,7 @@ class CascadeParams:
     furniture_threshold: float = 0.1
     door_width_segments: int = 4
     footprint: FootprintRegParams = FootprintRegParams()
-    endpoint_door_radius_m: float = 0.0
+    endpoint_door_radius_m: float = 1.0
     door_pooling: DoorPooling = "mean"
     fused_interior_threshold: float = 0.5
     fused_door_threshold: float = 0.5

@@ -108,7 +108,8 @@ def test_endpoint_doors_put_a_door_where_the_walk_starts(models: CascadeModels) 
     start = prep.walk_grid.xy_m[[0, -1]][None]
     # a threshold the untrained door network never reaches: only the endpoint rule makes doors
     never = 0.999
-    (plain,) = run_cascade(models, prep.idm[None], CascadeParams(door_threshold=never), endpoints_m=start)
+    plain_params = CascadeParams(door_threshold=never, endpoint_door_radius_m=0.0)
+    (plain,) = run_cascade(models, prep.idm[None], plain_params, endpoints_m=start)
     (with_ends,) = run_cascade(
         models,
         prep.idm[None],
