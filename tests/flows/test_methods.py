@@ -35,7 +35,15 @@ def test_the_cache_is_per_folder_and_can_be_cleared(tmp_path: Path) -> None:
 
 
 def test_unknown_names_and_missing_models_are_refused(tmp_path: Path) -> None:
-    assert set(METHODS) == {"auto", "cascade", "heuristic", "pix2pix", "rule-box", "rule-walk", "rule-unvisited"}
+    assert set(METHODS) == {
+        "auto",
+        "cascade",
+        "heuristic",
+        "pix2pix",
+        "rule-box",
+        "rule-walk",
+        "rule-unvisited",
+    }
     with pytest.raises(InvalidInputError, match="castle"):
         select_method("castle")
     with pytest.raises(ModelNotFoundError, match="make train"):
