@@ -28,8 +28,9 @@ The networks were trained on single walks. A room with several registered walks 
   calibrated per-segment probabilities ``p_1 .. p_w`` are pooled (``CascadeParams.door_pooling``):
   ``"mean"`` (the default: a door is where the walks agree on average, so a wall one walk happened
   to touch does not become a door), ``"max"`` (a door is where any walk shows one), ``"noisy_or"``
-  (``1 - prod_k (1 - p_k)``), or ``"fused"`` (one graph on the fused map). Door cleaning and the
-  endpoint rule (every walk's two ends) then apply as for one walk.
+  (``1 - prod_k (1 - p_k)``), or ``"fused"`` (one graph on the fused map). Door cleaning then
+  applies as for one walk, and the endpoint rule (every walk's two ends) at
+  ``CascadeParams.fused_endpoint_door_radius_m``.
 
 With one walk every rule gives the single-walk cascade exactly. Measured in docs/benchmarks.md
 (``benchmarks/eval_fusion.py``).
@@ -94,8 +95,8 @@ class CascadeParams:
     endpoint_door_radius_m : if > 0, a door is also put on the wall nearest to each end of the walk,
         when within this distance (the nearest straight run of at least two segments,
         :func:`w2m_core.postprocess.endpoint_door_labels`; people enter and leave through doors, paper
-        Sec. 7.2); 1.0 m, chosen on two validation sets (docs/benchmarks.md, "Cascade v2"); 0 keeps
-        the paper's cascade.
+        Sec. 7.2); 1.0 m, chosen on two validation sets of one-walk rooms (docs/benchmarks.md,
+        "Cascade v2"); 0 keeps the paper's cascade. For rooms of one walk only.
     door_pooling : how a room with several walks pools its per-walk door probabilities (see the
         module docstring); no effect on one walk, nor when the model set has ``doors_fused``. ``"mean"`` was best on the validation rooms
         (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
@@ -108,6 +109,8 @@ class CascadeParams:
     fused_furniture_threshold : calibrated furniture probability from which an interior cell of a
         room with several fused walks is furniture (one walk: ``furniture_threshold``); chosen on
         the validation rooms (docs/benchmarks.md).
+    fused_endpoint_door_radius_m : the same for a room with several fused walks (every walk's two
+        ends); 0 (not chosen on validation for several walks: off).
     snap_walls_to_ends_m : if > 0, a straight wall run at most this far beyond a walk's end is moved
         onto the end before the doors are classified (people enter and leave through doors:
         :func:`w2m_core.postprocess.snap_walls_to_points`); 0 keeps the paper's cascade.
@@ -122,6 +125,7 @@ class CascadeParams:
     fused_interior_threshold: float = 0.5
     fused_door_threshold: float = 0.5
     fused_furniture_threshold: float = 0.1
+    fused_endpoint_door_radius_m: float = 0.0
     snap_walls_to_ends_m: float = 0.0
 
     def __post_init__(self) -> None:
@@ -135,11 +139,9 @@ class CascadeParams:
             value = getattr(self, name)
             if not 0.0 < value < 1.0:
                 raise InvalidInputError(f"{name}={value}; it must lie in (0, 1)")
-        if not (self.snap_walls_to_ends_m >= 0 and self.endpoint_door_radius_m >= 0):
-            raise InvalidInputError(
-                f"snap_walls_to_ends_m={self.snap_walls_to_ends_m} and endpoint_door_radius_m="
-                f"{self.endpoint_door_radius_m}; they must be >= 0"
-            )
+        for name in ("snap_walls_to_ends_m", "endpoint_door_radius_m", "fused_endpoint_door_radius_m"):
+            if not getattr(self, name) >= 0:
+                raise InvalidInputError(f"{name}={getattr(self, name)}; it must be >= 0")
         if self.door_pooling not in get_args(DoorPooling):
             raise InvalidInputError(
                 f"door_pooling={self.door_pooling!r}; use one of {', '.join(get_args(DoorPooling))}"
@@ -330,8 +332,9 @@ def run_cascade(
         pn = pool_door_probabilities(p_node_rooms[b], params.door_pooling)
         joint = n_walks[b] > 1 and models.doors_fused is not None
         is_door = pn >= (params.fused_door_threshold if joint else params.door_threshold)
-        if params.endpoint_door_radius_m > 0 and endpoints_m is not None:
-            is_door |= endpoint_door_labels(lp, endpoints_m[b], params.endpoint_door_radius_m)
+        radius = params.endpoint_door_radius_m if n_walks[b] == 1 else params.fused_endpoint_door_radius_m
+        if radius > 0 and endpoints_m is not None:
+            is_door |= endpoint_door_labels(lp, endpoints_m[b], radius)
         is_door = clean_door_labels(is_door, lp, params.door_width_segments)
         door_masks.append(loop_labels_to_door_masks(is_door, lp, n))
         ph = np.zeros((n + 1, n), np.float32)

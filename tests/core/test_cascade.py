@@ -322,3 +322,17 @@ def test_wall_snapping_only_moves_walls_inward(models: CascadeModels) -> None:
     assert snapped.interior.sum() <= plain.interior.sum()  # walls only ever move inward
     with pytest.raises(InvalidInputError, match="snap_walls_to_ends_m"):
         CascadeParams(snap_walls_to_ends_m=-0.1)
+
+
+def test_endpoint_doors_are_for_one_walk_rooms_unless_asked(models: CascadeModels) -> None:
+    from w2m_core.grid import door_segments
+
+    prep = prepare_walk(rectangle_loop(4, 3))
+    ends = np.concatenate([prep.walk_grid.xy_m[[0, -1]]] * 2)[None]
+    twice = [np.stack([prep.idm, prep.idm])]
+    never = CascadeParams(door_threshold=0.999, fused_door_threshold=0.999)
+    ((fused, _),) = run_cascade(models, prep.idm[None], never, endpoints_m=ends, walk_idms=twice)
+    assert door_segments(fused) == []  # the default radius applies to one-walk rooms only
+    asked = CascadeParams(door_threshold=0.999, fused_door_threshold=0.999, fused_endpoint_door_radius_m=3.0)
+    ((with_ends, _),) = run_cascade(models, prep.idm[None], asked, endpoints_m=ends, walk_idms=twice)
+    assert len(door_segments(with_ends)) == 1
