@@ -86,6 +86,21 @@ def test_plan_many_skips_a_bad_room_and_plans_the_others(tmp_path: Path) -> None
     assert "c" in json.loads((out / "failed.json").read_text())
 
 
+def test_plan_many_reports_a_walk_with_a_far_outlier_and_plans_the_rest(tmp_path: Path) -> None:
+    """One finite sample at 1e308 m: that room is skipped with a typed error, the batch goes on."""
+    rooms = tmp_path / "rooms"
+    _walk_file(rooms / "a.csv")
+    loop = rectangle_loop(4.0, 3.0)
+    xy = loop.xy_m.copy()
+    xy[10] = (1e308, 0.0)
+    _walk_file(rooms / "spike.csv", Walk(loop.t_s, xy))
+    out = tmp_path / "out"
+    r = runner.invoke(app, ["plan-many", str(rooms), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    assert [p.name for p in out.glob("*.geojson")] == ["a.geojson"]
+    assert "outlying samples" in json.loads((out / "failed.json").read_text())["spike"]
+
+
 def test_data_make_then_eval(tmp_path: Path) -> None:
     data = tmp_path / "ds"
     r = runner.invoke(

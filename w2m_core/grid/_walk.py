@@ -116,14 +116,25 @@ def align_walk(
     Raises
     ------
     WalkTooLargeError
-        If the rotated walk's bounding box (plus the grid margin on each side) exceeds the grid.
+        If the rotated walk's bounding box (plus the grid margin on each side) exceeds the grid;
+        at once, before any work that grows with the walk's extent, when no rotation could fit it
+        (a far outlier, a sample at 1e308 m).
     """
+    usable = params.usable_m
+    box = walk.xy_m.max(axis=0) - walk.xy_m.min(axis=0)
+    with np.errstate(over="ignore"):
+        diagonal_m = float(np.hypot(box[0], box[1]))
+    if not diagonal_m <= 2.0 * usable:  # no turn fits it (a walk that fits has a box diagonal <= 2 x usable)
+        raise WalkTooLargeError(
+            f"the walk spans {box[0]:.4g} m x {box[1]:.4g} m, but the grid holds at most {usable:.2f} m "
+            f"({params.n_cells} cells of {params.cell_size_m} m less a margin of {params.margin_cells} "
+            "cells) in any direction; split the walk into single rooms or remove its outlying samples"
+        )
     rot = -dominant_orientation_rad(walk.xy_m) if rotation_rad is None else float(rotation_rad)
     c, s = np.cos(rot), np.sin(rot)
     rotated = walk.xy_m @ np.array([[c, -s], [s, c]]).T
     lo, hi = rotated.min(axis=0), rotated.max(axis=0)
     extent = hi - lo
-    usable = params.usable_m
     if np.any(extent > usable):
         raise WalkTooLargeError(
             f"the walk spans {extent[0]:.2f} m x {extent[1]:.2f} m after alignment, but the grid holds "

@@ -83,6 +83,28 @@ def test_walk_larger_than_grid_is_an_error_not_a_crop() -> None:
     assert isinstance(WalkTooLargeError("x"), ValueError)
 
 
+@pytest.mark.parametrize("outlier_m", [1e308, 1e4, 40.0], ids=["1e308", "10 km", "40 m"])
+def test_a_far_outlier_is_refused_at_once(outlier_m: float) -> None:
+    """One finite sample far away: a typed error naming the fix, before any work grows with the extent."""
+    import time
+
+    walk = rectangle_loop(4.0, 3.0)
+    xy = walk.xy_m.copy()
+    xy[len(xy) // 2] = (outlier_m, -outlier_m)
+    t0 = time.perf_counter()
+    with pytest.raises(WalkTooLargeError, match="outlying samples"):
+        align_walk(Walk(walk.t_s, xy))
+    assert time.perf_counter() - t0 < 1.0  # no 0.1 m resampling of a 1e308 m polyline
+
+
+def test_the_early_check_refuses_no_walk_that_fits() -> None:
+    """A 13.5 m diagonal walk fits the grid turned by 45 degrees: it passes (box diagonal 13.5 m)."""
+    d = 13.5 / np.sqrt(2)
+    x = np.linspace(0.0, d, 200)
+    aligned, _ = align_walk(Walk(np.arange(200) * 0.1, np.c_[x, x]))
+    assert np.ptp(aligned.xy_m, axis=0).max() <= 15.0
+
+
 def test_walk_just_fitting_is_accepted() -> None:
     p = GridParams()
     usable = p.size_m - 2 * p.margin_cells * p.cell_size_m
