@@ -11,11 +11,12 @@ import typer
 from rich.table import Table
 
 from flows.cli_common import console, err_console, fail, method_option, progress_bar, user_errors
+from flows.methods import RULES
 from w2m_core.errors import W2MError
 
 ALL = ("cascade", "pix2pix", "heuristic")
 """``--method all``: the learned methods and the heuristic."""
-RULE_NAMES = ("rule-box", "rule-walk", "rule-unvisited")
+RULE_NAMES = tuple(RULES)
 """The trivial rules (:data:`flows.methods.RULES`), added by ``--method rules``."""
 
 

@@ -41,7 +41,18 @@ def _walk_points(room: PreparedRoom) -> NDArray[np.float64]:
     return np.concatenate([w.xy_m for w in room.evidence_walks])
 
 
-def _footprint_grid(inside: NDArray[np.bool_], cell_size_m: float) -> NDArray[np.bool_]:
+def _near_walks(room: PreparedRoom, params: GridParams, radius_m: float) -> NDArray[np.bool_]:
+    """(n, n) bool, the cells whose centre lies within ``radius_m`` of one of the room's walks.
+
+    Walk by walk: the end of one walk is not joined to the start of the next.
+    """
+    near = np.zeros((params.n_cells, params.n_cells), bool)
+    for w in room.evidence_walks:
+        near |= inverse_distance_map(w.xy_m, params.n_cells, params.cell_size_m, radius_m) > 0
+    return near
+
+
+def _footprint_grid(inside: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """The largest 4-connected component of ``inside``, holes filled."""
     mask = largest_component(inside)
     filled: NDArray[np.bool_] = ndimage.binary_fill_holes(mask, structure=FOUR_CONNECTED)
@@ -93,8 +104,7 @@ def dilated_walk_method(
     def method(prepared: Sequence[PreparedRoom], params: GridParams) -> list[MethodResult]:
         out: list[MethodResult] = []
         for room in prepared:
-            near = inverse_distance_map(_walk_points(room), params.n_cells, params.cell_size_m, radius_m) > 0
-            interior = _footprint_grid(near, params.cell_size_m)
+            interior = _footprint_grid(_near_walks(room, params, radius_m))
             cells = np.where(interior, Cell.IN, Cell.OUT).astype(np.uint8)
             if not interior.any():
                 out.append((make_grid(cells, cell_size_m=params.cell_size_m), None))
@@ -125,10 +135,7 @@ def unvisited_furniture_method(base: Method, visit_radius_m: float = 0.5) -> Met
     def method(prepared: Sequence[PreparedRoom], params: GridParams) -> list[MethodResult]:
         out: list[MethodResult] = []
         for room, (grid, _) in zip(prepared, base(prepared, params), strict=True):
-            visited = (
-                inverse_distance_map(_walk_points(room), params.n_cells, params.cell_size_m, visit_radius_m)
-                > 0
-            )
+            visited = _near_walks(room, params, visit_radius_m)
             interior = grid.interior
             cells = np.where(interior & ~visited, Cell.FURN, np.where(interior, Cell.IN, Cell.OUT))
             out.append(

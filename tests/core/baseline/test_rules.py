@@ -71,3 +71,23 @@ def test_rules_check_their_parameters() -> None:
         dilated_walk_method(0.0)
     with pytest.raises(InvalidInputError, match="visit_radius_m"):
         unvisited_furniture_method(walk_box_method(), 0.0)
+
+
+def test_the_rules_read_each_walk_on_its_own() -> None:
+    """Two short walks 4 m apart: the cells between the end of one and the start of the other are not
+    visited (the walks are not joined into one path)."""
+    a, b = (
+        Walk(np.arange(41) * 0.1, _line(4.0, 6.0, 8.0)[::2]),
+        Walk(np.arange(41) * 0.1, _line(10.0, 12.0, 8.0)[::2]),
+    )
+    idm = np.maximum(walk_idm(a, GRID), walk_idm(b, GRID))
+    room = PreparedRoom(
+        a,
+        RigidTransform(),
+        idm,
+        walks_grid=(a, b),
+        walk_idms=np.stack([walk_idm(a, GRID), walk_idm(b, GRID)]),
+    )
+    ((grid, _),) = unvisited_furniture_method(walk_box_method(0.4), 0.5)([room], GRID)
+    mid = grid.cells[32, 29:35]  # x = 7.25 .. 8.75 m, between the walks, inside the box
+    assert np.all(mid == 2)  # furniture: nobody walked there

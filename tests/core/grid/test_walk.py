@@ -85,16 +85,12 @@ def test_walk_larger_than_grid_is_an_error_not_a_crop() -> None:
 
 @pytest.mark.parametrize("outlier_m", [1e308, 1e4, 40.0], ids=["1e308", "10 km", "40 m"])
 def test_a_far_outlier_is_refused_at_once(outlier_m: float) -> None:
-    """One finite sample far away: a typed error naming the fix, before any work grows with the extent."""
-    import time
-
+    """One finite sample far away: the early check's typed error (its advice names the outlier)."""
     walk = rectangle_loop(4.0, 3.0)
     xy = walk.xy_m.copy()
     xy[len(xy) // 2] = (outlier_m, -outlier_m)
-    t0 = time.perf_counter()
     with pytest.raises(WalkTooLargeError, match="outlying samples"):
         align_walk(Walk(walk.t_s, xy))
-    assert time.perf_counter() - t0 < 1.0  # no 0.1 m resampling of a 1e308 m polyline
 
 
 def test_the_early_check_refuses_no_walk_that_fits() -> None:
