@@ -23,9 +23,7 @@ from flows.cli_common import progress_bar as _progress
 from flows.cli_common import user_errors as _user_errors
 from flows.cli_data import data_app
 from flows.cli_eval import eval_cmd
-from flows.cli_eval import evaluate_split as evaluate_split
 from flows.cli_train import train_cmd
-from flows.methods import METHODS as METHODS
 from w2m_core.errors import W2MError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="walk2map: floor plans from indoor walks.")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -40,33 +41,38 @@ def _score_table(title: str, tables: Sequence[Any]) -> Table:
     return t
 
 
-def evaluate_split(
-    root: Path,
-    split: str,
-    n: int | None,
-    align: str,
-    method: tuple[Any, str],
-    label: str,
-    behaviour: str | None = None,
-) -> tuple[Any, float]:
-    """Score a method end to end (walk in, plan in the walk's frame out) on a stored split.
+def split_samples(root: Path, split: str, n: int | None, behaviour: str | None = None) -> list[Any]:
+    """The first ``n`` rooms of a stored split (with ``behaviour``: of those whose first walk has it).
 
-    With ``behaviour``, only the rooms whose (first) walk has that behaviour are scored (the first
-    ``n`` of them).
+    Raises
+    ------
+    W2MError
+        If none is left, or the shards record no behaviours and one is asked for.
     """
     from storage.datasets import iter_split
-    from w2m_core.metrics import aggregate_scores, score_plan
-    from w2m_core.pipeline import plan_many
 
-    samples = list(iter_split(root, split, None if behaviour else n))  # type: ignore[arg-type]
+    rooms = iter_split(root, split, None if behaviour else n)  # type: ignore[arg-type]
     if behaviour is not None:
-        if samples and not samples[0].behaviours:
+        first = next(rooms, None)
+        if first is not None and not first.behaviours:
             raise W2MError(f"{root}: its shards record no walk behaviours; make the data set again")
-        samples = [s for s in samples if s.behaviours[0] == behaviour][:n]
+        chosen = (s for s in itertools.chain([first] if first else [], rooms) if s.behaviours[0] == behaviour)
+        rooms = itertools.islice(chosen, n)
+    samples = list(rooms)
     if not samples:
         raise W2MError(
             f"{root}: split {split!r} is empty" + (f" of {behaviour!r} walks" if behaviour else "")
         )
+    return samples
+
+
+def evaluate_split(
+    samples: Sequence[Any], split: str, align: str, method: tuple[Any, str], label: str
+) -> tuple[Any, float]:
+    """Score a method end to end (walk in, plan in the walk's frame out) on rooms of a stored split."""
+    from w2m_core.metrics import aggregate_scores, score_plan
+    from w2m_core.pipeline import plan_many
+
     scores = []
     t0 = time.perf_counter()
     batch = 64
@@ -122,10 +128,9 @@ def eval_cmd(
                 fail(f"--behaviour {behaviour!r}: use tour, visits or wander")
             names = {"all": ALL, "rules": (*ALL, *RULE_NAMES)}.get(method, (method,))
             tables, times = [], []
+            samples = split_samples(data, split, n, behaviour)  # read once for every method
             for name in names:
-                table, dt = evaluate_split(
-                    data, split, n, align, method_option(name, models), name, behaviour
-                )
+                table, dt = evaluate_split(samples, split, align, method_option(name, models), name)
                 tables.append(table)
                 times.append(f"{name} {dt:.1f} s")
             which = f", {behaviour} walks" if behaviour else ""

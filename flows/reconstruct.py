@@ -61,14 +61,9 @@ def run_params() -> dict[str, Any]:
 PARAM_HASH = hash_params(run_params())
 
 
-def _cascade(model_dir: str) -> tuple[Method, str]:
-    """The cascade of ``model_dir`` and its version, loaded once per process (:func:`flows.methods.select_method`)."""
-    return select_method("cascade", Path(model_dir))
-
-
 def model_version(model_dir: str | None = None) -> str:
     """The version string of the models in ``model_dir`` (default: the shipped ones)."""
-    return _cascade(model_dir or str(DEFAULT_MODEL_DIR))[1]
+    return select_method("cascade", Path(model_dir or DEFAULT_MODEL_DIR))[1]
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,7 +125,7 @@ def plan_rooms(
 ) -> list[RoomResult]:
     """Fuse each room's walks, run the cascade on the batch, store one new version per room."""
     repo = repository(settings)
-    method, version = _cascade(model_dir)
+    method, version = select_method("cascade", Path(model_dir))  # loaded once per process
     stored = {k: repo.walks_of_room(k) for k in room_keys}
     keys = [k for k in room_keys if stored[k]]
     results = [RoomResult(k, "unchanged") for k in room_keys if not stored[k]]
