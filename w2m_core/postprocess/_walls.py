@@ -11,10 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.grid import FOUR_CONNECTED, largest_component
+from w2m_core.postprocess._footprint import close_wall_loop
 
 __all__ = ["snap_walls_to_points"]
 
@@ -76,8 +75,9 @@ def snap_walls_to_points(
 
     Returns
     -------
-    (n, n) bool: the footprint with the moved runs' cells outside, its largest component, holes
-    filled. The input when no run moves.
+    (n, n) bool: the footprint with the moved runs' cells outside, closed into one wall loop
+    (:func:`w2m_core.postprocess.close_wall_loop`: largest component, holes filled, no diagonal
+    pinch). The input when no run moves.
 
     Raises
     ------
@@ -109,7 +109,6 @@ def snap_walls_to_points(
         if (cut & walk_cells).any():
             continue
         out &= ~cut
-    if np.array_equal(out, interior):
+    if np.array_equal(out, interior) or not out.any():
         return np.array(interior, dtype=bool)
-    filled: NDArray[np.bool_] = ndimage.binary_fill_holes(largest_component(out), structure=FOUR_CONNECTED)
-    return filled
+    return close_wall_loop(out)  # a cut may leave a diagonal pinch: one closed wall loop again
