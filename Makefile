@@ -36,37 +36,36 @@ pytest: $(STAMP)
 
 test: lint typecheck pytest
 
-# Training data (deterministic; about 6 minutes on 2 cores). Each set is made once.
-DATASETS := data/complex/manifest.json data/simple/manifest.json data/measured/manifest.json
+# Training data of w2m-cascade-2 (deterministic; about 12 minutes on 2 cores). Walk ends vary: on the
+# door line, further inside, or mid-room (`--vary-ends`). Each set is made once.
+DATASETS := data/v2/complex/manifest.json data/v2/simple/manifest.json data/v2/measured/manifest.json
 
-data/complex/manifest.json: | $(STAMP)
-	$(BIN)/w2m data make --family complex --n 20000 --seed 0 --out data/complex
-data/simple/manifest.json: | $(STAMP)
-	$(BIN)/w2m data make --family simple --n 10000 --seed 1 --out data/simple
-data/measured/manifest.json: | $(STAMP)
-	$(BIN)/w2m data make --family complex --n 10000 --seed 2 --noise measured --out data/measured
+data/v2/complex/manifest.json: | $(STAMP)
+	$(BIN)/w2m data make --family complex --n 12000 --seed 0 --vary-ends --out data/v2/complex
+data/v2/simple/manifest.json: | $(STAMP)
+	$(BIN)/w2m data make --family simple --n 4000 --seed 1 --vary-ends --out data/v2/simple
+data/v2/measured/manifest.json: | $(STAMP)
+	$(BIN)/w2m data make --family complex --n 8000 --seed 2 --noise measured --vary-ends --out data/v2/measured
 
 data: $(DATASETS)
 
-# The shipped models, one thread per process: the pix2pix-like baseline beside the footprint U-Net
-# and its fine-tuning for several walks (fused maps, registered in two processes); then the door GCN
-# (it learns on the footprint U-Net's predicted loops) and the door GCN for several walks (on the
-# fused footprint network's loops, rooms registered in two processes) beside the furniture U-Net;
-# then one temperature per stage is fitted on the validation split and the model card is written.
+# The shipped models (w2m-cascade-2), one thread per process: the furniture U-Net beside the footprint
+# U-Net; then the door GCN (it learns on the footprint U-Net's predicted loops) beside the pix2pix-like
+# baseline; then one temperature per stage is fitted on the validation split and the model card is
+# written. Every epoch is checkpointed in checkpoints/ (ignored): run `make train` again after an
+# interruption and each stage resumes from its last finished epoch.
 train: $(DATASETS)
 	mkdir -p logs
-	$(BIN)/w2m train --stage pix2pix --threads 1 > logs/train-pix2pix.log 2>&1 & pid=$$!; \
-	$(BIN)/w2m train --stage footprint --threads 1 > logs/train-footprint.log 2>&1 && \
-	$(BIN)/w2m train --stage footprint-fused --threads 1 > logs/train-footprint-fused.log 2>&1 && \
-	{ $(BIN)/w2m train --stage doors --threads 1 > logs/train-doors.log 2>&1 & dpid=$$!; \
-	  $(BIN)/w2m train --stage doors-fused --threads 1 > logs/train-doors-fused.log 2>&1 & fpid=$$!; \
-	  $(BIN)/w2m train --stage furniture --threads 1 > logs/train-furniture.log 2>&1; f=$$?; \
-	  wait $$dpid && wait $$fpid && [ $$f = 0 ]; }; s=$$?; \
-	wait $$pid || exit 1; exit $$s
-	$(BIN)/w2m train --stage calibrate --threads 2 | tee logs/train-calibrate.log
+	$(BIN)/w2m train --stage furniture --data data/v2 --threads 1 > logs/train-furniture.log 2>&1 & fpid=$$!; \
+	$(BIN)/w2m train --stage footprint --data data/v2 --threads 1 > logs/train-footprint.log 2>&1; s=$$?; \
+	wait $$fpid && [ $$s = 0 ] || exit 1; \
+	$(BIN)/w2m train --stage pix2pix --data data/v2 --threads 1 > logs/train-pix2pix.log 2>&1 & ppid=$$!; \
+	$(BIN)/w2m train --stage doors --data data/v2 --threads 1 > logs/train-doors.log 2>&1; s=$$?; \
+	wait $$ppid && [ $$s = 0 ] || exit 1
+	$(BIN)/w2m train --stage calibrate --data data/v2 --threads 2 | tee logs/train-calibrate.log
 
 eval: $(STAMP)
-	$(BIN)/w2m eval --data data/complex --split test --n 500
+	$(BIN)/w2m eval --data data/v2/complex --split test --n 500
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_datagen.py

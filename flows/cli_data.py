@@ -22,15 +22,26 @@ def data_make(
     walks_per_room: Annotated[int, typer.Option(help="walks simulated per room")] = 1,
     noise: Annotated[str, typer.Option(help="simulated, or measured (odometry errors)")] = "simulated",
     workers: Annotated[int, typer.Option(help="worker processes")] = 2,
+    vary_ends: Annotated[
+        bool,
+        typer.Option(help="walk ends on the door line, further inside or mid-room (cascade v2 training)"),
+    ] = False,
 ) -> None:
     """Write a deterministic, sharded train/val/test data set (rooms disjoint across splits)."""
     from storage.datasets import make_dataset
     from w2m_core.synth.dataset import SampleSpec
+    from w2m_core.synth.walks import WalkEndParams
 
     if family not in ("simple", "complex", "real"):
         fail(f"--family {family!r}: use simple, complex or real")
     with user_errors("data make"):
-        spec = SampleSpec(family=family, seed=seed, walks_per_room=walks_per_room, noise=noise)  # type: ignore[arg-type]
+        spec = SampleSpec(
+            family=family,  # type: ignore[arg-type]
+            seed=seed,
+            walks_per_room=walks_per_room,
+            noise=noise,  # type: ignore[arg-type]
+            ends=WalkEndParams() if vary_ends else None,
+        )
         t0 = time.perf_counter()
         with progress_bar() as bar:
             task = bar.add_task(f"{family} rooms", total=n)

@@ -15,8 +15,9 @@ def train_cmd(
     stage: Annotated[
         str,
         typer.Option(
-            help="footprint, footprint-fused (after footprint), doors-fused (after footprint-fused), doors, "
-            "furniture, calibrate (after the others), or all"
+            help="footprint, doors (after footprint), furniture, calibrate (after the others), or all of "
+            "them; footprint-fused and doors-fused fine-tune a paper-input (w2m-cascade-1) footprint "
+            "network for several walks"
         ),
     ] = "all",
     data: Annotated[
@@ -36,11 +37,7 @@ def train_cmd(
     from storage.models import DEFAULT_MODEL_DIR
 
     torch.set_num_threads(threads)
-    names = (
-        ["footprint", "footprint-fused", "doors-fused", "doors", "furniture", "calibrate"]
-        if stage == "all"
-        else [stage]
-    )
+    names = ["footprint", "doors", "furniture", "calibrate"] if stage == "all" else [stage]
     if any(n not in STAGES for n in names):
         fail(
             f"--stage {stage!r}: use footprint, footprint-fused, doors-fused, doors, furniture, calibrate or all"

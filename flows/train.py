@@ -32,6 +32,7 @@ from storage.models import (
     FUSED_FILE,
     PIX2PIX_FILE,
     amend_card,
+    file_checkpoints,
     load_state,
     read_histories,
     save_cascade,
@@ -40,6 +41,7 @@ from storage.models import (
 from storage.models import FILES as STAGE_FILES
 from w2m_core import training
 from w2m_core.cascade import CascadeModels
+from w2m_core.errors import InvalidInputError
 from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
 from w2m_core.training import (
     FusedRoom,
@@ -75,7 +77,7 @@ __all__ = [
     "train_pix2pix",
 ]
 
-VERSION = "w2m-cascade-1.2"
+VERSION = "w2m-cascade-2"
 """The version of the models this training writes (its history: docs/benchmarks.md, design history)."""
 
 
@@ -87,11 +89,28 @@ def _load(data_root: Path, budget: TrainBudget) -> tuple[StageArrays, StageArray
     """The main training rooms (``complex`` then ``measured``) and the ``complex`` validation rooms."""
     for name in ("complex", "measured"):
         read_manifest(data_root / name)
+    ch = budget.walk_channels
     main = _stack(
-        load_arrays(data_root / "complex", "train", budget.n_complex),
-        load_arrays(data_root / "measured", "train", budget.n_measured),
+        load_arrays(data_root / "complex", "train", budget.n_complex, channels=ch),
+        load_arrays(data_root / "measured", "train", budget.n_measured, channels=ch),
     )
-    return main, load_arrays(data_root / "complex", "val", budget.n_val)
+    return main, load_arrays(data_root / "complex", "val", budget.n_val, channels=ch)
+
+
+def _checkpoint_dir(out: Path) -> Path:
+    """Where the per-epoch checkpoints of a training run into ``out`` live (``checkpoints/`` is ignored by git)."""
+    return Path("checkpoints") / out.name
+
+
+def _checkpoints(out: Path) -> training.Checkpoints:
+    """Per-epoch checkpoints of a training run into ``out``: an interrupted stage resumes from its last epoch."""
+    return file_checkpoints(_checkpoint_dir(out))
+
+
+def _done(out: Path, *names: str) -> None:
+    """A stage has saved its network: its checkpoints are spent (a later run starts afresh)."""
+    for name in names:
+        (_checkpoint_dir(out) / f"{name}.ckpt").unlink(missing_ok=True)
 
 
 def _unet(budget: TrainBudget, out: Path, file: str) -> UNet:
@@ -104,24 +123,28 @@ def _unet(budget: TrainBudget, out: Path, file: str) -> UNet:
 def train_footprint(data_root: Path, out: Path, budget: TrainBudget, log: Log) -> None:
     """Stage 1: curriculum pre-training on ``simple``, then ``complex`` + ``measured``."""
     read_manifest(data_root / "simple")
-    simple = load_arrays(data_root / "simple", "train", budget.n_simple)
+    simple = load_arrays(data_root / "simple", "train", budget.n_simple, channels=budget.walk_channels)
     main, val = _load(data_root, budget)
-    fp, history = training.fit_footprint(simple, main, val, budget, log)
+    fp, history = training.fit_footprint(simple, main, val, budget, log, _checkpoints(out))
     save_stage(out, STAGE_FILES["footprint"], fp, history)
+    _done(out, "footprint-pretrain", "footprint-main")
 
 
 def train_doors(data_root: Path, out: Path, budget: TrainBudget, log: Log) -> None:
     """Stage 2: the door GCN on the boundary loops of stage 1's predicted footprints (stage 1 must have run)."""
     main, val = _load(data_root, budget)
-    gcn, history = training.fit_doors(main, val, load_state(out / STAGE_FILES["footprint"]), budget, log)
+    footprint = load_state(out / STAGE_FILES["footprint"])
+    gcn, history = training.fit_doors(main, val, footprint, budget, log, _checkpoints(out))
     save_stage(out, STAGE_FILES["doors"], gcn, history)
+    _done(out, "doors")
 
 
 def train_furniture(data_root: Path, out: Path, budget: TrainBudget, log: Log) -> None:
     """Stage 3: furniture from the walk, the interior and the doors (ground truth), masked loss."""
     main, val = _load(data_root, budget)
-    furn, history = training.fit_furniture(main, val, budget, log)
+    furn, history = training.fit_furniture(main, val, budget, log, _checkpoints(out))
     save_stage(out, STAGE_FILES["furniture"], furn, history)
+    _done(out, "furniture")
 
 
 def train_fused_footprint(
@@ -130,7 +153,14 @@ def train_fused_footprint(
     """The footprint network for several walks: stage 1's network fine-tuned on fused maps.
 
     Returns the fused validation maps and labels it chose its epoch on (for :func:`calibrate_fused`).
+    Only for a footprint network of the paper's input (``w2m-cascade-1``): the fused maps are
+    inverse-distance maps.
     """
+    if budget.walk_channels:
+        raise InvalidInputError(
+            "footprint-fused fine-tunes a footprint network of the paper's input; w2m-cascade-2 reads the "
+            "walk channels and plans rooms of several walks with its single-walk networks on fused channels"
+        )
     fp, history, val = training.fit_fused_footprint(load_state(out / STAGE_FILES["footprint"]), budget, log)
     save_stage(out, FUSED_FILE, fp, history)
     return val
@@ -239,12 +269,12 @@ def train_pix2pix(data_root: Path, out: Path, budget: TrainBudget, log: Log) -> 
 def calibrate_and_ship(data_root: Path, out: Path, budget: TrainBudget, log: Log) -> dict[str, Any]:
     """Fit one temperature per stage on the validation split, measure ECE, write the model card."""
     _, val = _load(data_root, budget)
-    fp = UNet(1, 2, width=budget.width, levels=budget.levels)
-    gcn = DoorGCN()
-    furn = UNet(4, 2, width=budget.width, levels=budget.levels)
-    for name, net in (("footprint", fp), ("doors", gcn), ("furniture", furn)):
-        net.load_state_dict(load_state(out / STAGE_FILES[name]))
-        net.eval()
+    fp = training.unet_from_state(load_state(out / STAGE_FILES["footprint"]), budget).eval()
+    furn = training.unet_from_state(load_state(out / STAGE_FILES["furniture"]), budget).eval()
+    door_state = load_state(out / STAGE_FILES["doors"])
+    gcn = DoorGCN(n_node_features=int(door_state["convs.0.lin.weight"].shape[1]))
+    gcn.load_state_dict(door_state)
+    gcn.eval()
     fused: UNet | None = None
     fused_calibration: tuple[float, dict[str, Any]] | None = None
     if (out / FUSED_FILE).is_file():

@@ -192,14 +192,22 @@ def iter_split(root: Path, split: Split, limit: int | None = None) -> Iterator[S
             k += 1
 
 
-def load_arrays(root: Path, split: Split, limit: int | None = None, walk: int = 0) -> dict[str, np.ndarray]:
+def load_arrays(
+    root: Path, split: Split, limit: int | None = None, walk: int = 0, channels: bool = False
+) -> dict[str, np.ndarray]:
     """One split as stacked arrays, for training.
 
     Returns ``idm`` (N, n, n) float16 of walk number ``walk``, ``cells`` (N, n, n), ``seg_h``
-    (N, n+1, n), ``seg_v`` (N, n, n+1) uint8 and ``index`` (N,).
+    (N, n+1, n), ``seg_v`` (N, n, n+1) uint8 and ``index`` (N,). With ``channels``, also ``walk``
+    (N, 4, n, n) float16, the walk's :func:`w2m_core.nn.walk_channels` (the stored inverse-distance
+    map, then ends, dwell and passes from the stored walk), and ``ends_m`` (N, 2, 2) float32, the
+    walk's first and last point (grid frame).
     """
+    from w2m_core.nn import walk_time_channels
+
     read_manifest(root)
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("idm", "cells", "seg_h", "seg_v", "index")}
+    keys = ("idm", "cells", "seg_h", "seg_v", "index") + (("walk", "ends_m") if channels else ())
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in keys}
     total = 0
     for shard in sorted((root / split).glob("shard-*.npz")):
         with np.load(shard, allow_pickle=False) as z:
@@ -207,6 +215,15 @@ def load_arrays(root: Path, split: Split, limit: int | None = None, walk: int = 
             parts["idm"].append(z["idm"][:take, walk])
             for k in ("cells", "seg_h", "seg_v", "index"):
                 parts[k].append(z[k][:take])
+        if channels:
+            samples = read_shard(shard)[:take]
+            times = [walk_time_channels(s.walks[walk]) for s in samples]
+            parts["walk"].append(
+                np.concatenate([parts["idm"][-1][:, None], np.stack(times).astype(np.float16)], axis=1)
+            )
+            parts["ends_m"].append(
+                np.stack([s.walks[walk].xy_m[[0, -1]] for s in samples]).astype(np.float32)
+            )
         total += take
         if limit is not None and total >= limit:
             break

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -22,9 +22,11 @@ from torch import Tensor
 import w2m_core
 from w2m_core.cascade import CascadeModels
 from w2m_core.errors import ModelNotFoundError
-from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
+from w2m_core.nn import N_NODE_FEATURES, DoorGCN, UNet, n_walks_node_features
 
-DEFAULT_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v1"
+DEFAULT_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v2"
+PAPER_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v1"
+"""``w2m-cascade-1.2``: the paper's inputs (kept so that plans and numbers of that version can be remade)."""
 FILES = {"footprint": "footprint.pt", "doors": "doors.pt", "furniture": "furniture.pt"}
 PIX2PIX_FILE = "pix2pix.pt"  # the pix2pix-like baseline, shipped beside the cascade
 EXTRA_FILES = (PIX2PIX_FILE,)
@@ -58,11 +60,14 @@ def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict
         if (out / extra).is_file():
             sums[extra] = sha256_of(out / extra)
     full = {**card, "version": models.version, "temperatures": models.temperatures, "sha256": sums}
+    full["architecture"] = {
+        **card.get("architecture", {}),
+        "footprint_in_channels": models.footprint.in_channels,
+        "furniture_in_channels": models.furniture.in_channels,
+        "door_node_features": models.doors.n_node_features,
+    }
     if models.doors_fused is not None:
-        full["architecture"] = {
-            **card.get("architecture", {}),
-            "doors_fused_node_features": models.doors_fused.n_node_features,
-        }
+        full["architecture"]["doors_fused_node_features"] = models.doors_fused.n_node_features
     _write_card(out, full)
     return full
 
@@ -152,9 +157,13 @@ def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
     card = read_card(model_dir)
     arch = card["architecture"]
     nets: dict[str, torch.nn.Module] = {
-        "footprint": UNet(1, 2, width=arch["footprint_width"], levels=arch["levels"]),
-        "doors": DoorGCN(),
-        "furniture": UNet(4, 2, width=arch["furniture_width"], levels=arch["levels"]),
+        "footprint": UNet(
+            int(arch.get("footprint_in_channels", 1)), 2, width=arch["footprint_width"], levels=arch["levels"]
+        ),
+        "doors": DoorGCN(n_node_features=int(arch.get("door_node_features", N_NODE_FEATURES))),
+        "furniture": UNet(
+            int(arch.get("furniture_in_channels", 4)), 2, width=arch["furniture_width"], levels=arch["levels"]
+        ),
     }
     for name, net in nets.items():
         _load_checked(net, model_dir / FILES[name], card)
@@ -198,3 +207,33 @@ def load_pix2pix(model_dir: Path = DEFAULT_MODEL_DIR) -> UNet:
     net = UNet(1, 5, width=arch["footprint_width"], levels=arch["levels"])
     _load_checked(net, model_dir / PIX2PIX_FILE, card)
     return net.eval()
+
+
+class FileCheckpoint:
+    """A training run's checkpoint in one file (:class:`w2m_core.training.Checkpoint`), written atomically.
+
+    The file is our own (it holds the random generators' states, so it is read with
+    ``weights_only=False``): keep checkpoint folders out of what users hand in.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def load(self) -> dict[str, Any] | None:
+        """The saved state, or ``None`` when there is no file."""
+        if not self.path.is_file():
+            return None
+        state: dict[str, Any] = torch.load(self.path, weights_only=False)
+        return state
+
+    def save(self, state: dict[str, Any]) -> None:
+        """Write ``state`` beside the file, then move it into place."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self.path.with_suffix(".tmp")
+        torch.save(state, tmp)
+        tmp.replace(self.path)
+
+
+def file_checkpoints(folder: Path) -> Callable[[str], FileCheckpoint]:
+    """One :class:`FileCheckpoint` per fitting run name, ``folder / <name>.ckpt``."""
+    return lambda name: FileCheckpoint(folder / f"{name}.ckpt")

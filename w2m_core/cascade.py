@@ -55,11 +55,15 @@ from torch_geometric.data import Batch  # type: ignore[import-untyped]
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import BoundaryLoop, extract_boundary_loop, make_grid
 from w2m_core.nn import (
+    N_NODE_FEATURES,
     DoorGCN,
     UNet,
     build_door_graph,
     build_walks_door_graph,
+    door_cell_maps,
     door_graph_to_pyg,
+    furniture_input,
+    room_walk_maps,
 )
 from w2m_core.params import GridParams
 from w2m_core.postprocess import (
@@ -72,6 +76,19 @@ from w2m_core.postprocess import (
     snap_walls_to_points,
 )
 from w2m_core.types import Cell, CellConfidence, FloorPlanGrid, Method, MethodResult, PreparedRoom
+
+__all__ = [
+    "STAGES",
+    "CascadeModels",
+    "CascadeParams",
+    "DoorPooling",
+    "cascade_method",
+    "door_cell_maps",
+    "furniture_input",
+    "pool_door_probabilities",
+    "room_walk_maps",
+    "run_cascade",
+]
 
 STAGES = ("interior", "doors", "furniture")
 
@@ -183,40 +200,6 @@ class CascadeModels:
         return self
 
 
-def door_cell_maps(
-    door_h: NDArray[np.bool_], door_v: NDArray[np.bool_]
-) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-    """Segment door masks as two (n, n) cell maps: a cell is 1 if a door segment bounds it.
-
-    Parameters
-    ----------
-    door_h : (n+1, n) bool.   door_v : (n, n+1) bool.
-
-    Returns
-    -------
-    h_map, v_map : (n, n) float32; under a quarter turn of the room the two maps swap.
-    """
-    h = np.asarray(door_h, dtype=bool)
-    v = np.asarray(door_v, dtype=bool)
-    return (h[:-1] | h[1:]).astype(np.float32), (v[:, :-1] | v[:, 1:]).astype(np.float32)
-
-
-def furniture_input(
-    idm: NDArray[np.floating],
-    interior: NDArray[np.bool_],
-    door_h: NDArray[np.bool_],
-    door_v: NDArray[np.bool_],
-) -> NDArray[np.float32]:
-    """The furniture stage's four input channels (paper Sec. 4.3).
-
-    Returns
-    -------
-    (4, n, n) float32: inverse distance, interior, horizontal-door cells, vertical-door cells.
-    """
-    h_map, v_map = door_cell_maps(door_h, door_v)
-    return np.stack([np.asarray(idm, np.float32), np.asarray(interior, np.float32), h_map, v_map])
-
-
 def _softmax1(logits: torch.Tensor, temperature: float) -> torch.Tensor:
     """Probability of class 1 from (..., 2, ...) logits along dim 1, with a temperature."""
     return torch.softmax(logits / temperature, dim=1)[:, 1]
@@ -266,6 +249,7 @@ def run_cascade(
     grid: GridParams = GridParams(),
     endpoints_m: NDArray[np.floating] | Sequence[NDArray[np.floating]] | None = None,
     walk_idms: Sequence[NDArray[np.floating]] | None = None,
+    walk_maps: Sequence[NDArray[np.floating]] | NDArray[np.floating] | None = None,
 ) -> list[tuple[FloorPlanGrid, CellConfidence]]:
     """Plan a batch of rooms from their inverse-distance maps.
 
@@ -278,6 +262,9 @@ def run_cascade(
     walk_idms : per room, the (w, n, n) maps of its walks, registered (``idm[b]`` is their maximum);
         the door stage reads them walk by walk and pools (``params.door_pooling``). ``None``: one
         walk per room, ``idm`` itself.
+    walk_maps : per room, the (4, n, n) walk channels (:func:`room_walk_maps`), which the footprint
+        and furniture networks of cascade v2 read (``in_channels`` 4 and 7); ``None`` for the
+        paper's networks, which read ``idm`` alone.
 
     Returns
     -------
@@ -297,10 +284,10 @@ def run_cascade(
     fused_net = models.footprint_fused
     p_in = np.zeros((x.shape[0], n, n), np.float32)
     single = ~several if fused_net is not None else np.ones(x.shape[0], bool)
+    maps = _walk_maps(models, x, walk_maps)
+    fp_in = x[:, None] if models.footprint.in_channels == 1 else maps
     if single.any():
-        p_in[single] = _softmax1(
-            models.footprint(torch.from_numpy(x[single][:, None])), t["interior"]
-        ).numpy()
+        p_in[single] = _softmax1(models.footprint(torch.from_numpy(fp_in[single])), t["interior"]).numpy()
     if fused_net is not None and several.any():
         fused_logits = fused_net(torch.from_numpy(x[several][:, None]))
         p_in[several] = _softmax1(fused_logits, t.get("interior_fused", 1.0)).numpy()
@@ -324,7 +311,7 @@ def run_cascade(
         interiors.append(interior)
 
     loops = [extract_boundary_loop(m, grid.cell_size_m) for m in interiors]
-    p_node_rooms = _door_probabilities(models, loops, door_maps, several)
+    p_node_rooms = _door_probabilities(models, loops, door_maps, several, endpoints_m)
 
     door_masks = []
     door_probs = []
@@ -344,7 +331,8 @@ def run_cascade(
         pv[lp.index[~horiz, 0], lp.index[~horiz, 1]] = pn[~horiz]
         door_probs.append((ph, pv))
 
-    x3 = np.stack([furniture_input(x[b], interiors[b], *door_masks[b]) for b in range(x.shape[0])])
+    furn_maps = x[:, None] if models.furniture.in_channels == 4 else maps
+    x3 = np.stack([furniture_input(furn_maps[b], interiors[b], *door_masks[b]) for b in range(x.shape[0])])
     p_furn = _softmax1(models.furniture(torch.from_numpy(x3)), t["furniture"]).numpy()
 
     out = []
@@ -364,19 +352,56 @@ def run_cascade(
     return out
 
 
+def _walk_maps(
+    models: CascadeModels,
+    x: NDArray[np.float32],
+    walk_maps: Sequence[NDArray[np.floating]] | NDArray[np.floating] | None,
+) -> NDArray[np.float32]:
+    """(B, 4, n, n) walk channels when a network reads them, else an empty (B, 0, n, n) array."""
+    needed = models.footprint.in_channels > 1 or models.furniture.in_channels > 4
+    if not needed:
+        return np.zeros((x.shape[0], 0, *x.shape[1:]), np.float32)
+    if walk_maps is None:
+        raise InvalidInputError(
+            f"the model set {models.version} reads the walk's channels; pass walk_maps "
+            "(w2m_core.cascade.room_walk_maps) or plan through cascade_method"
+        )
+    maps = np.asarray(walk_maps, dtype=np.float32)
+    if maps.shape != (x.shape[0], models.footprint.in_channels, *x.shape[1:]):
+        raise InvalidInputError(
+            f"walk_maps has shape {maps.shape}, expected ({x.shape[0]}, "
+            f"{models.footprint.in_channels}, {x.shape[1]}, {x.shape[2]})"
+        )
+    return maps
+
+
 def _door_probabilities(
     models: CascadeModels,
     loops: Sequence[BoundaryLoop],
     door_maps: Sequence[NDArray[np.float32]],
     several: NDArray[np.bool_],
+    endpoints_m: NDArray[np.floating] | Sequence[NDArray[np.floating]] | None = None,
 ) -> list[NDArray[np.float32]]:
     """Per room, the calibrated door probabilities of its loop segments: (rows, m), a row to pool each.
 
     Rooms of one walk, and rooms of several when the model set has no ``doors_fused``, go through
     ``models.doors`` with one graph per walk (a row per walk). Rooms of several walks go through
     ``models.doors_fused`` with one graph per room reading every walk
-    (:func:`w2m_core.nn.build_walks_door_graph`; one row).
+    (:func:`w2m_core.nn.build_walks_door_graph`; one row). A door network with walk-end features
+    (cascade v2) reads each walk's own two ends from ``endpoints_m`` (rows ``2k, 2k + 1`` of walk k).
     """
+    with_ends = models.doors.n_node_features > N_NODE_FEATURES
+    if with_ends and endpoints_m is None:
+        raise InvalidInputError(
+            f"the door network of {models.version} reads the walk's ends; pass endpoints_m"
+        )
+
+    def ends_of(b: int, k: int, w: int) -> NDArray[np.float64] | None:
+        if not with_ends or endpoints_m is None:
+            return None
+        e = np.asarray(endpoints_m[b], np.float64).reshape(-1, 2)
+        return e if w == 1 or len(e) != 2 * w else e[2 * k : 2 * k + 2]
+
     fused_net = models.doors_fused
     joint = several if fused_net is not None else np.zeros(len(loops), bool)
     out: list[NDArray[np.float32]] = [np.zeros((0, len(lp)), np.float32) for lp in loops]
@@ -385,7 +410,11 @@ def _door_probabilities(
         if not rooms or net is None:
             continue
         if stage == "doors":
-            graphs = [door_graph_to_pyg(build_door_graph(loops[b], m)) for b in rooms for m in door_maps[b]]
+            graphs = [
+                door_graph_to_pyg(build_door_graph(loops[b], m, ends_m=ends_of(b, k, len(door_maps[b]))))
+                for b in rooms
+                for k, m in enumerate(door_maps[b])
+            ]
             rows = [len(door_maps[b]) for b in rooms]
         else:
             graphs = [door_graph_to_pyg(build_walks_door_graph(loops[b], door_maps[b])) for b in rooms]
@@ -432,7 +461,10 @@ def cascade_method(
             idm = np.stack([p.idm for p in chunk])
             ends = [np.concatenate([w.xy_m[[0, -1]] for w in p.evidence_walks]) for p in chunk]
             walk_idms = [p.evidence_idms for p in chunk]
-            results.extend(run_cascade(models, idm, params, grid, ends, walk_idms))
+            maps = None
+            if models.footprint.in_channels > 1 or models.furniture.in_channels > 4:
+                maps = np.stack([room_walk_maps(p.idm, p.evidence_walks, grid) for p in chunk])
+            results.extend(run_cascade(models, idm, params, grid, ends, walk_idms, maps))
         return results
 
     return method

@@ -184,6 +184,8 @@ def test_doors_are_pooled_over_the_walks(models: CascadeModels) -> None:
 class _SpreadWalk(torch.nn.Module):
     """A stand-in footprint network: interior logits that fall off with the distance from the walk."""
 
+    in_channels = 1
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         spread = torch.nn.functional.avg_pool2d(x, 9, stride=1, padding=4)
         return torch.cat([torch.zeros_like(spread), 40.0 * spread - 2.0], dim=1)
@@ -216,6 +218,8 @@ def test_the_fused_interior_threshold_applies_to_several_walks(models: CascadeMo
 
 class _Everywhere(torch.nn.Module):
     """A stand-in footprint network that puts every cell inside."""
+
+    in_channels = 1
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return torch.cat([torch.zeros_like(x), torch.full_like(x, 5.0)], dim=1)

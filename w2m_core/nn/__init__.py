@@ -17,6 +17,7 @@ from w2m_core.nn._door_gcn import (
 from w2m_core.nn._door_graph import (
     K_CELLS,
     N_EDGE_FEATURES,
+    N_END_FEATURES,
     N_NODE_FEATURES,
     DoorGraph,
     build_door_graph,
@@ -26,7 +27,16 @@ from w2m_core.nn._door_graph import (
     n_node_features,
     n_walks_node_features,
 )
-from w2m_core.nn._inputs import N_WALK_CHANNELS, WalkChannelParams, walk_channels
+from w2m_core.nn._inputs import (
+    N_WALK_CHANNELS,
+    WalkChannelParams,
+    door_cell_maps,
+    furniture_input,
+    fuse_walk_channels,
+    room_walk_maps,
+    walk_channels,
+    walk_time_channels,
+)
 from w2m_core.nn._unet import ADAM_BETAS, UNet, make_optimiser, masked_cross_entropy, unet_train_step
 
 __all__ = [
@@ -35,6 +45,7 @@ __all__ = [
     "FILTER_HIDDEN",
     "K_CELLS",
     "N_EDGE_FEATURES",
+    "N_END_FEATURES",
     "N_NODE_FEATURES",
     "N_WALK_CHANNELS",
     "DoorGCN",
@@ -44,14 +55,19 @@ __all__ = [
     "balanced_door_weight",
     "build_door_graph",
     "build_walks_door_graph",
+    "door_cell_maps",
     "door_graph_to_pyg",
     "door_labels",
     "door_loss",
+    "furniture_input",
+    "fuse_walk_channels",
     "gcn_train_step",
     "make_optimiser",
     "masked_cross_entropy",
     "n_node_features",
     "n_walks_node_features",
+    "room_walk_maps",
     "unet_train_step",
     "walk_channels",
+    "walk_time_channels",
 ]

@@ -34,6 +34,12 @@ def n_node_features(k_cells: int = K_CELLS) -> int:
 N_NODE_FEATURES = n_node_features(K_CELLS)
 """Node features with the default ``k_cells = 10``: 16."""
 
+N_END_FEATURES = 2
+"""Node features :func:`build_door_graph` appends when given the walk's ends (cascade v2)."""
+
+END_REACH_M = 2.0
+"""Distances to the walk's nearest end are clipped at this and divided by it (features in [0, 1])."""
+
 N_EDGE_FEATURES = 2
 """Edge features: orientation dissimilarity and normalised L1 midpoint distance."""
 
@@ -139,7 +145,27 @@ def _idm_to_the_right(loop: BoundaryLoop, idm: NDArray[np.float32], k_cells: int
     return np.where(valid, values, 0.0).astype(np.float32)
 
 
-def build_door_graph(loop: BoundaryLoop, idm: NDArray[np.floating], k_cells: int = K_CELLS) -> DoorGraph:
+def _end_features(loop: BoundaryLoop, ends_m: NDArray[np.floating]) -> NDArray[np.float64]:
+    """(m, 2) along-wall and across-wall distance from each segment's midpoint to the nearest walk end."""
+    e = np.asarray(ends_m, dtype=np.float64).reshape(-1, 2)
+    if e.shape[0] == 0 or not np.all(np.isfinite(e)):
+        raise InvalidInputError(f"ends_m has shape {e.shape} or non-finite values; pass the (k, 2) walk ends")
+    mid = 0.5 * (loop.start_m + loop.end_m)  # (m, 2)
+    rel = e[None, :, :] - mid[:, None, :]  # (m, k, 2)
+    nearest = np.argmin(np.hypot(rel[..., 0], rel[..., 1]), axis=1)
+    r = rel[np.arange(len(mid)), nearest]  # (m, 2)
+    along = np.abs(np.sum(r * loop.direction, axis=1))
+    across = np.abs(r[:, 0] * loop.direction[:, 1] - r[:, 1] * loop.direction[:, 0])
+    out: NDArray[np.float64] = np.minimum(np.stack([along, across], axis=1), END_REACH_M) / END_REACH_M
+    return out
+
+
+def build_door_graph(
+    loop: BoundaryLoop,
+    idm: NDArray[np.floating],
+    k_cells: int = K_CELLS,
+    ends_m: NDArray[np.floating] | None = None,
+) -> DoorGraph:
     """The door-classification graph of a room's wall loop (paper Sec. 4.2).
 
     Parameters
@@ -148,6 +174,10 @@ def build_door_graph(loop: BoundaryLoop, idm: NDArray[np.floating], k_cells: int
     idm : (n, n) inverse-distance map of the walk (``w2m_core.grid.inverse_distance_map``), values
         in [0, 1], on the grid the loop was extracted from.
     k_cells : inverse-distance cells read to the right of every segment (paper: 10).
+    ends_m : (k, 2) the walks' first and last points, grid frame, metres, or ``None``. Given, two
+        columns are appended to ``x`` (cascade v2; people enter and leave through doors): the
+        distance from the segment's midpoint to the nearest end along the wall and across it, each
+        clipped at ``END_REACH_M`` and divided by it.
 
     Returns
     -------
@@ -195,6 +225,7 @@ def build_door_graph(loop: BoundaryLoop, idm: NDArray[np.floating], k_cells: int
             _idm_to_the_right(loop, a, k_cells),
             loop.start_m / side_m,
             loop.end_m / side_m,
+            *([] if ends_m is None else [_end_features(loop, ends_m)]),
         ],
         axis=1,
     ).astype(np.float32)

@@ -20,12 +20,15 @@ from w2m_core.postprocess._footprint import (
     regularise_footprint,
 )
 from w2m_core.postprocess._furniture import drop_isolated_furniture
+from w2m_core.postprocess._rectilinear import StraightenParams, corner_count, straighten_walls, wall_runs
 from w2m_core.postprocess._walls import snap_walls_to_points
 
 __all__ = [
     "FootprintRegParams",
+    "StraightenParams",
     "clean_door_labels",
     "close_wall_loop",
+    "corner_count",
     "door_masks_to_loop_labels",
     "drop_isolated_doors",
     "drop_isolated_furniture",
@@ -36,4 +39,6 @@ __all__ = [
     "mrf_energy",
     "regularise_footprint",
     "snap_walls_to_points",
+    "straighten_walls",
+    "wall_runs",
 ]

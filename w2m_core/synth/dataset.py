@@ -17,15 +17,17 @@ from numpy.typing import NDArray
 from shapely.geometry import Polygon
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.grid import align_walk, shift_grid, walk_idm
+from w2m_core.grid import align_walk, door_segments, shift_grid, walk_idm
 from w2m_core.params import GridParams
 from w2m_core.synth.rooms import RoomFamily, RoomGenParams, generate_room
 from w2m_core.synth.walks import (
     OdometryErrorParams,
+    WalkEndParams,
     WalkSimParams,
     apply_odometry_error,
     draw_behaviour,
     simulate_walk,
+    vary_walk_ends,
 )
 from w2m_core.types import Cell, FloorPlanGrid, Walk
 
@@ -50,6 +52,10 @@ class SampleSpec:
     seed : base seed; sample ``k`` uses ``np.random.default_rng([seed, k])``.
     walks_per_room : walks simulated in each room.
     noise : ``simulated`` (exact positions) or ``measured`` (the odometry-error model applied).
+    ends : if set, each walk's two ends follow a drawn recording habit (on the door line, further
+        inside, or mid-room: :func:`w2m_core.synth.walks.vary_walk_ends`), drawn from a generator of
+        their own (``[seed, index, attempt, 1]``), so the rooms and paths are those of ``ends=None``;
+        ``None`` (the default) keeps the planners' ends, the cell in front of a door.
     """
 
     family: RoomFamily = "complex"
@@ -60,6 +66,7 @@ class SampleSpec:
     room: RoomGenParams = RoomGenParams()
     walk: WalkSimParams = WalkSimParams()
     odometry: OdometryErrorParams = OdometryErrorParams()
+    ends: WalkEndParams | None = None
 
     def __post_init__(self) -> None:
         if self.walks_per_room < 1:
@@ -106,8 +113,9 @@ def make_sample(index: int, spec: SampleSpec, footprints: Sequence[Polygon] | No
     last: InvalidInputError | None = None
     for attempt in range(_MAX_ATTEMPTS):
         rng = np.random.default_rng([spec.seed, index, attempt])
+        ends_rng = np.random.default_rng([spec.seed, index, attempt, 1])
         try:
-            return _make_sample(index, spec, rng, footprints)
+            return _make_sample(index, spec, rng, footprints, ends_rng)
         except InvalidInputError as exc:  # a draw that cannot be placed: draw again, deterministically
             last = exc
     raise InvalidInputError(f"sample {index}: no valid draw in {_MAX_ATTEMPTS} attempts ({last})")
@@ -132,13 +140,20 @@ def make_sample_with_long_walks(
 
 
 def _make_sample(
-    index: int, spec: SampleSpec, rng: np.random.Generator, footprints: Sequence[Polygon] | None
+    index: int,
+    spec: SampleSpec,
+    rng: np.random.Generator,
+    footprints: Sequence[Polygon] | None,
+    ends_rng: np.random.Generator,
 ) -> Sample:
     room = generate_room(rng, spec.family, spec.grid, spec.room, footprints=footprints)
     behaviours, walks = [], []
     for _ in range(spec.walks_per_room):  # the behaviour is drawn first, as simulate_walk draws it
         behaviours.append(draw_behaviour(rng, spec.walk))
         walks.append(simulate_walk(room, rng, behaviours[-1], spec.walk))
+    if spec.ends is not None:
+        doors = door_segments(room)
+        walks = [vary_walk_ends(w, doors, ends_rng, spec.ends) for w in walks]
     if spec.noise == "measured":
         walks = [apply_odometry_error(w, rng, spec.odometry) for w in walks]
     c = spec.grid.cell_size_m

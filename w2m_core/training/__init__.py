@@ -45,7 +45,14 @@ from w2m_core.training._labels import (
     transfer_door_labels,
 )
 from w2m_core.training._loops import augment_maps, gcn_logits, train_door_gcn, train_unet, unet_logits
-from w2m_core.training._params import Log, TrainBudget, TrainParams
+from w2m_core.training._params import (
+    Checkpoint,
+    Checkpoints,
+    Log,
+    TrainBudget,
+    TrainParams,
+    no_checkpoints,
+)
 from w2m_core.training._stages import (
     FusedValidation,
     History,
@@ -56,9 +63,13 @@ from w2m_core.training._stages import (
     fit_fused_footprint,
     fit_pix2pix,
     fused_door_training_graphs,
+    unet_from_state,
+    walk_inputs,
 )
 
 __all__ = [
+    "Checkpoint",
+    "Checkpoints",
     "FusedRoom",
     "FusedValidation",
     "History",
@@ -87,11 +98,14 @@ __all__ = [
     "fused_footprint_temperature",
     "gcn_logits",
     "near_walk",
+    "no_checkpoints",
     "pix2pix_arrays",
     "predicted_door_graphs",
     "stage_temperature",
     "train_door_gcn",
     "train_unet",
     "transfer_door_labels",
+    "unet_from_state",
     "unet_logits",
+    "walk_inputs",
 ]

@@ -112,7 +112,7 @@ def calibration_sets(
     ``furniture``: the true interior cells, the true interior and doors as input; ``doors``: the
     nodes of the loops of the first ``n_graphs`` predicted footprints.
     """
-    val_x = val["idm"][:, None].astype(np.float32)
+    val_x = (val["walk"] if "walk" in val else val["idm"][:, None]).astype(np.float32)
     val_in = torch.from_numpy((val["cells"] != Cell.OUT).astype(np.int64))
     near = torch.from_numpy(near_walk(val["idm"]))
     logits_in = unet_logits(fp, val_x).permute(0, 2, 3, 1)[near]

@@ -60,6 +60,8 @@ def predicted_door_graphs(d: StageArrays, fp: UNet, limit: int) -> list[Any]:
 
     One graph for each of the first ``limit`` rooms of ``d``, on the boundary loop of the footprint
     network ``fp``'s regularised footprint (threshold 0.5; the walked cells when it predicts none).
+    Rooms with their walk channels (``walk``, ``ends_m``) give ``fp`` all four maps and the nodes the
+    walk-end features.
     """
     from w2m_core.grid import door_segments
     from w2m_core.postprocess import regularise_footprint
@@ -67,7 +69,8 @@ def predicted_door_graphs(d: StageArrays, fp: UNet, limit: int) -> list[Any]:
 
     k = min(limit, len(d["cells"]))
     idm = d["idm"][:k].astype(np.float32)
-    p_in = torch.softmax(unet_logits(fp, idm[:, None]), dim=1)[:, 1].numpy()
+    x = d["walk"][:k] if "walk" in d else idm[:, None]
+    p_in = torch.softmax(unet_logits(fp, x), dim=1)[:, 1].numpy()
     out = []
     for b in range(k):
         pred = p_in[b] >= 0.5
@@ -75,7 +78,8 @@ def predicted_door_graphs(d: StageArrays, fp: UNet, limit: int) -> list[Any]:
         loop = extract_boundary_loop(interior)
         truth = FloorPlanGrid(d["cells"][b], d["seg_h"][b], d["seg_v"][b])
         y = transfer_door_labels(loop, door_segments(truth))
-        out.append(door_graph_to_pyg(build_door_graph(loop, idm[b]), y))
+        ends = d["ends_m"][b] if "ends_m" in d else None
+        out.append(door_graph_to_pyg(build_door_graph(loop, idm[b], ends_m=ends), y))
     return out
 
 
@@ -84,15 +88,16 @@ def furniture_arrays(d: StageArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
     Returns
     -------
-    x : (N, 4, n, n) float16, :func:`w2m_core.cascade.furniture_input` of the walk map, the true
-        interior and the true doors.
+    x : (N, C + 3, n, n) float16, :func:`w2m_core.cascade.furniture_input` of the walk's maps (its
+        ``C = 4`` walk channels when loaded, else its inverse-distance map), the true interior and
+        the true doors.
     y : (N, n, n) int64, 1 = furniture.
     mask : (N, n, n) bool, the true interior (the cells that count in the loss).
     """
     x = np.stack(
         [
             furniture_input(
-                d["idm"][k].astype(np.float32),
+                (d["walk"] if "walk" in d else d["idm"])[k].astype(np.float32),
                 d["cells"][k] != Cell.OUT,
                 d["seg_h"][k] == 2,
                 d["seg_v"][k] == 2,

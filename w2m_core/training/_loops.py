@@ -21,7 +21,7 @@ from torch import Tensor, nn
 from torch_geometric.data import Batch, Data  # type: ignore[import-untyped]
 
 from w2m_core.nn import DoorGCN, UNet, door_loss, make_optimiser, masked_cross_entropy
-from w2m_core.training._params import Log, TrainParams
+from w2m_core.training._params import Checkpoint, Log, TrainParams
 
 
 def augment_maps(
@@ -77,6 +77,7 @@ def train_unet(
     val_mask: NDArray[np.bool_] | None = None,
     swap: tuple[int, int] | None = None,
     log: Log | None = None,
+    checkpoint: Checkpoint | None = None,
 ) -> list[dict[str, float]]:
     """Train a U-Net for per-cell labels; the model ends with its best validation epoch.
 
@@ -86,6 +87,7 @@ def train_unet(
     val_x, val_y : validation arrays, same layout.
     mask, val_mask : (N, H, W) cells that count in the loss and the score (None: all).
     swap : input channels that swap under quarter turns (see :func:`augment_maps`).
+    checkpoint : where the run keeps its state after every epoch and resumes from (None: not kept).
 
     Returns
     -------
@@ -113,7 +115,7 @@ def train_unet(
         pred_c = unet_logits(model, val_x).argmax(dim=1).numpy()
         return float(np.mean([_binary_f1((pred_c == c) & m, (truth_c == c) & m) for c in classes]))
 
-    return _fit(model, opt, rng, len(x), params, step, score, "val F1", log)
+    return _fit(model, opt, rng, len(x), params, step, score, "val F1", log, checkpoint)
 
 
 def _fit(
@@ -126,10 +128,31 @@ def _fit(
     score: Callable[[], float],
     score_name: str,
     log: Log | None,
+    checkpoint: Checkpoint | None = None,
 ) -> list[dict[str, float]]:
-    """The shared epoch loop: shuffled batches, a validation score per epoch, the best epoch kept."""
+    """The shared epoch loop: shuffled batches, a validation score per epoch, the best epoch kept.
+
+    With a ``checkpoint``, the whole state (weights, optimiser, random generators, best epoch,
+    history) is saved after every epoch, and a run that finds a saved state goes on from it: the
+    same weights as an uninterrupted run.
+    """
     best, best_state, history = -1.0, None, []
-    for epoch in range(params.epochs):
+    start = 0
+    saved = checkpoint.load() if checkpoint is not None else None
+    if saved is not None:
+        model.load_state_dict(saved["model"])
+        opt.load_state_dict(saved["optimiser"])
+        rng.bit_generator.state = saved["rng"]
+        torch.set_rng_state(saved["torch_rng"])
+        best, best_state, history, start = (
+            saved["best"],
+            saved["best_state"],
+            saved["history"],
+            saved["epoch"],
+        )
+        if log:
+            log(f"resumed after epoch {start}")
+    for epoch in range(start, params.epochs):
         model.train()
         order = rng.permutation(n)
         steps = math.ceil(n / params.batch_size)
@@ -149,6 +172,19 @@ def _fit(
         if f1 > best:
             best = f1
             best_state = {k: v.detach().clone() for k, v in model.state_dict().items()}
+        if checkpoint is not None:
+            checkpoint.save(
+                {
+                    "model": model.state_dict(),
+                    "optimiser": opt.state_dict(),
+                    "rng": rng.bit_generator.state,
+                    "torch_rng": torch.get_rng_state(),
+                    "best": best,
+                    "best_state": best_state,
+                    "history": history,
+                    "epoch": epoch + 1,
+                }
+            )
     if best_state is not None:
         model.load_state_dict(best_state)
     model.eval()
@@ -174,6 +210,7 @@ def train_door_gcn(
     params: TrainParams,
     door_weight: float,
     log: Log | None = None,
+    checkpoint: Checkpoint | None = None,
 ) -> list[dict[str, float]]:
     """Train the door network on labelled boundary graphs; keeps the best validation epoch.
 
@@ -191,4 +228,4 @@ def train_door_gcn(
     def score() -> float:
         return _binary_f1(gcn_logits(model, val_graphs).argmax(dim=1).numpy().astype(bool), val_y)
 
-    return _fit(model, opt, rng, len(graphs), params, step, score, "val node F1", log)
+    return _fit(model, opt, rng, len(graphs), params, step, score, "val node F1", log, checkpoint)

@@ -4,11 +4,35 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 from w2m_core.errors import InvalidInputError
 
 Log = Callable[[str], None]
 """Where a training step reports progress, one line at a time."""
+
+
+class Checkpoint(Protocol):
+    """Where a training run keeps its state after every epoch, so that an interrupted run resumes.
+
+    The state is a dict of tensors, numbers and the random generators' states; the core never
+    touches files (``storage.models.FileCheckpoint`` keeps it on disk).
+    """
+
+    def load(self) -> dict[str, Any] | None:
+        """The state saved last, or ``None`` when the run starts afresh."""
+
+    def save(self, state: dict[str, Any]) -> None:
+        """Keep ``state`` (it replaces the one before)."""
+
+
+Checkpoints = Callable[[str], "Checkpoint | None"]
+"""A run's checkpoint per fitting run name (``"footprint-main"``, ...); ``None``: not checkpointed."""
+
+
+def no_checkpoints(name: str) -> Checkpoint | None:
+    """No fitting run is checkpointed."""
+    return None
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,19 +75,21 @@ class TrainBudget:
     n_fused, n_fused_val, fused_epochs, fused_lr : the footprint network for several walks.
     n_fused_doors, n_fused_doors_val, fused_door_epochs, fused_door_lr : the door network for several
         walks.
+    walk_channels : the networks read the walk's ends, dwell and passes besides its inverse-distance
+        map, and the door graph the walk's ends (cascade v2; ``False``: the paper's inputs).
     seed : base seed; each stage adds its own offset.
     """
 
     width: int = 16
     levels: int = 3
     pretrain_epochs: int = 1
-    footprint_epochs: int = 2
-    furniture_epochs: int = 2
+    footprint_epochs: int = 4
+    furniture_epochs: int = 4
     door_epochs: int = 4
     pix2pix_epochs: int = 2
-    n_simple: int = 8000
-    n_complex: int = 16000
-    n_measured: int = 8000
+    n_simple: int = 3200
+    n_complex: int = 9600
+    n_measured: int = 6400
     n_door_graphs: int = 3000
     n_val: int = 1000
     n_val_graphs: int = 500
@@ -75,4 +101,5 @@ class TrainBudget:
     n_fused_doors_val: int = 300
     fused_door_epochs: int = 5
     fused_door_lr: float = 1e-3
+    walk_channels: bool = True
     seed: int = 0

@@ -24,27 +24,53 @@ import torch
 from numpy.typing import NDArray
 from torch import Tensor
 
-from w2m_core.nn import DoorGCN, UNet
+from w2m_core.nn import N_END_FEATURES, N_NODE_FEATURES, DoorGCN, UNet
 from w2m_core.training._fused import fused_arrays, fused_door_graphs, fused_door_rooms
 from w2m_core.training._labels import StageArrays, furniture_arrays, pix2pix_arrays, predicted_door_graphs
 from w2m_core.training._loops import train_door_gcn, train_unet
-from w2m_core.training._params import Log, TrainBudget, TrainParams
+from w2m_core.training._params import Checkpoint, Checkpoints, Log, TrainBudget, TrainParams, no_checkpoints
 from w2m_core.types import Cell
 
 History = dict[str, Any]
 """A stage's history: per-epoch scores (``main``, ``pretrain``), ``seconds`` and the stage's extras."""
 
 
+def walk_inputs(d: StageArrays) -> np.ndarray:
+    """The footprint network's input of rooms ``d``: (N, 4, n, n) walk channels when loaded, else (N, 1, n, n) maps."""
+    return d["walk"] if "walk" in d else d["idm"][:, None]
+
+
+def unet_from_state(state: Mapping[str, Tensor], budget: TrainBudget) -> UNet:
+    """A U-Net of the budget's size with the input and output channels of ``state``, loaded from it."""
+    first = next(v for v in state.values() if v.ndim == 4)
+    net = UNet(
+        int(first.shape[1]), int(state["head.weight"].shape[0]), width=budget.width, levels=budget.levels
+    )
+    net.load_state_dict(state)
+    return net
+
+
 def fit_footprint(
-    simple: StageArrays, main: StageArrays, val: StageArrays, budget: TrainBudget, log: Log
+    simple: StageArrays,
+    main: StageArrays,
+    val: StageArrays,
+    budget: TrainBudget,
+    log: Log,
+    checkpoints: Checkpoints = no_checkpoints,
 ) -> tuple[UNet, History]:
     """Stage 1: curriculum pre-training on ``simple``, then ``main`` (``complex`` + ``measured``)."""
     torch.manual_seed(budget.seed)
     t0 = time.perf_counter()
-    fp = UNet(1, 2, width=budget.width, levels=budget.levels)
-    val_x, val_y = val["idm"][:, None].astype(np.float32), (val["cells"] != Cell.OUT).astype(np.int64)
+    fp = UNet(walk_inputs(main).shape[1], 2, width=budget.width, levels=budget.levels)
+    val_x, val_y = walk_inputs(val).astype(np.float32), (val["cells"] != Cell.OUT).astype(np.int64)
     h_pre = _fit_interior(
-        fp, simple, val_x, val_y, TrainParams(epochs=budget.pretrain_epochs, lr=2e-3, seed=budget.seed), log
+        fp,
+        simple,
+        val_x,
+        val_y,
+        TrainParams(epochs=budget.pretrain_epochs, lr=2e-3, seed=budget.seed),
+        log,
+        checkpoints("footprint-pretrain"),
     )
     h_main = _fit_interior(
         fp,
@@ -53,6 +79,7 @@ def fit_footprint(
         val_y,
         TrainParams(epochs=budget.footprint_epochs, lr=1e-3, seed=budget.seed + 1),
         log,
+        checkpoints("footprint-main"),
     )
     return fp, {"pretrain": h_pre, "main": h_main, "seconds": time.perf_counter() - t0}
 
@@ -64,11 +91,11 @@ def _fit_interior(
     val_y: NDArray[np.int64],
     params: TrainParams,
     log: Log,
+    checkpoint: Checkpoint | None = None,
 ) -> list[dict[str, float]]:
     """Train a footprint network on the interior labels of the rooms ``d`` (see :func:`train_unet`)."""
-    return train_unet(
-        fp, d["idm"][:, None], (d["cells"] != Cell.OUT).astype(np.int64), val_x, val_y, params, log=log
-    )
+    y = (d["cells"] != Cell.OUT).astype(np.int64)
+    return train_unet(fp, walk_inputs(d), y, val_x, val_y, params, log=log, checkpoint=checkpoint)
 
 
 def _door_weight(graphs: list[Any]) -> float:
@@ -78,16 +105,21 @@ def _door_weight(graphs: list[Any]) -> float:
 
 
 def fit_doors(
-    main: StageArrays, val: StageArrays, footprint: Mapping[str, Tensor], budget: TrainBudget, log: Log
+    main: StageArrays,
+    val: StageArrays,
+    footprint: Mapping[str, Tensor],
+    budget: TrainBudget,
+    log: Log,
+    checkpoints: Checkpoints = no_checkpoints,
 ) -> tuple[DoorGCN, History]:
     """Stage 2: the door GCN on the boundary loops of stage 1's predicted footprints.
 
     ``footprint``: stage 1's state dict. Door labels are moved from the true doors to the predicted
-    loop (see :func:`w2m_core.training.transfer_door_labels`); door nodes are up-weighted.
+    loop (see :func:`w2m_core.training.transfer_door_labels`); door nodes are up-weighted. Rooms
+    loaded with their walk channels (``ends_m``) give the nodes the walk-end features too.
     """
     torch.manual_seed(budget.seed + 2)
-    fp = UNet(1, 2, width=budget.width, levels=budget.levels)
-    fp.load_state_dict(footprint)
+    fp = unet_from_state(footprint, budget)
     fp.eval()
     t0 = time.perf_counter()
     rng = np.random.default_rng(budget.seed + 2)
@@ -96,7 +128,7 @@ def fit_doors(
     val_graphs = predicted_door_graphs(val, fp, budget.n_val_graphs)
     log(f"{len(graphs)} training graphs on predicted footprints ({time.perf_counter() - t0:.0f} s)")
     door_weight = _door_weight(graphs)
-    gcn = DoorGCN()
+    gcn = DoorGCN(n_node_features=N_NODE_FEATURES + (N_END_FEATURES if "ends_m" in main else 0))
     h = train_door_gcn(
         gcn,
         graphs,
@@ -104,17 +136,24 @@ def fit_doors(
         TrainParams(epochs=budget.door_epochs, lr=1e-3, batch_size=16, seed=budget.seed + 2),
         door_weight=door_weight,
         log=log,
+        checkpoint=checkpoints("doors"),
     )
     return gcn, {"main": h, "door_weight": door_weight, "seconds": time.perf_counter() - t0}
 
 
-def fit_furniture(main: StageArrays, val: StageArrays, budget: TrainBudget, log: Log) -> tuple[UNet, History]:
+def fit_furniture(
+    main: StageArrays,
+    val: StageArrays,
+    budget: TrainBudget,
+    log: Log,
+    checkpoints: Checkpoints = no_checkpoints,
+) -> tuple[UNet, History]:
     """Stage 3: furniture from the walk, the interior and the doors (ground truth), masked loss."""
     torch.manual_seed(budget.seed + 3)
     t0 = time.perf_counter()
     x3, y3, m3 = furniture_arrays(main)
     vx3, vy3, vm3 = furniture_arrays(val)
-    furn = UNet(4, 2, width=budget.width, levels=budget.levels)
+    furn = UNet(x3.shape[1], 2, width=budget.width, levels=budget.levels)
     h = train_unet(
         furn,
         x3,
@@ -124,8 +163,9 @@ def fit_furniture(main: StageArrays, val: StageArrays, budget: TrainBudget, log:
         TrainParams(epochs=budget.furniture_epochs, lr=1e-3, seed=budget.seed + 3),
         mask=m3,
         val_mask=vm3,
-        swap=(2, 3),
+        swap=(x3.shape[1] - 2, x3.shape[1] - 1),
         log=log,
+        checkpoint=checkpoints("furniture"),
     )
     return furn, {"main": h, "seconds": time.perf_counter() - t0}
 

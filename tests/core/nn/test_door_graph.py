@@ -243,3 +243,24 @@ def test_bad_inputs_raise() -> None:
     bad[0, 0] = np.nan
     with pytest.raises(InvalidInputError, match="non-finite"):
         nn.build_door_graph(loop, bad)
+
+
+def test_walk_end_features_measure_along_and_across_the_wall() -> None:
+    """The L's top wall runs along y = 5.0 m (row 20) from x = 5.0 to 10.0 m. A walk end on that wall
+    line at x = 7.0 m: the segment with midpoint (7.125, 5.0) reads 0.125 m along the wall, 0 across,
+    i.e. (0.0625, 0) after dividing by END_REACH_M = 2 m; an end 0.5 m inside at the same x reads
+    0.5 m across. Far segments saturate at 1."""
+    loop = _l_loop()
+    base = nn.build_door_graph(loop, _coded_idm())
+    ends = np.array([[7.0, 5.0], [7.0, 5.5]])
+    g = nn.build_door_graph(loop, _coded_idm(), ends_m=ends)
+    assert g.x.shape == (len(loop), nn.N_NODE_FEATURES + nn.N_END_FEATURES)
+    assert np.array_equal(g.x[:, : nn.N_NODE_FEATURES], base.x)
+    k = _node(loop, HORIZONTAL, 20, 28)  # the segment from x = 7.0 to 7.25 m on row 20
+    assert g.x[k, -2:] == pytest.approx([0.125 / 2.0, 0.0])
+    g_in = nn.build_door_graph(loop, _coded_idm(), ends_m=ends[1:])
+    assert g_in.x[k, -2:] == pytest.approx([0.125 / 2.0, 0.5 / 2.0])
+    far = _node(loop, VERTICAL, 35, 20)  # the left wall at x = 5.0 m, y = 8.75 .. 9.0 m
+    assert g.x[far, -2:] == pytest.approx([1.0, 1.0])
+    with pytest.raises(InvalidInputError, match="ends_m"):
+        nn.build_door_graph(loop, _coded_idm(), ends_m=np.array([[np.nan, 1.0]]))

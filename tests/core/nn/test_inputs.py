@@ -7,7 +7,15 @@ import pytest
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import walk_idm
-from w2m_core.nn import N_WALK_CHANNELS, WalkChannelParams, walk_channels
+from w2m_core.nn import (
+    N_WALK_CHANNELS,
+    WalkChannelParams,
+    fuse_walk_channels,
+    room_walk_maps,
+    walk_channels,
+    walk_time_channels,
+)
+from w2m_core.params import GridParams
 from w2m_core.types import Walk
 
 
@@ -65,3 +73,28 @@ def test_samples_off_the_grid_add_nothing_and_parameters_are_checked() -> None:
     assert maps[2].sum() == pytest.approx(0.5 / 5.0)  # only the sample on the grid
     with pytest.raises(InvalidInputError, match="end_sigma_m"):
         WalkChannelParams(end_sigma_m=0.0)
+
+
+def test_the_time_channels_are_the_maps_after_the_inverse_distance() -> None:
+    w = _walk([(4.1, 4.1), (6.1, 4.1), (6.1, 9.1)], [0.0, 2.0, 7.0])
+    assert np.array_equal(walk_time_channels(w), walk_channels(w)[1:])
+
+
+def test_fused_walk_channels_are_the_cellwise_maximum() -> None:
+    """Two walks crossing the room: every fused map is the larger reading of the two, cell by cell."""
+    a = walk_channels(_walk([(4.1, 4.1), (12.1, 4.1)], [0.0, 8.0]))
+    b = walk_channels(_walk([(8.1, 1.1), (8.1, 12.1)], [0.0, 11.0]))
+    fused = fuse_walk_channels(np.stack([a, b]))
+    assert np.array_equal(fused, np.maximum(a, b))
+    assert fused[1, 16, 16] == pytest.approx(a[1, 16, 16]) and fused[1, 48, 32] == pytest.approx(b[1, 48, 32])
+    with pytest.raises(InvalidInputError, match="expected"):
+        fuse_walk_channels(a)
+
+
+def test_room_walk_maps_keep_the_rooms_fused_map_and_fuse_the_rest() -> None:
+    a = _walk([(4.1, 4.1), (12.1, 4.1)], [0.0, 8.0])
+    b = _walk([(8.1, 1.1), (8.1, 12.1)], [0.0, 11.0])
+    idm = np.maximum(walk_idm(a), walk_idm(b))
+    maps = room_walk_maps(idm, [a, b], GridParams())
+    assert np.array_equal(maps[0], idm)
+    assert np.array_equal(maps[1:], np.maximum(walk_time_channels(a), walk_time_channels(b)))

@@ -38,6 +38,7 @@ Kirsanov, Gazizov, et al. "DISCOMAN: Dataset of Indoor SCenes for Odometry, Mapp
 IROS 2019.
 """
 
+from w2m_core.synth.walks._ends import WalkEndParams, vary_walk_ends
 from w2m_core.synth.walks._odometry_error import apply_odometry_error
 from w2m_core.synth.walks._params import BEHAVIOURS, Behaviour, OdometryErrorParams, WalkSimParams
 from w2m_core.synth.walks._plan import draw_behaviour, plan_path, simulate_walk
@@ -47,10 +48,12 @@ __all__ = [
     "BEHAVIOURS",
     "Behaviour",
     "OdometryErrorParams",
+    "WalkEndParams",
     "WalkSimParams",
     "apply_odometry_error",
     "draw_behaviour",
     "plan_path",
     "simulate_walk",
     "time_path",
+    "vary_walk_ends",
 ]
