@@ -168,8 +168,11 @@ def plan_many_cmd(
     with _user_errors():
         chosen = _method(method, models)
     from w2m_core.odometry import read_recording
+    from w2m_core.params import GridParams
     from w2m_core.pipeline import plan_prepared, prepare_walks
+    from w2m_core.types import method_orient
 
+    orient = method_orient(chosen[0])
     with _progress() as bar:
         task = bar.add_task("rooms", total=len(rooms))
         for k in range(0, len(rooms), batch):
@@ -179,8 +182,11 @@ def plan_many_cmd(
                     if not files:
                         raise W2MError(f"{rooms_dir / name}: no walk files inside")
                     recs = [read_recording(p) for p in files]
-                    # several walks of a room are fused
-                    ready.append((name, prepare_walks([r.framed_walk for r in recs])))
+                    # several walks of a room are fused; one walk is turned as the method chooses
+                    angle = None
+                    if orient is not None and len(recs) == 1:
+                        angle = float(orient([recs[0].framed_walk.walk], GridParams())[0])
+                    ready.append((name, prepare_walks([r.framed_walk for r in recs], orientation_rad=angle)))
                 except W2MError as exc:
                     failed.append((name, str(exc)))
                     bar.advance(task)

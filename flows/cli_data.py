@@ -26,10 +26,13 @@ def data_make(
         bool,
         typer.Option(help="walk ends on the door line, further inside or mid-room (cascade v2 training)"),
     ] = False,
+    splits: Annotated[
+        str, typer.Option(help="comma-separated splits to write (train,val,test); e.g. test for a test set")
+    ] = "train,val,test",
 ) -> None:
     """Write a deterministic, sharded train/val/test data set (rooms disjoint across splits)."""
     from storage.datasets import make_dataset
-    from w2m_core.synth.dataset import SampleSpec
+    from w2m_core.synth.dataset import SampleSpec, split_of
     from w2m_core.synth.walks import WalkEndParams
 
     if family not in ("simple", "complex", "real"):
@@ -44,8 +47,17 @@ def data_make(
         )
         t0 = time.perf_counter()
         with progress_bar() as bar:
-            task = bar.add_task(f"{family} rooms", total=n)
-            manifest = make_dataset(out, spec, n, workers=workers, progress=lambda k: bar.advance(task, k))
+            chosen = [x.strip() for x in splits.split(",") if x.strip()]
+            total = sum(1 for k in range(n) if split_of(k) in chosen)
+            task = bar.add_task(f"{family} rooms", total=total)
+            manifest = make_dataset(
+                out,
+                spec,
+                n,
+                workers=workers,
+                progress=lambda k: bar.advance(task, k),
+                splits=chosen,  # type: ignore[arg-type]
+            )
         dt = time.perf_counter() - t0
-    splits = ", ".join(f"{s} {v['n_samples']}" for s, v in manifest["splits"].items())
-    console.print(f"wrote {n} samples to {out} ({splits}) in {dt:.1f} s ({n / dt:.0f} samples/s)")
+    counts = ", ".join(f"{s} {v['n_samples']}" for s, v in manifest["splits"].items())
+    console.print(f"wrote {total} samples to {out} ({counts}) in {dt:.1f} s ({total / dt:.0f} samples/s)")

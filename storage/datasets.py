@@ -130,12 +130,14 @@ def make_dataset(
     workers: int = 2,
     shard_size: int = SHARD_SIZE,
     progress: Callable[[int], None] | None = None,
+    splits: Sequence[Split] = SPLITS,
 ) -> dict[str, Any]:
     """Generate ``n`` samples into ``out`` (sharded by split) and write its manifest.
 
     Work is cut into shards of ``shard_size`` samples spread over ``workers`` processes; the result
     does not depend on ``workers``. ``progress(k)`` is called with the number of samples each time a
-    shard is done.
+    shard is done. ``splits``: the splits written (the rooms of each are those of the whole set; a
+    test set alone costs a tenth); the manifest lists the splits left out with 0 samples.
 
     Returns
     -------
@@ -143,8 +145,11 @@ def make_dataset(
     """
     if n < 1:
         raise InvalidInputError(f"n={n}; ask for at least one sample")
+    bad = [x for x in splits if x not in SPLITS]
+    if bad or not splits:
+        raise InvalidInputError(f"splits={list(splits)}; use some of {', '.join(SPLITS)}")
     out.mkdir(parents=True, exist_ok=True)
-    plan = plan_shards(n, shard_size)
+    plan = {k: (v if k in splits else []) for k, v in plan_shards(n, shard_size).items()}
     jobs = [
         (spec, idx, str(out / split / f"shard-{k:05d}.npz"))
         for split, shards in plan.items()

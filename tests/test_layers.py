@@ -30,7 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
         "w2m_core.planfile",
         "w2m_core.vectorise",
     ),
-    ("w2m_core.odometry", "w2m_core.fusion", "w2m_core.frames"),
+    ("w2m_core.odometry", "w2m_core.fusion", "w2m_core.frames", "w2m_core.orientation"),
     ("w2m_core.baseline",),
     ("w2m_core.cascade", "w2m_core.pipeline"),
     ("w2m_core.synth",),

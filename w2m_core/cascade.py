@@ -32,8 +32,7 @@ The networks were trained on single walks. A room with several registered walks 
   applies as for one walk, and the endpoint rule (every walk's two ends) at
   ``CascadeParams.fused_endpoint_door_radius_m``.
 
-With one walk every rule gives the single-walk cascade exactly. Measured in docs/benchmarks.md
-(``benchmarks/eval_fusion.py``).
+With one walk every rule gives the single-walk cascade exactly (``benchmarks/eval_fusion.py``).
 
 References
 ----------
@@ -53,7 +52,7 @@ from numpy.typing import NDArray
 from torch_geometric.data import Batch  # type: ignore[import-untyped]
 
 from w2m_core.errors import InvalidInputError
-from w2m_core.grid import BoundaryLoop, extract_boundary_loop, make_grid
+from w2m_core.grid import BoundaryLoop, extract_boundary_loop, make_grid, walk_idm
 from w2m_core.nn import (
     N_NODE_FEATURES,
     DoorGCN,
@@ -64,18 +63,22 @@ from w2m_core.nn import (
     door_graph_to_pyg,
     furniture_input,
     room_walk_maps,
+    walk_channels,
 )
+from w2m_core.orientation import search_orientations_rad
 from w2m_core.params import GridParams
 from w2m_core.postprocess import (
     FootprintRegParams,
+    StraightenParams,
     clean_door_labels,
     drop_isolated_furniture,
     endpoint_door_labels,
     loop_labels_to_door_masks,
     regularise_footprint,
     snap_walls_to_points,
+    straighten_walls,
 )
-from w2m_core.types import Cell, CellConfidence, FloorPlanGrid, Method, MethodResult, PreparedRoom
+from w2m_core.types import Cell, CellConfidence, FloorPlanGrid, Method, MethodResult, PreparedRoom, Walk
 
 __all__ = [
     "STAGES",
@@ -131,6 +134,14 @@ class CascadeParams:
     snap_walls_to_ends_m : if > 0, a straight wall run at most this far beyond a walk's end is moved
         onto the end before the doors are classified (people enter and leave through doors:
         :func:`w2m_core.postprocess.snap_walls_to_points`); 0 keeps the paper's cascade.
+    straighten_min_run_cells : if > 0, the regularised footprint's walls are straightened so that no
+        wall run is shorter than this many cells, the walked cells kept inside
+        (:func:`w2m_core.postprocess.straighten_walls`), before the doors are classified; 0 keeps the
+        graph cut's walls. Chosen on validation rooms (docs/benchmarks.md, "Cascade v2").
+    orientation_search : one-walk rooms are turned by the candidate orientation on which the
+        footprint network is surest (:func:`w2m_core.orientation.search_orientations_rad`), not by
+        the walk's dominant orientation; the method carries it as its ``orient``
+        (:func:`w2m_core.types.method_orient`).
     """
 
     door_threshold: float = 0.35
@@ -144,6 +155,8 @@ class CascadeParams:
     fused_furniture_threshold: float = 0.1
     fused_endpoint_door_radius_m: float = 0.0
     snap_walls_to_ends_m: float = 0.0
+    straighten_min_run_cells: int = 0
+    orientation_search: bool = False
 
     def __post_init__(self) -> None:
         for name in (
@@ -159,6 +172,10 @@ class CascadeParams:
         for name in ("snap_walls_to_ends_m", "endpoint_door_radius_m", "fused_endpoint_door_radius_m"):
             if not getattr(self, name) >= 0:
                 raise InvalidInputError(f"{name}={getattr(self, name)}; it must be >= 0")
+        if self.straighten_min_run_cells < 0:
+            raise InvalidInputError(
+                f"straighten_min_run_cells={self.straighten_min_run_cells}; it must be >= 0"
+            )
         if self.door_pooling not in get_args(DoorPooling):
             raise InvalidInputError(
                 f"door_pooling={self.door_pooling!r}; use one of {', '.join(get_args(DoorPooling))}"
@@ -303,8 +320,12 @@ def run_cascade(
             # Nothing predicted inside: the walk's own cells are the only safe interior.
             predicted = x[b] > 0
         interior = regularise_footprint(predicted, params.footprint)
+        walked = x[b] >= 1.0 - 0.5 * grid.cell_size_m / grid.idm_cutoff_m  # within half a cell
+        if params.straighten_min_run_cells > 0:
+            interior = straighten_walls(
+                interior, StraightenParams(params.straighten_min_run_cells), keep=walked
+            )
         if params.snap_walls_to_ends_m > 0 and endpoints_m is not None:
-            walked = x[b] >= 1.0 - 0.5 * grid.cell_size_m / grid.idm_cutoff_m  # within half a cell
             interior = snap_walls_to_points(
                 interior, np.asarray(endpoints_m[b]), walked, grid.cell_size_m, params.snap_walls_to_ends_m
             )
@@ -454,6 +475,13 @@ def cascade_method(
     module docstring); rooms with different numbers of walks share a batch.
     """
 
+    def orient(walks: Sequence[Walk], grid: GridParams) -> NDArray[np.float64]:
+        def make_input(w: Walk) -> NDArray[np.float32]:
+            return walk_channels(w, grid) if models.footprint.in_channels > 1 else walk_idm(w, grid)[None]
+
+        models.eval()
+        return search_orientations_rad(walks, models.footprint, make_input, grid)
+
     def method(prepared: Sequence[PreparedRoom], grid: GridParams) -> list[MethodResult]:
         results: list[MethodResult] = []
         for k in range(0, len(prepared), batch_size):
@@ -467,4 +495,6 @@ def cascade_method(
             results.extend(run_cascade(models, idm, params, grid, ends, walk_idms, maps))
         return results
 
+    if params.orientation_search:
+        method.orient = orient  # type: ignore[attr-defined]
     return method

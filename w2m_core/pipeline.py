@@ -26,7 +26,17 @@ from w2m_core.errors import InvalidInputError
 from w2m_core.fusion import MIN_MARGIN, FusedWalks, fuse_walks
 from w2m_core.grid import align_walk, walk_idm
 from w2m_core.params import GridParams
-from w2m_core.types import FramedWalk, Method, Plan, PreparedRoom, RoomRegistration, Walk, framed
+from w2m_core.types import (
+    FramedWalk,
+    Method,
+    Orient,
+    Plan,
+    PreparedRoom,
+    RoomRegistration,
+    Walk,
+    framed,
+    method_orient,
+)
 from w2m_core.vectorise import grid_to_plan
 
 __all__ = ["plan_many", "plan_prepared", "plan_walks", "prepare_walk", "prepare_walks", "prepared_from_fused"]
@@ -45,6 +55,7 @@ def prepare_walks(
     params: GridParams = GridParams(),
     same_frame: bool = False,
     min_margin: float = MIN_MARGIN,
+    orientation_rad: float | None = None,
 ) -> PreparedRoom:
     """Prepare a room's walks: one walk as :func:`prepare_walk`, several fused in the first one's frame.
 
@@ -57,6 +68,8 @@ def prepare_walks(
         (see :func:`w2m_core.fusion.fuse_walks`).
     min_margin : walks registered with a smaller margin are not fused
         (:func:`w2m_core.fusion.fuse_walks`).
+    orientation_rad : a one-walk room's orientation (the walk is turned by minus it); ``None``: the
+        walk's dominant orientation. Rooms of several walks are aligned by their first walk's.
 
     Raises
     ------
@@ -68,7 +81,8 @@ def prepare_walks(
     if len(walks) == 0:
         raise InvalidInputError("no walk given; pass at least one walk of the room")
     if len(walks) == 1:
-        return prepare_walk(framed(walks[0]).walk, params)
+        rotation = None if orientation_rad is None else -float(orientation_rad)
+        return prepare_walk(framed(walks[0]).walk, params, rotation)
     return prepared_from_fused(fuse_walks(walks, params, same_frame=same_frame, min_margin=min_margin))
 
 
@@ -144,8 +158,13 @@ def plan_many(
     model_version: str = BASELINE_VERSION,
     params: GridParams = GridParams(),
     same_frame: bool = False,
+    orient: Orient | None = None,
 ) -> list[Plan]:
     """Plans of many rooms, one or more walks each, the method called once on the whole batch.
+
+    One-walk rooms are turned by ``orient`` (by default the method's own,
+    :func:`w2m_core.types.method_orient`; without one, the walk's dominant orientation), called once
+    on all of them.
 
     Raises
     ------
@@ -154,9 +173,17 @@ def plan_many(
     WalkTooLargeError
         If a room's walk, or its registered walks together, do not fit the grid.
     """
-    prepared = []
     for k, walks in enumerate(rooms):
         if len(walks) == 0:
             raise InvalidInputError(f"room {k}: no walk given; pass at least one walk of every room")
-        prepared.append(prepare_walks(walks, params, same_frame))
+    orient = orient if orient is not None else method_orient(method)
+    angles: dict[int, float] = {}
+    singles = [k for k, walks in enumerate(rooms) if len(walks) == 1]
+    if orient is not None and singles:
+        found = orient([framed(rooms[k][0]).walk for k in singles], params)
+        angles = {k: float(a) for k, a in zip(singles, found, strict=True)}
+    prepared = [
+        prepare_walks(walks, params, same_frame, orientation_rad=angles.get(k))
+        for k, walks in enumerate(rooms)
+    ]
     return plan_prepared(prepared, method, model_version, params)

@@ -5,10 +5,25 @@ import numpy as np
 import pytest
 import torch
 
-from storage.models import amend_card, load_cascade, read_card, read_histories, save_cascade, save_stage
+from storage.models import (
+    PAPER_MODEL_DIR,
+    amend_card,
+    load_cascade,
+    read_card,
+    read_histories,
+    save_cascade,
+    save_stage,
+)
 from w2m_core.cascade import CascadeModels, run_cascade
 from w2m_core.errors import ModelNotFoundError
-from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
+from w2m_core.nn import (
+    N_END_FEATURES,
+    N_NODE_FEATURES,
+    N_WALK_CHANNELS,
+    DoorGCN,
+    UNet,
+    n_walks_node_features,
+)
 
 CARD = {"architecture": {"footprint_width": 4, "furniture_width": 4, "levels": 3}}
 
@@ -88,14 +103,41 @@ def test_the_fused_door_network_round_trips_and_is_checked(tmp_path: Path) -> No
         load_cascade(tmp_path)
 
 
-def test_the_shipped_models_have_fused_footprint_and_door_networks() -> None:
-    card = read_card()
+def test_the_paper_input_models_have_fused_footprint_and_door_networks() -> None:
+    card = read_card(PAPER_MODEL_DIR)
     assert card["version"] == "w2m-cascade-1.2"
     assert "interior_fused" in card["temperatures"] and "fused" in card["data"]
     assert "doors_fused" in card["temperatures"] and "fused_doors" in card["data"]
-    models = load_cascade()
+    models = load_cascade(PAPER_MODEL_DIR)
     assert models.footprint_fused is not None and models.doors_fused is not None
     assert models.doors_fused.n_node_features == n_walks_node_features()
+    assert models.footprint.in_channels == 1 and models.furniture.in_channels == 4
+
+
+def test_the_shipped_v2_models_read_the_walk_channels_and_its_ends() -> None:
+    card = read_card()
+    assert card["version"] == "w2m-cascade-2"
+    models = load_cascade()
+    assert models.footprint.in_channels == N_WALK_CHANNELS
+    assert models.furniture.in_channels == N_WALK_CHANNELS + 3
+    assert models.doors.n_node_features == N_NODE_FEATURES + N_END_FEATURES
+    assert card["architecture"]["door_node_features"] == models.doors.n_node_features
+
+
+def test_a_v2_model_set_round_trips_with_its_input_widths(tmp_path: Path) -> None:
+    torch.manual_seed(2)
+    m = CascadeModels(
+        UNet(N_WALK_CHANNELS, 2, width=4),
+        DoorGCN(n_node_features=N_NODE_FEATURES + N_END_FEATURES),
+        UNet(N_WALK_CHANNELS + 3, 2, width=4),
+        "t-2",
+    ).eval()
+    save_cascade(m, tmp_path, CARD)
+    loaded = load_cascade(tmp_path)
+    assert loaded.footprint.in_channels == 4 and loaded.furniture.in_channels == 7
+    assert loaded.doors.n_node_features == N_NODE_FEATURES + N_END_FEATURES
+    for a, b in zip(m.doors.state_dict().values(), loaded.doors.state_dict().values(), strict=True):
+        assert torch.equal(a, b)
 
 
 def test_a_stage_saved_then_amended_into_the_card_is_recorded_and_checked(tmp_path: Path) -> None:

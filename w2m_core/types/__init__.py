@@ -20,7 +20,7 @@ from w2m_core.types._frame import FramedWalk, WalkFrame, framed
 from w2m_core.types._geo import GeoAnchor, check_lonlat
 from w2m_core.types._grid import Cell, CellConfidence, FloorPlanGrid, Seg
 from w2m_core.types._imu import AndroidLogReport, ImuLog, SensorSeries, Waypoints
-from w2m_core.types._method import Method, MethodResult, PreparedRoom
+from w2m_core.types._method import Method, MethodResult, Orient, PreparedRoom, method_orient
 from w2m_core.types._plan import Plan
 from w2m_core.types._registration import RoomRegistration
 from w2m_core.types._transform import RigidTransform
@@ -36,6 +36,7 @@ __all__ = [
     "ImuLog",
     "Method",
     "MethodResult",
+    "Orient",
     "Plan",
     "PreparedRoom",
     "RigidTransform",
@@ -47,5 +48,6 @@ __all__ = [
     "Waypoints",
     "check_lonlat",
     "framed",
+    "method_orient",
     "readonly_array",
 ]

@@ -105,4 +105,16 @@ MethodResult = tuple[FloorPlanGrid, CellConfidence | None]
 
 Method = Callable[[Sequence[PreparedRoom], GridParams], list[MethodResult]]
 """A planning method: prepared rooms in, one labelled grid (and optional probabilities) per room out,
-in the same order. Called once on a whole batch; rooms may have different numbers of walks."""
+in the same order. Called once on a whole batch; rooms may have different numbers of walks. A method
+may carry an ``orient`` attribute (an :data:`Orient`): the pipeline then turns one-walk rooms by its
+answer instead of the walk's dominant orientation (:func:`method_orient`)."""
+
+Orient = Callable[[Sequence[Walk], GridParams], NDArray[np.float64]]
+"""Room orientations of walks, each in its own frame: (k,) radians in [-pi/4, pi/4), with the meaning of
+:func:`w2m_core.grid.dominant_orientation_rad` (the walk is turned by minus it)."""
+
+
+def method_orient(method: Method) -> Orient | None:
+    """The orientation a method chooses for its one-walk rooms (its ``orient`` attribute), or ``None``."""
+    orient: Orient | None = getattr(method, "orient", None)
+    return orient

@@ -1,0 +1,95 @@
+"""Choose the cascade's decision thresholds and wall options on validation rooms only.
+
+Rooms of the validation split of each ``--data`` set are prepared once (end to end: the walk is
+aligned by the pipeline, the plan scored in the walk's frame) and planned by the cascade of
+``--models`` under each setting of one parameter at a time, the others at their current choice
+(coordinate ascent, one pass in the order below). Each parameter is chosen for the mean over the
+sets of the element it decides:
+
+- ``straighten_min_run_cells`` and ``snap_walls_to_ends_m`` (walls): footprint IoU + doors F1;
+- ``door_threshold`` and ``endpoint_door_radius_m``: doors F1;
+- ``furniture_threshold``: furniture F1.
+
+Usage::
+
+    .venv/bin/python benchmarks/choose_cascade_params.py --data data/v2/complex data/v2/measured \\
+        --n 300 --models w2m_core/weights/cascade-v2
+
+Results in docs/benchmarks.md ("Cascade v2: thresholds chosen on validation").
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from storage.datasets import iter_split
+from storage.models import load_cascade
+from w2m_core.cascade import CascadeModels, CascadeParams, cascade_method
+from w2m_core.metrics import aggregate_scores, score_plan
+from w2m_core.pipeline import plan_prepared, prepare_walk
+from w2m_core.synth.dataset import Sample
+from w2m_core.types import PreparedRoom
+
+GRID: list[tuple[str, list[Any], tuple[str, ...]]] = [
+    ("straighten_min_run_cells", [0, 2, 3], ("iou", "doors")),
+    ("snap_walls_to_ends_m", [0.0, 0.5], ("iou", "doors")),
+    ("door_threshold", [0.2, 0.35, 0.5, 0.65, 0.8], ("doors",)),
+    ("endpoint_door_radius_m", [0.0, 0.5, 1.0, 1.5], ("doors",)),
+    ("furniture_threshold", [0.1, 0.2, 0.3, 0.4, 0.5], ("furniture",)),
+]
+
+
+def _scores(
+    models: CascadeModels, params: CascadeParams, sets: list[tuple[list[Sample], list[PreparedRoom]]]
+) -> dict[str, float]:
+    """Mean over the sets of interior F1, IoU, doors F1 and furniture F1."""
+    rows = []
+    for samples, prepared in sets:
+        plans = plan_prepared(prepared, cascade_method(models, params), models.version)
+        t = aggregate_scores([score_plan(p, s.grid) for p, s in zip(plans, samples, strict=True)], "v")
+        rows.append([t.interior.f1, t.footprint_iou, t.doors.f1, t.furniture.f1])
+    m = np.mean(rows, axis=0)
+    return {"interior": float(m[0]), "iou": float(m[1]), "doors": float(m[2]), "furniture": float(m[3])}
+
+
+def main() -> None:
+    """Print one table row per setting tried and the chosen parameters."""
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", type=Path, nargs="+", required=True)
+    ap.add_argument("--n", type=int, default=300)
+    ap.add_argument("--models", type=Path, default=None)
+    args = ap.parse_args()
+    models = load_cascade() if args.models is None else load_cascade(args.models)
+    sets = []
+    for root in args.data:
+        samples = list(iter_split(root, "val", args.n))
+        sets.append((samples, [prepare_walk(s.walks[0]) for s in samples]))
+    print(
+        f"{models.version}; validation rooms: {', '.join(f'{r} ({len(s)})' for r, (s, _) in zip(args.data, sets, strict=True))}\n"
+    )
+    print("| parameter | value | interior F1 | IoU | doors F1 | furniture F1 |")
+    print("|---|---:|---:|---:|---:|---:|")
+    params = CascadeParams()
+    for name, values, targets in GRID:
+        best, best_value = -1.0, getattr(params, name)
+        for value in values:
+            s = _scores(models, replace(params, **{name: value}), sets)
+            print(
+                f"| {name} | {value} | {s['interior']:.3f} | {s['iou']:.3f} | {s['doors']:.3f} | {s['furniture']:.3f} |",
+                flush=True,
+            )
+            objective = sum(s[t] for t in targets)
+            if objective > best + 1e-9:
+                best, best_value = objective, value
+        params = replace(params, **{name: best_value})
+    chosen = {name: getattr(params, name) for name, _, _ in GRID}
+    print(f"\nchosen: {chosen}")
+
+
+if __name__ == "__main__":
+    main()
