@@ -22,7 +22,7 @@ def train_cmd(
     ] = "all",
     data: Annotated[
         Path, typer.Option(help="folder with the simple/, complex/ and measured/ data sets")
-    ] = Path("data"),
+    ] = Path("data/v2"),
     out: Annotated[Path | None, typer.Option(help="model folder to write (default: the shipped one)")] = None,
     threads: Annotated[int, typer.Option(help="torch threads")] = 2,
     width: Annotated[int, typer.Option(help="U-Net first-layer width")] = 16,

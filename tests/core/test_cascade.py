@@ -21,7 +21,16 @@ from w2m_core.cascade import (
 )
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import segments_from_cells, transform_grid
-from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
+from w2m_core.nn import (
+    N_END_FEATURES,
+    N_NODE_FEATURES,
+    N_WALK_CHANNELS,
+    DoorGCN,
+    UNet,
+    n_walks_node_features,
+    room_walk_maps,
+)
+from w2m_core.params import GridParams
 from w2m_core.pipeline import plan_many, plan_walks, prepare_walk
 from w2m_core.training import augment_maps
 from w2m_core.types import Cell, Seg, Walk
@@ -340,3 +349,77 @@ def test_endpoint_doors_are_for_one_walk_rooms_unless_asked(models: CascadeModel
     asked = CascadeParams(door_threshold=0.999, fused_door_threshold=0.999, fused_endpoint_door_radius_m=3.0)
     ((with_ends, _),) = run_cascade(models, prep.idm[None], asked, endpoints_m=ends, walk_idms=twice)
     assert len(door_segments(with_ends)) == 1
+
+
+class _ReadsEnds(torch.nn.Module):
+    """A stand-in v2 door network: a door wherever a walk end lies within 0.5 m along the wall and 1.5 m across."""
+
+    n_node_features = N_NODE_FEATURES + N_END_FEATURES
+
+    def forward(self, data: Batch) -> torch.Tensor:
+        assert data.x.shape[1] == self.n_node_features
+        near = (data.x[:, -2] <= 0.25) & (data.x[:, -1] <= 0.75)  # 0.5 m and 1.5 m / END_REACH_M
+        return torch.stack([torch.zeros(len(near)), torch.where(near, 5.0, -5.0)], dim=1)
+
+
+class _SpreadWalk4(_SpreadWalk):
+    """:class:`_SpreadWalk` reading the inverse-distance map of the four walk channels."""
+
+    in_channels = N_WALK_CHANNELS
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return super().forward(x[:, :1])
+
+
+def _v2_models(
+    doors: torch.nn.Module | None = None, footprint: torch.nn.Module | None = None
+) -> CascadeModels:
+    torch.manual_seed(3)
+    return CascadeModels(
+        footprint if footprint is not None else UNet(N_WALK_CHANNELS, 2, width=4),  # type: ignore[arg-type]
+        doors if doors is not None else DoorGCN(n_node_features=N_NODE_FEATURES + N_END_FEATURES),  # type: ignore[arg-type]
+        UNet(N_WALK_CHANNELS + 3, 2, width=4),
+        "test-v2",
+    ).eval()
+
+
+def test_a_v2_model_set_plans_rooms_of_one_and_of_two_walks() -> None:
+    """The walk channels reach the networks of one-walk and fused rooms alike; the plans are well formed."""
+    m = _v2_models()
+    loop = rectangle_loop(4, 3)
+    plans = plan_many([[loop], [loop, rectangle_loop(4, 3)]], cascade_method(m), m.version)
+    assert [p.n_walks for p in plans] == [1, 2]
+    for p in plans:
+        assert p.confidence is not None and p.confidence.interior_prob.shape == (64, 64)
+
+
+def test_a_v2_model_set_needs_the_walk_channels() -> None:
+    prep = prepare_walk(rectangle_loop(4, 3))
+    with pytest.raises(InvalidInputError, match="walk_maps"):
+        run_cascade(_v2_models(), prep.idm[None], endpoints_m=prep.walk_grid.xy_m[[0, -1]][None])
+
+
+def test_the_v2_door_network_reads_each_walks_own_ends() -> None:
+    """A door network that calls a door only where a walk end lies: the door comes out at the walk's start."""
+    loop_walk = rectangle_loop(4, 3)
+    prep = prepare_walk(loop_walk)
+    m = _v2_models(_ReadsEnds(), _SpreadWalk4())
+    maps = room_walk_maps(prep.idm, [prep.walk_grid], GridParams())
+    ends = prep.walk_grid.xy_m[[0, -1]]
+    ((grid, conf),) = run_cascade(
+        m,
+        prep.idm[None],
+        CascadeParams(endpoint_door_radius_m=0.0),
+        endpoints_m=ends[None],
+        walk_maps=maps[None],
+    )
+    c = 0.25
+    ih, jh = np.nonzero(grid.door_h)  # horizontal segment (i, j): y = i c, x in [j c, (j + 1) c]
+    iv, jv = np.nonzero(grid.door_v)  # vertical segment (i, j): x = j c, y in [i c, (i + 1) c]
+    mids = np.concatenate([np.c_[(jh + 0.5) * c, ih * c], np.c_[jv * c, (iv + 0.5) * c]])
+    assert len(mids) >= 4  # one door of 1 m (door_width_segments), at least
+    nearest = np.min(np.hypot(*(mids[:, None, :] - ends[None]).transpose(2, 0, 1)), axis=1)
+    # every door segment lies by the walk's ends (the stand-in's walls run 1.25 m outside the walk;
+    # the room's far walls are more than 4 m away)
+    assert float(nearest.max()) <= 2.0
+    assert float(max(conf.door_prob_h.max(), conf.door_prob_v.max())) > 0.99
