@@ -23,7 +23,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -36,22 +36,25 @@ from w2m_core.synth.dataset import Sample
 from w2m_core.types import PreparedRoom
 
 GRID: list[tuple[str, list[Any], tuple[str, ...]]] = [
-    ("straighten_min_run_cells", [0, 2, 3], ("iou", "doors")),
+    ("straighten_min_run_cells", [0, 2], ("iou", "doors")),
     ("snap_walls_to_ends_m", [0.0, 0.5], ("iou", "doors")),
-    ("door_threshold", [0.2, 0.35, 0.5, 0.65, 0.8], ("doors",)),
+    ("door_threshold", [0.2, 0.35, 0.5, 0.65], ("doors",)),
     ("endpoint_door_radius_m", [0.0, 0.5, 1.0, 1.5], ("doors",)),
-    ("furniture_threshold", [0.1, 0.2, 0.3, 0.4, 0.5], ("furniture",)),
+    ("furniture_threshold", [0.1, 0.2, 0.3, 0.4], ("furniture",)),
 ]
 
 
-def _scores(
-    models: CascadeModels, params: CascadeParams, sets: list[tuple[list[Sample], list[PreparedRoom]]]
-) -> dict[str, float]:
+Set = tuple[list[Sample], list[PreparedRoom], Literal["none", "bbox_centre"]]
+"""A validation set: its rooms, prepared, and how plans are aligned to the truth for scoring."""
+
+
+def _scores(models: CascadeModels, params: CascadeParams, sets: list[Set]) -> dict[str, float]:
     """Mean over the sets of interior F1, IoU, doors F1 and furniture F1."""
     rows = []
-    for samples, prepared in sets:
+    for samples, prepared, align in sets:
         plans = plan_prepared(prepared, cascade_method(models, params), models.version)
-        t = aggregate_scores([score_plan(p, s.grid) for p, s in zip(plans, samples, strict=True)], "v")
+        scores = [score_plan(p, s.grid, align=align) for p, s in zip(plans, samples, strict=True)]
+        t = aggregate_scores(scores, "v")
         rows.append([t.interior.f1, t.footprint_iou, t.doors.f1, t.furniture.f1])
     m = np.mean(rows, axis=0)
     return {"interior": float(m[0]), "iou": float(m[1]), "doors": float(m[2]), "furniture": float(m[3])}
