@@ -68,13 +68,16 @@ def main() -> None:
     ap.add_argument("--models", type=Path, default=None)
     args = ap.parse_args()
     models = load_cascade() if args.models is None else load_cascade(args.models)
-    sets = []
+    sets: list[Set] = []
     for root in args.data:
         samples = list(iter_split(root, "val", args.n))
-        sets.append((samples, [prepare_walk(s.walks[0]) for s in samples]))
-    print(
-        f"{models.version}; validation rooms: {', '.join(f'{r} ({len(s)})' for r, (s, _) in zip(args.data, sets, strict=True))}\n"
-    )
+        # measured-like walks carry odometry errors: scored as the paper does, bounding boxes centred
+        align: Literal["none", "bbox_centre"] = (
+            "bbox_centre" if read_manifest(root)["spec"].get("noise") == "measured" else "none"
+        )
+        sets.append((samples, [prepare_walk(s.walks[0]) for s in samples], align))
+        print(f"{root}: {len(samples)} validation rooms, scored with align={align}")
+    print(f"\n{models.version}\n")
     print("| parameter | value | interior F1 | IoU | doors F1 | furniture F1 |")
     print("|---|---:|---:|---:|---:|---:|")
     params = CascadeParams()
