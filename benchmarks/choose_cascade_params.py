@@ -27,7 +27,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from storage.datasets import iter_split
+from storage.datasets import iter_split, read_manifest
 from storage.models import load_cascade
 from w2m_core.cascade import CascadeModels, CascadeParams, cascade_method
 from w2m_core.metrics import aggregate_scores, score_plan
