@@ -38,9 +38,9 @@ from w2m_core.types import PreparedRoom
 GRID: list[tuple[str, list[Any], tuple[str, ...]]] = [
     ("straighten_min_run_cells", [0, 2], ("iou", "doors")),
     ("snap_walls_to_ends_m", [0.0, 0.5], ("iou", "doors")),
-    ("door_threshold", [0.2, 0.35, 0.5, 0.65], ("doors",)),
+    ("door_threshold", [0.2, 0.35, 0.5, 0.65, 0.8], ("doors",)),
     ("endpoint_door_radius_m", [0.0, 0.5, 1.0, 1.5], ("doors",)),
-    ("furniture_threshold", [0.1, 0.2, 0.3, 0.4], ("furniture",)),
+    ("furniture_threshold", [0.05, 0.1, 0.2, 0.3, 0.4], ("furniture",)),
 ]
 
 
@@ -66,6 +66,12 @@ def main() -> None:
     ap.add_argument("--data", type=Path, nargs="+", required=True)
     ap.add_argument("--n", type=int, default=300)
     ap.add_argument("--models", type=Path, default=None)
+    ap.add_argument(
+        "--params", default=None, help="comma-separated parameters to sweep (default: all, in order)"
+    )
+    ap.add_argument(
+        "--set", action="append", default=[], help="NAME=VALUE: a parameter fixed before the sweep"
+    )
     args = ap.parse_args()
     models = load_cascade() if args.models is None else load_cascade(args.models)
     sets: list[Set] = []
@@ -81,7 +87,13 @@ def main() -> None:
     print("| parameter | value | interior F1 | IoU | doors F1 | furniture F1 |")
     print("|---|---:|---:|---:|---:|---:|")
     params = CascadeParams()
+    for fixed in args.set:
+        name, value = fixed.split("=")
+        params = replace(params, **{name: type(getattr(params, name))(value)})
+    chosen_names = None if args.params is None else set(args.params.split(","))
     for name, values, targets in GRID:
+        if chosen_names is not None and name not in chosen_names:
+            continue
         best, best_value = -1.0, getattr(params, name)
         for value in values:
             s = _scores(models, replace(params, **{name: value}), sets)
