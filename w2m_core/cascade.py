@@ -105,10 +105,8 @@ class CascadeParams:
 
     Attributes
     ----------
-    door_threshold : calibrated door probability from which a boundary segment is a door; 0.8,
-        chosen for ``w2m-cascade-2`` on the validation rooms for the door F1 of the paper's metric
-        (``benchmarks/choose_cascade_params.py``, docs/benchmarks.md; ``w2m-cascade-1.2`` was chosen
-        at 0.35).
+    door_threshold : calibrated door probability from which a boundary segment is a door; 0.8, chosen
+        for ``w2m-cascade-2`` on validation rooms (docs/benchmarks.md; 0.35 for ``w2m-cascade-1.2``).
     furniture_threshold : calibrated furniture probability from which an interior cell is furniture;
         0.1, chosen on the validation rooms for the F1 of the paper's metric (docs/benchmarks.md: 0.5,
         the most probable label, under-calls a class that covers 10-35 % of a room).
@@ -117,9 +115,8 @@ class CascadeParams:
     endpoint_door_radius_m : if > 0, a door is also put on the wall nearest to each end of the walk,
         when within this distance (the nearest straight run of at least two segments,
         :func:`w2m_core.postprocess.endpoint_door_labels`; people enter and leave through doors, paper
-        Sec. 7.2); 0.5 m, chosen for ``w2m-cascade-2`` on two validation sets of one-walk rooms
-        (docs/benchmarks.md, "Cascade v2"; 1.0 m for ``w2m-cascade-1.2``); 0 keeps the paper's
-        cascade. For rooms of one walk only.
+        Sec. 7.2); 0.5 m, chosen for ``w2m-cascade-2`` on validation rooms (1.0 m for 1.2); 0 keeps
+        the paper's cascade. For rooms of one walk only.
     door_pooling : how a room with several walks pools its per-walk door probabilities (see the
         module docstring); no effect on one walk, nor when the model set has ``doors_fused``. ``"mean"`` was best on the validation rooms
         (``benchmarks/eval_fusion.py``, docs/benchmarks.md).

@@ -4,6 +4,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 import torch
 
 from flows.train import (
@@ -17,6 +18,7 @@ from flows.train import (
     train_fused_doors,
     train_fused_footprint,
 )
+from w2m_core.errors import InvalidInputError
 from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
 
 
@@ -33,7 +35,7 @@ def test_the_stage_fine_tunes_the_footprint_network_and_calibrates_it(tmp_path: 
     torch.manual_seed(0)
     base = UNet(1, 2, width=4)
     torch.save(base.state_dict(), tmp_path / "footprint.pt")
-    budget = TrainBudget(width=4, n_fused=8, n_fused_val=4, fused_epochs=1)
+    budget = TrainBudget(width=4, n_fused=8, n_fused_val=4, fused_epochs=1, walk_channels=False)
     train_fused_footprint(tmp_path, tmp_path, budget, lambda _: None)
     tuned = torch.load(tmp_path / FUSED_FILE, weights_only=True)
     assert any(not torch.equal(tuned[k], v) for k, v in base.state_dict().items())  # it trained
@@ -41,6 +43,12 @@ def test_the_stage_fine_tunes_the_footprint_network_and_calibrates_it(tmp_path: 
     assert len(history["main"]) == 1 and np.isfinite(history["main"][0]["train_loss"])
     _, t, ece = calibrate_fused(tmp_path, budget, lambda _: None)
     assert 0.0 < t < 100.0 and 0.0 <= ece["after"] <= 1.0 and ece["n"] > 0
+
+
+def test_the_stage_refuses_a_budget_of_walk_channels(tmp_path: Path) -> None:
+    """w2m-cascade-2's footprint network reads four maps; the fused stage fine-tunes a paper-input one."""
+    with pytest.raises(InvalidInputError, match="paper's input"):
+        train_fused_footprint(tmp_path, tmp_path, TrainBudget(width=4, n_fused=8), lambda _: None)
 
 
 def test_fused_door_rooms_are_deterministic_and_skip_the_footprint_rooms() -> None:

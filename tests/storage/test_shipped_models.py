@@ -36,7 +36,7 @@ def test_shipped_cascade_plans_generated_rooms_end_to_end() -> None:
         assert p.model_version == models.version
         assert p.confidence is not None
         assert 0.0 <= p.footprint_confidence <= 1.0
-    # the learned footprint beats the heuristic one on the same rooms (test split: IoU 0.60 vs 0.52)
+    # the learned footprint beats the heuristic one on the same rooms (test split: IoU 0.61 vs 0.52)
     assert _mean_iou(samples, plans) > _mean_iou(samples, plan_many(walks)) + 0.03
 
 
