@@ -26,8 +26,8 @@ The networks were trained on single walks. A room with several registered walks 
   ``CascadeParams.fused_door_threshold``. Without it (older model folders) the single-walk network
   classifies the loop **once per walk**, the node features reading that walk's own map, and the
   calibrated per-segment probabilities ``p_1 .. p_w`` are pooled (``CascadeParams.door_pooling``):
-  ``"mean"`` (the default: a door is where the walks agree on average, so a wall one walk happened
-  to touch does not become a door), ``"max"`` (a door is where any walk shows one), ``"noisy_or"``
+  ``"mean"`` (a door is where the walks agree on average), ``"max"`` (the default: a door is where any
+  walk shows one, as each walk's ends show its own doors), ``"noisy_or"``
   (``1 - prod_k (1 - p_k)``), or ``"fused"`` (one graph on the fused map). Door cleaning then
   applies as for one walk, and the endpoint rule (every walk's two ends) at
   ``CascadeParams.fused_endpoint_door_radius_m``.
@@ -118,8 +118,8 @@ class CascadeParams:
         Sec. 7.2); 0.5 m, chosen for ``w2m-cascade-2`` on validation rooms (1.0 m for 1.2); 0 keeps
         the paper's cascade. For rooms of one walk only.
     door_pooling : how a room with several walks pools its per-walk door probabilities (see the
-        module docstring); no effect on one walk, nor when the model set has ``doors_fused``. ``"mean"`` was best on the validation rooms
-        (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
+        module docstring); no effect on one walk, nor with ``doors_fused``. ``"max"``: best for
+        ``w2m-cascade-2`` on validation rooms (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
     fused_interior_threshold : interior probability from which a cell is inside, for a room with
         several walks, read from ``CascadeModels.footprint_fused`` (one walk: 0.5 from the single-walk
         network, the paper's cascade); chosen on the validation rooms (docs/benchmarks.md).
@@ -149,7 +149,7 @@ class CascadeParams:
     door_width_segments: int = 4
     footprint: FootprintRegParams = FootprintRegParams()
     endpoint_door_radius_m: float = 0.5
-    door_pooling: DoorPooling = "mean"
+    door_pooling: DoorPooling = "max"
     fused_interior_threshold: float = 0.5
     fused_door_threshold: float = 0.5
     fused_furniture_threshold: float = 0.1
