@@ -220,15 +220,14 @@ def load_arrays(
             parts["idm"].append(z["idm"][:take, walk])
             for k in ("cells", "seg_h", "seg_v", "index"):
                 parts[k].append(z[k][:take])
-        if channels:
-            samples = read_shard(shard)[:take]
-            times = [walk_time_channels(s.walks[walk]) for s in samples]
-            parts["walk"].append(
-                np.concatenate([parts["idm"][-1][:, None], np.stack(times).astype(np.float16)], axis=1)
-            )
-            parts["ends_m"].append(
-                np.stack([s.walks[walk].xy_m[[0, -1]] for s in samples]).astype(np.float32)
-            )
+            if channels:  # the walks from the arrays already open, not the shard read again
+                w, off = z["idm"].shape[1], z["walk_offsets"]
+                t_s, xy_m = z["walk_t_s"], z["walk_xy_m"]
+                rows = [slice(off[k * w + walk], off[k * w + walk + 1]) for k in range(take)]
+                walks = [Walk(t_s[r], xy_m[r].astype(np.float64)) for r in rows]
+                times = np.stack([walk_time_channels(x) for x in walks]).astype(np.float16)
+                parts["walk"].append(np.concatenate([parts["idm"][-1][:, None], times], axis=1))
+                parts["ends_m"].append(np.stack([x.xy_m[[0, -1]] for x in walks]).astype(np.float32))
         total += take
         if limit is not None and total >= limit:
             break

@@ -204,15 +204,5 @@ def room_walk_maps(
     ``walks_grid``: the room's registered walks in the grid frame; ``idm`` their fused map
     (:attr:`w2m_core.types.PreparedRoom.idm`). See :func:`w2m_core.nn.walk_channels`.
     """
-    time_maps = fuse_walk_channels(
-        np.stack(
-            [
-                np.concatenate(
-                    [np.zeros((1, grid.n_cells, grid.n_cells), np.float32), walk_time_channels(w, grid)]
-                )
-                for w in walks_grid
-            ]
-        )
-    )
-    time_maps[0] = np.asarray(idm, np.float32)
-    return time_maps
+    times = np.max([walk_time_channels(w, grid) for w in walks_grid], axis=0)  # the fusion of the maps
+    return np.concatenate([np.asarray(idm, np.float32)[None], times]).astype(np.float32)
