@@ -21,4 +21,7 @@ done
 $BIN/w2m eval --data "$W/complex" --split test --n 500 --method rules
 $BIN/w2m eval --data "$W/measured" --split test --n 500 --method rules --align bbox_centre
 $BIN/w2m eval --data "$W/real" --split test --n 500 --method rules
+for b in tour visits wander; do
+  $BIN/w2m eval --data "$W/real" --split test --n 500 --method rules --behaviour "$b"
+done
 $BIN/python benchmarks/eval_independent.py --rooms 500 --seed 0 --work "$W/independent"
