@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage, signal
+from scipy import ndimage
 
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
 from w2m_core.geo import relative_transform
@@ -243,6 +243,8 @@ def register_candidates(
         shift_m = (np.arange(2 * n_cells - 1) - (n_cells - 1)) * c  # of the full correlation
         inside = np.hypot(shift_m[None, :] - cx, shift_m[:, None] - cy) <= radius
         allowed = inside if inside.any() else None
+
+    from scipy import signal  # here: a one-walk plan does not pay for importing scipy.signal
 
     def at(angle_rad: float) -> tuple[float, RigidTransform, NDArray[np.float64]]:
         turn = RigidTransform(angle_rad, (half, half), (half, half))

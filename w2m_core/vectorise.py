@@ -21,7 +21,10 @@ __all__ = ["evidence_confidences", "grid_to_plan", "probability_confidences"]
 
 
 def evidence_confidences(
-    grid: FloorPlanGrid, idm: NDArray[np.float32]
+    grid: FloorPlanGrid,
+    idm: NDArray[np.float32],
+    doors: list[LineString] | None = None,
+    furniture: MultiPolygon | None = None,
 ) -> tuple[float, tuple[float, ...], tuple[float, ...]]:
     """Feature confidences from walk evidence, for methods without probabilities.
 
@@ -29,6 +32,9 @@ def evidence_confidences(
     - door: the mean inverse-distance value of the interior cells just inside the door;
     - furniture region: the fraction of the free cells bordering it (4-neighbourhood) that the walk
       came within the cut-off of, i.e. how well the walk encloses it.
+
+    ``doors`` and ``furniture``: the grid's :func:`door_segments` and the
+    :func:`mask_to_polygons` of its furniture mask, when already made.
 
     Returns
     -------
@@ -39,18 +45,18 @@ def evidence_confidences(
     free = grid.free
     fp = float(seen[free].mean()) if free.any() else 0.0
     c = grid.cell_size_m
-    doors = []
-    for line in door_segments(grid):
+    door_confs = []
+    for line in door_segments(grid) if doors is None else doors:
         (x0, y0), (x1, y1) = line.coords
         inside = _cells_beside(grid, x0, y0, x1, y1, c)
-        doors.append(float(idm[inside[:, 0], inside[:, 1]].mean()) if inside.size else 0.0)
+        door_confs.append(float(idm[inside[:, 0], inside[:, 1]].mean()) if inside.size else 0.0)
     furn_confs = []
-    furn = mask_to_polygons(grid.furniture, c)
+    furn = mask_to_polygons(grid.furniture, c) if furniture is None else furniture
     for poly in furn.geoms:
         m = polygons_to_mask(poly, grid.n_cells, c)
         ring = ndimage.binary_dilation(m, FOUR_CONNECTED) & ~m & free
         furn_confs.append(float(seen[ring].mean()) if ring.any() else 0.0)
-    return fp, tuple(doors), tuple(furn_confs)
+    return fp, tuple(door_confs), tuple(furn_confs)
 
 
 def _cells_beside(
@@ -73,26 +79,32 @@ def _cells_beside(
 
 
 def probability_confidences(
-    grid: FloorPlanGrid, conf: CellConfidence
+    grid: FloorPlanGrid,
+    conf: CellConfidence,
+    doors: list[LineString] | None = None,
+    furniture: MultiPolygon | None = None,
 ) -> tuple[float, tuple[float, ...], tuple[float, ...]]:
-    """Feature confidences as mean probabilities over the feature's cells or segments."""
+    """Feature confidences as mean probabilities over the feature's cells or segments.
+
+    ``doors`` and ``furniture`` as in :func:`evidence_confidences`.
+    """
     interior = grid.interior
     fp = float(conf.interior_prob[interior].mean()) if interior.any() else 0.0
     c = grid.cell_size_m
-    doors = []
-    for line in door_segments(grid):
+    door_confs = []
+    for line in door_segments(grid) if doors is None else doors:
         (x0, y0), (x1, y1) = line.coords
         if abs(y1 - y0) < abs(x1 - x0):
             i = round(y0 / c)
             j0, j1 = sorted((round(x0 / c), round(x1 / c)))
-            doors.append(float(conf.door_prob_h[i, j0:j1].mean()))
+            door_confs.append(float(conf.door_prob_h[i, j0:j1].mean()))
         else:
             j = round(x0 / c)
             i0, i1 = sorted((round(y0 / c), round(y1 / c)))
-            doors.append(float(conf.door_prob_v[i0:i1, j].mean()))
-    furn = mask_to_polygons(grid.furniture, c)
+            door_confs.append(float(conf.door_prob_v[i0:i1, j].mean()))
+    furn = mask_to_polygons(grid.furniture, c) if furniture is None else furniture
     furn_confs = [float(conf.furniture_prob[polygons_to_mask(p, grid.n_cells, c)].mean()) for p in furn.geoms]
-    return fp, tuple(doors), tuple(furn_confs)
+    return fp, tuple(door_confs), tuple(furn_confs)
 
 
 def grid_to_plan(
@@ -121,14 +133,15 @@ def grid_to_plan(
     confidence : per-cell probabilities on ``grid``, when the method gives them.
     n_walks, walks_grid, registration : the walks that went in (see :class:`~w2m_core.types.Plan`).
     """
+    door_lines = door_segments(grid)
+    furn_grid = mask_to_polygons(grid.furniture, grid.cell_size_m)
     if confidence is None:
-        fp_conf, door_conf, furn_conf = evidence_confidences(grid, idm)
+        fp_conf, door_conf, furn_conf = evidence_confidences(grid, idm, door_lines, furn_grid)
     else:
-        fp_conf, door_conf, furn_conf = probability_confidences(grid, confidence)
+        fp_conf, door_conf, furn_conf = probability_confidences(grid, confidence, door_lines, furn_grid)
     back = transform.shapely_inverse_coefficients()
     footprint = affinity.affine_transform(footprint_polygon(grid), back)
-    doors = tuple(affinity.affine_transform(d, back) for d in door_segments(grid))
-    furn_grid = mask_to_polygons(grid.furniture, grid.cell_size_m)
+    doors = tuple(affinity.affine_transform(d, back) for d in door_lines)
     furn_polys: list[Polygon] = []
     confs: list[float] = []
     for poly, cf in zip(furn_grid.geoms, furn_conf, strict=True):

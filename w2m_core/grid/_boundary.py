@@ -66,34 +66,33 @@ class BoundaryLoop:
         (as in PlanIT's room graph).
         """
         m = len(self)
-        lut = {
-            (int(o), int(i), int(j)): k
-            for k, (o, (i, j)) in enumerate(zip(self.orientation, self.index, strict=True))
-        }
-        out = np.empty(m, dtype=np.int64)
-        n_max = int(self.index.max()) + 2
-        for k in range(m):
-            o = int(self.orientation[k])
-            ci, cj = (int(v) for v in self.inside_cell[k])
-            d = self.direction[k]
-            # Right-hand normal of the direction (dx, dy) is (dy, -dx): the step into the interior.
-            step_x, step_y = round(d[1]), round(-d[0])
-            for _ in range(2 * n_max):
-                key = _exit_segment(o, ci, cj, step_x, step_y)
-                if key in lut:
-                    out[k] = lut[key]
-                    break
-                ci, cj = ci + step_y, cj + step_x
-            else:  # pragma: no cover - a closed loop always has an opposite segment
-                out[k] = k
+        n = int(max(self.index.max(), self.inside_cell.max())) + 2
+        # loop index of every segment, by orientation and (i, j); -1 where the loop has none
+        lut = np.full((2, n + 1, n + 1), -1, dtype=np.int64)
+        lut[self.orientation, self.index[:, 0], self.index[:, 1]] = np.arange(m)
+        d = self.direction
+        # Right-hand normal of the direction (dx, dy) is (dy, -dx): the step into the interior.
+        step_x = np.rint(d[:, 1]).astype(np.int64)
+        step_y = np.rint(-d[:, 0]).astype(np.int64)
+        o = self.orientation.astype(np.int64)
+        horizontal = o == HORIZONTAL
+        ci, cj = self.inside_cell[:, 0].copy(), self.inside_cell[:, 1].copy()
+        out = np.arange(m, dtype=np.int64)  # a closed loop always finds one; itself otherwise
+        todo = np.arange(m)
+        for _ in range(2 * n):  # every ray marches one cell per step, all rays at once
+            # the segment crossed when leaving cell (ci, cj) along the ray
+            ei = ci + (horizontal[todo] & (step_y[todo] > 0))
+            ej = cj + (~horizontal[todo] & (step_x[todo] > 0))
+            inside = (ei >= 0) & (ej >= 0) & (ei <= n) & (ej <= n)
+            hit = np.full(todo.shape, -1, dtype=np.int64)
+            hit[inside] = lut[o[todo][inside], ei[inside], ej[inside]]
+            found = hit >= 0
+            out[todo[found]] = hit[found]
+            keep = ~found
+            todo, ci, cj = todo[keep], ci[keep] + step_y[todo[keep]], cj[keep] + step_x[todo[keep]]
+            if todo.size == 0:
+                break
         return out
-
-
-def _exit_segment(o: int, ci: int, cj: int, step_x: int, step_y: int) -> tuple[int, int, int]:
-    """The segment crossed when leaving cell (ci, cj) in direction (step_x, step_y)."""
-    if o == HORIZONTAL:
-        return (HORIZONTAL, ci + 1, cj) if step_y > 0 else (HORIZONTAL, ci, cj)
-    return (VERTICAL, ci, cj + 1) if step_x > 0 else (VERTICAL, ci, cj)
 
 
 def extract_boundary_loop(interior: NDArray[np.bool_], cell_size_m: float = 0.25) -> BoundaryLoop:

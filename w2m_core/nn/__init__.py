@@ -10,6 +10,7 @@ from w2m_core.nn._door_gcn import (
     BLOCK_WIDTHS,
     FILTER_HIDDEN,
     DoorGCN,
+    GraphTensors,
     balanced_door_weight,
     door_loss,
     gcn_train_step,
@@ -20,6 +21,8 @@ from w2m_core.nn._door_graph import (
     N_END_FEATURES,
     N_NODE_FEATURES,
     DoorGraph,
+    DoorGraphBatch,
+    batch_door_graphs,
     build_door_graph,
     build_walks_door_graph,
     door_graph_to_pyg,
@@ -27,6 +30,7 @@ from w2m_core.nn._door_graph import (
     n_node_features,
     n_walks_node_features,
 )
+from w2m_core.nn._edge_conv import EdgeConditionedConv
 from w2m_core.nn._inputs import (
     N_WALK_CHANNELS,
     WalkChannelParams,
@@ -50,9 +54,13 @@ __all__ = [
     "N_WALK_CHANNELS",
     "DoorGCN",
     "DoorGraph",
+    "DoorGraphBatch",
+    "EdgeConditionedConv",
+    "GraphTensors",
     "UNet",
     "WalkChannelParams",
     "balanced_door_weight",
+    "batch_door_graphs",
     "build_door_graph",
     "build_walks_door_graph",
     "door_cell_maps",

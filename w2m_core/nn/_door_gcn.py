@@ -11,14 +11,30 @@ Graphs", CVPR 2017.
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import torch
 from torch import Tensor, nn
 from torch.nn import functional
-from torch_geometric.data import Data  # type: ignore[import-untyped]
-from torch_geometric.nn import NNConv  # type: ignore[import-untyped]
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.nn._door_graph import N_EDGE_FEATURES, N_NODE_FEATURES
+from w2m_core.nn._edge_conv import EdgeConditionedConv, edge_groups
+
+
+class GraphTensors(Protocol):
+    """What the door network reads from a graph or a batch of graphs.
+
+    A PyG ``Data`` / ``Batch`` (training), or a :class:`~w2m_core.nn.DoorGraphBatch` (planning).
+    """
+
+    @property
+    def x(self) -> Tensor: ...
+    @property
+    def edge_index(self) -> Tensor: ...
+    @property
+    def edge_attr(self) -> Tensor: ...
+
 
 BLOCK_WIDTHS = (64, 128, 128, 64, 2)
 """Output depth of the five edge-conditioned convolution blocks (paper Sec. 6)."""
@@ -42,7 +58,9 @@ def _filter_network(n_edge_features: int, in_channels: int, out_channels: int) -
 class DoorGCN(nn.Module):
     r"""Dynamic edge-conditioned GCN (ECC) classifying every boundary segment as wall (0) or door (1).
 
-    Five blocks of PyG ``NNConv`` with output depths 64, 128, 128, 64, 2. Each convolution computes
+    Five edge-conditioned convolutions (:class:`~w2m_core.nn.EdgeConditionedConv`, PyG's ``NNConv``
+    with mean aggregation, computed once per distinct edge feature) with output depths 64, 128, 128,
+    64, 2. Each convolution computes
 
     .. math:: x'_i = \Theta x_i + b + \frac{1}{|N(i)|} \sum_{j \in N(i)} h_\Theta(e_{j,i})\, x_j
 
@@ -70,16 +88,15 @@ class DoorGCN(nn.Module):
     Notes
     -----
     Measured parameter count with the defaults: 1 157 394 (``DoorGCN().n_parameters()``). Nearly
-    all of it is in the last layers of the filter networks (33 weights per filter entry); the
-    128 x 128 block materialises an (E, 128, 128) filter tensor, so memory grows as 64 KiB per
-    directed edge.
+    all of it is in the last layers of the filter networks (33 weights per filter entry); each
+    distinct edge feature row gets one (in, out) filter, 64 KiB in the 128 x 128 block.
 
     Examples
     --------
-    >>> from torch_geometric.data import Data
+    >>> from w2m_core.nn import DoorGraphBatch
     >>> net = DoorGCN().eval()
-    >>> g = Data(x=torch.zeros(4, 16), edge_index=torch.tensor([[0, 1, 2, 3], [1, 2, 3, 0]]),
-    ...          edge_attr=torch.zeros(4, 2))
+    >>> g = DoorGraphBatch(x=torch.zeros(4, 16), edge_index=torch.tensor([[0, 1, 2, 3], [1, 2, 3, 0]]),
+    ...                    edge_attr=torch.zeros(4, 2), n_nodes=(4,))
     >>> net(g).shape
     torch.Size([4, 2])
     """
@@ -102,7 +119,8 @@ class DoorGCN(nn.Module):
         self.norms = nn.ModuleList()
         c_in = n_node_features
         for c_out in widths:
-            self.convs.append(NNConv(c_in, c_out, _filter_network(n_edge_features, c_in, c_out), aggr="mean"))
+            filters = _filter_network(n_edge_features, c_in, c_out)
+            self.convs.append(EdgeConditionedConv(c_in, c_out, filters))
             c_in = c_out
         for c_out in widths[:-1]:
             self.norms.append(nn.BatchNorm1d(c_out))
@@ -111,12 +129,13 @@ class DoorGCN(nn.Module):
         """Number of trainable parameters."""
         return sum(p.numel() for p in self.parameters() if p.requires_grad)
 
-    def forward(self, data: Data) -> Tensor:
+    def forward(self, data: GraphTensors) -> Tensor:
         """Door/wall logits of every node of a graph or a batch of graphs.
 
         Parameters
         ----------
-        data : ``Data`` or ``Batch`` with ``x``, ``edge_index`` and ``edge_attr``.
+        data : a ``DoorGraphBatch`` or PyG ``Data`` / ``Batch`` with ``x``, ``edge_index`` and
+            ``edge_attr``.
 
         Returns
         -------
@@ -130,14 +149,15 @@ class DoorGCN(nn.Module):
         x, edge_index, edge_attr = _graph_tensors(data, self.n_node_features, self.n_edge_features)
         h = x
         last = len(self.convs) - 1
+        groups = edge_groups(edge_attr) if edge_index.shape[1] else None
         for b, conv in enumerate(self.convs):
-            h = conv(h, edge_index, edge_attr)
+            h = conv(h, edge_index, edge_attr, groups)
             if b < last:
                 h = functional.relu(self.norms[b](h))
         return h
 
 
-def _graph_tensors(data: Data, n_node: int, n_edge: int) -> tuple[Tensor, Tensor, Tensor]:
+def _graph_tensors(data: GraphTensors, n_node: int, n_edge: int) -> tuple[Tensor, Tensor, Tensor]:
     x = getattr(data, "x", None)
     edge_index = getattr(data, "edge_index", None)
     edge_attr = getattr(data, "edge_attr", None)
@@ -203,7 +223,7 @@ def balanced_door_weight(y: Tensor) -> float:
 def gcn_train_step(
     model: nn.Module,
     optimiser: torch.optim.Optimizer,
-    batch: Data,
+    batch: GraphTensors,
     door_weight: float | None = None,
 ) -> float:
     """One optimisation step of the door network on one batch of graphs.

@@ -11,16 +11,20 @@ Networks", SIGGRAPH 2019 (the room graph with opposite-wall edges).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 from numpy.typing import NDArray
-from torch_geometric.data import Data  # type: ignore[import-untyped]
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import HORIZONTAL, BoundaryLoop
 from w2m_core.types import Seg
+
+if TYPE_CHECKING:
+    from torch_geometric.data import Data  # type: ignore[import-untyped]
 
 K_CELLS = 10
 """Inverse-distance cells read to the right of every segment (the paper's k = 10)."""
@@ -326,6 +330,8 @@ def door_graph_to_pyg(graph: DoorGraph, y: NDArray[np.integer] | None = None) ->
     ``Data(x (m, F) float32, edge_index (2, E) int64, edge_attr (E, 2) float32, y (m,) int64)``;
     ``y`` is absent when not given.
     """
+    from torch_geometric.data import Data  # training only: planning does not import PyG
+
     data = Data(
         x=torch.from_numpy(np.array(graph.x, dtype=np.float32)),
         edge_index=torch.from_numpy(np.array(graph.edge_index, dtype=np.int64)),
@@ -340,3 +346,45 @@ def door_graph_to_pyg(graph: DoorGraph, y: NDArray[np.integer] | None = None) ->
             raise InvalidInputError("y must hold 0 (wall) or 1 (door)")
         data.y = torch.from_numpy(yy.astype(np.int64))
     return data
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class DoorGraphBatch:
+    """Door graphs stacked into one disjoint graph, as the door network reads them.
+
+    Attributes
+    ----------
+    x : (N, F) float32 node features of every graph, graph after graph.
+    edge_index : (2, E) int64 edges, node numbers shifted by the nodes of the graphs before.
+    edge_attr : (E, 2) float32 edge features.
+    n_nodes : nodes per graph, in order (``N = sum(n_nodes)``).
+    """
+
+    x: torch.Tensor
+    edge_index: torch.Tensor
+    edge_attr: torch.Tensor
+    n_nodes: tuple[int, ...]
+
+
+def batch_door_graphs(graphs: Sequence[DoorGraph]) -> DoorGraphBatch:
+    """Stack door graphs into one :class:`DoorGraphBatch` (as PyG's ``Batch.from_data_list``, without PyG).
+
+    Raises
+    ------
+    InvalidInputError
+        If no graph is given or their node features differ in width.
+    """
+    if not graphs:
+        raise InvalidInputError("no door graph to batch")
+    widths = {g.x.shape[1] for g in graphs}
+    if len(widths) != 1:
+        raise InvalidInputError(f"the door graphs have node features of widths {sorted(widths)}; use one")
+    sizes = np.array([g.n_nodes for g in graphs], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    edge_index = np.concatenate([g.edge_index + o for g, o in zip(graphs, offsets, strict=True)], axis=1)
+    return DoorGraphBatch(
+        x=torch.from_numpy(np.concatenate([g.x for g in graphs])),
+        edge_index=torch.from_numpy(np.ascontiguousarray(edge_index)),
+        edge_attr=torch.from_numpy(np.concatenate([g.edge_attr for g in graphs])),
+        n_nodes=tuple(int(k) for k in sizes),
+    )

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import signal
 from scipy.ndimage import uniform_filter1d
 
 from w2m_core.errors import InvalidInputError
@@ -66,6 +65,8 @@ def lowpass(x: NDArray[np.float64], rate_hz: float, cutoff_hz: float, order: int
     """
     x = np.asarray(x, dtype=np.float64)
     wn = min(cutoff_hz / (0.5 * rate_hz), 0.99)
+    from scipy import signal  # here, not at import: reading a walk file must not pay for scipy.signal
+
     sos = signal.butter(order, wn, output="sos")
     padlen = min(3 * (2 * sos.shape[0] + 1), max(x.shape[0] - 1, 0))
     return np.asarray(signal.sosfiltfilt(sos, x, padlen=padlen), dtype=np.float64)

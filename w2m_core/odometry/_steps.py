@@ -44,7 +44,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import signal
 
 from w2m_core.odometry._params import PdrParams
 from w2m_core.odometry._signal import lowpass, running_std
@@ -119,6 +118,8 @@ def gait_periodicity(
     half = max(1, round(0.5 * window_s * rate_hz))
     lo_lag = max(1, round(min_lag_s * rate_hz))
     hi_lag = max(lo_lag, round(max_lag_s * rate_hz))
+    from scipy import signal  # not at import (see _signal.lowpass)
+
     out = np.full(idx.shape[0], -1.0)
     for j, i in enumerate(idx.tolist()):
         y = x[max(0, i - half) : i + half + 1]
@@ -176,6 +177,8 @@ def detect_steps(
         return np.zeros(0, dtype=np.int64)
     f = lowpass(a, rate_hz, p.lowpass_hz, p.lowpass_order)
     distance = max(1, round(p.min_step_interval_s * rate_hz))
+    from scipy import signal
+
     peaks, props = signal.find_peaks(
         f, height=p.step_floor_peak_mps2, distance=distance, prominence=p.step_floor_prominence_mps2
     )

@@ -1,0 +1,140 @@
+"""The cascade's trained networks and its decision thresholds (paper Sec. 6)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, get_args
+
+import torch
+
+from w2m_core.errors import InvalidInputError
+from w2m_core.nn import DoorGCN, UNet
+from w2m_core.postprocess import FootprintRegParams
+
+STAGES = ("interior", "doors", "furniture")
+
+DoorPooling = Literal["max", "mean", "noisy_or", "fused"]
+"""How the door probabilities of several walks of one room are pooled per boundary segment."""
+
+
+@dataclass(frozen=True, slots=True)
+class CascadeParams:
+    """Decision thresholds and post-processing of the cascade.
+
+    Attributes
+    ----------
+    door_threshold : calibrated door probability from which a boundary segment is a door; 0.8, chosen
+        for ``w2m-cascade-2`` on validation rooms (docs/benchmarks.md; 0.35 for ``w2m-cascade-1.2``).
+    furniture_threshold : calibrated furniture probability from which an interior cell is furniture;
+        0.1, chosen on the validation rooms for the F1 of the paper's metric (docs/benchmarks.md: 0.5,
+        the most probable label, under-calls a class that covers 10-35 % of a room).
+    door_width_segments : doors are normalised to this many segments (4 = 1 m, paper Sec. 6).
+    footprint : the MRF of the footprint regularisation.
+    endpoint_door_radius_m : if > 0, a door is also put on the wall nearest to each end of the walk,
+        when within this distance (the nearest straight run of at least two segments,
+        :func:`w2m_core.postprocess.endpoint_door_labels`; people enter and leave through doors, paper
+        Sec. 7.2); 0.5 m, chosen for ``w2m-cascade-2`` on validation rooms (1.0 m for 1.2); 0 keeps
+        the paper's cascade. For rooms of one walk only.
+    door_pooling : how a room with several walks pools its per-walk door probabilities (see the
+        module docstring); no effect on one walk, nor with ``doors_fused``. ``"max"``: best for
+        ``w2m-cascade-2`` on validation rooms (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
+    fused_interior_threshold : interior probability from which a cell is inside, for a room with
+        several walks, read from ``CascadeModels.footprint_fused`` (one walk: 0.5 from the single-walk
+        network, the paper's cascade); chosen on the validation rooms (docs/benchmarks.md).
+    fused_door_threshold : calibrated door probability above which a segment of a room with several
+        walks is a door, when ``CascadeModels.doors_fused`` classifies it (otherwise
+        ``door_threshold`` applies); chosen on the validation rooms (docs/benchmarks.md).
+    fused_furniture_threshold : calibrated furniture probability from which an interior cell of a
+        room with several fused walks is furniture (one walk: ``furniture_threshold``); chosen on
+        the validation rooms (docs/benchmarks.md).
+    fused_endpoint_door_radius_m : the same for a room with several fused walks (every walk's two
+        ends); 0 (not chosen on validation for several walks: off).
+    snap_walls_to_ends_m : if > 0, a straight wall run at most this far beyond a walk's end is moved
+        onto the end before the doors are classified (people enter and leave through doors:
+        :func:`w2m_core.postprocess.snap_walls_to_points`); 0 keeps the paper's cascade.
+    straighten_min_run_cells : if > 0, the regularised footprint's walls are straightened so that no
+        wall run is shorter than this many cells, the walked cells kept inside
+        (:func:`w2m_core.postprocess.straighten_walls`), before the doors are classified; 0 keeps the
+        graph cut's walls. Chosen on validation rooms (docs/benchmarks.md, "Cascade v2").
+    orientation_search : one-walk rooms are turned by the candidate orientation on which the
+        footprint network is surest (:func:`w2m_core.orientation.search_orientations_rad`), not by
+        the walk's dominant orientation; the method carries it as its ``orient``
+        (:func:`w2m_core.types.method_orient`).
+    """
+
+    door_threshold: float = 0.8
+    furniture_threshold: float = 0.1
+    door_width_segments: int = 4
+    footprint: FootprintRegParams = FootprintRegParams()
+    endpoint_door_radius_m: float = 0.5
+    door_pooling: DoorPooling = "max"
+    fused_interior_threshold: float = 0.5
+    fused_door_threshold: float = 0.5
+    fused_furniture_threshold: float = 0.1
+    fused_endpoint_door_radius_m: float = 0.0
+    snap_walls_to_ends_m: float = 0.0
+    straighten_min_run_cells: int = 0
+    orientation_search: bool = False
+
+    def __post_init__(self) -> None:
+        for name in (
+            "door_threshold",
+            "furniture_threshold",
+            "fused_interior_threshold",
+            "fused_door_threshold",
+            "fused_furniture_threshold",
+        ):
+            value = getattr(self, name)
+            if not 0.0 < value < 1.0:
+                raise InvalidInputError(f"{name}={value}; it must lie in (0, 1)")
+        for name in ("snap_walls_to_ends_m", "endpoint_door_radius_m", "fused_endpoint_door_radius_m"):
+            if not getattr(self, name) >= 0:
+                raise InvalidInputError(f"{name}={getattr(self, name)}; it must be >= 0")
+        if self.straighten_min_run_cells < 0:
+            raise InvalidInputError(
+                f"straighten_min_run_cells={self.straighten_min_run_cells}; it must be >= 0"
+            )
+        if self.door_pooling not in get_args(DoorPooling):
+            raise InvalidInputError(
+                f"door_pooling={self.door_pooling!r}; use one of {', '.join(get_args(DoorPooling))}"
+            )
+
+
+SINGLE_NETWORK_FUSED_THRESHOLD = 0.7
+"""Interior threshold for a room with several walks when the model set has no ``footprint_fused``:
+the single-walk network's probabilities on a fused map, pulled back (chosen on the validation rooms
+before the fused network existed, docs/benchmarks.md)."""
+
+
+@dataclass(eq=False)
+class CascadeModels:
+    """The trained networks, their calibration temperatures and a version string.
+
+    ``footprint_fused`` and ``doors_fused`` (optional) are the footprint and door networks for rooms
+    with several walks (module docstring), calibrated by ``temperatures["interior_fused"]`` and
+    ``temperatures["doors_fused"]``; ``doors_fused`` reads one graph per room
+    (:func:`w2m_core.nn.build_walks_door_graph`, ``n_walks_node_features()`` features per node).
+    """
+
+    footprint: UNet
+    doors: DoorGCN
+    furniture: UNet
+    version: str
+    temperatures: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 1.0))
+    footprint_fused: UNet | None = None
+    doors_fused: DoorGCN | None = None
+
+    def eval(self) -> CascadeModels:
+        """Put every network in inference mode."""
+        self.footprint.eval()
+        self.doors.eval()
+        self.furniture.eval()
+        for net in (self.footprint_fused, self.doors_fused):
+            if net is not None:
+                net.eval()
+        return self
+
+
+def class1_probability(logits: torch.Tensor, temperature: float) -> torch.Tensor:
+    """Probability of class 1 from (..., 2, ...) logits along dim 1, with a temperature."""
+    return torch.softmax(logits / temperature, dim=1)[:, 1]
