@@ -6,6 +6,7 @@ Exit status 0 on success; on bad input a one-line error on stderr naming the inp
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 from collections.abc import Callable, Sequence
@@ -15,6 +16,7 @@ from typing import Annotated, Any, TypeVar
 import numpy as np
 import typer
 
+from flows.batches import DEFAULT_WORKERS, map_batches, network_threads
 from flows.cli_common import console as console
 from flows.cli_common import err_console as err_console
 from flows.cli_common import fail as _fail
@@ -156,49 +158,33 @@ def plan_many_cmd(
     ] = "auto",
     models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
     batch: Annotated[int, typer.Option(help="rooms per batch of the cascade")] = 32,
+    workers: Annotated[
+        int, typer.Option(help="planning threads; the cores are shared among them")
+    ] = DEFAULT_WORKERS,
 ) -> None:
-    """Plans of many rooms in batches; one bad room is reported and skipped, the others still come out."""
+    """Plans of many rooms in batches; one bad room is reported and skipped, the others still come out.
+
+    Rooms are read, planned and written a batch at a time on ``--workers`` threads (at most twice as
+    many batches in memory at once), so any number of rooms runs in bounded memory.
+    """
     if not rooms_dir.is_dir():
         _fail(f"{rooms_dir}: not a folder")
+    if batch < 1 or workers < 1:
+        _fail(f"--batch {batch} --workers {workers}: both must be at least 1")
     rooms = _room_inputs(rooms_dir)
     if not rooms:
         _fail(f"{rooms_dir}: no room folders or walk files (.csv, .csv.gz, .parquet) inside")
     out.mkdir(parents=True, exist_ok=True)
-    failed: list[tuple[str, str]] = []
     with _user_errors():
         chosen = _method(method, models)
-    from w2m_core.odometry import read_recording
-    from w2m_core.params import GridParams
-    from w2m_core.pipeline import plan_prepared, prepare_walks
-    from w2m_core.types import method_orient
-
-    orient = method_orient(chosen[0])
-    with _progress() as bar:
+    failed: list[tuple[str, str]] = []
+    batches = [rooms[k : k + batch] for k in range(0, len(rooms), batch)]
+    plan_batch = functools.partial(_plan_room_batch, rooms_dir, out, png, chosen)
+    with _progress() as bar, network_threads(workers):
         task = bar.add_task("rooms", total=len(rooms))
-        for k in range(0, len(rooms), batch):
-            ready: list[tuple[str, Any]] = []
-            for name, files in rooms[k : k + batch]:
-                try:
-                    if not files:
-                        raise W2MError(f"{rooms_dir / name}: no walk files inside")
-                    recs = [read_recording(p) for p in files]
-                    # several walks of a room are fused; one walk is turned as the method chooses
-                    angle = None
-                    if orient is not None and len(recs) == 1:
-                        angle = float(orient([recs[0].framed_walk.walk], GridParams())[0])
-                    ready.append((name, prepare_walks([r.framed_walk for r in recs], orientation_rad=angle)))
-                except W2MError as exc:
-                    failed.append((name, str(exc)))
-                    bar.advance(task)
-            if not ready:
-                continue
-            plans = plan_prepared([p for _, p in ready], chosen[0], chosen[1])
-            for (name, _), plan in zip(ready, plans, strict=True):
-                try:
-                    _write_outputs(plan, out / f"{name}.geojson", out / f"{name}.png" if png else None, name)
-                except W2MError as exc:
-                    failed.append((name, str(exc)))
-                bar.advance(task)
+        for n_rooms, batch_failed in map_batches(plan_batch, batches, workers):
+            failed.extend(batch_failed)
+            bar.advance(task, n_rooms)
     ok = len(rooms) - len(failed)
     console.print(f"planned {ok} of {len(rooms)} rooms into {out}")
     for name, why in failed:
@@ -207,6 +193,40 @@ def plan_many_cmd(
         (out / "failed.json").write_text(json.dumps(dict(failed), indent=2))
         if ok == 0:
             raise typer.Exit(2)
+
+
+def _plan_room_batch(
+    rooms_dir: Path, out: Path, png: bool, chosen: tuple[Any, str], rooms: list[tuple[str, list[Path]]]
+) -> tuple[int, list[tuple[str, str]]]:
+    """Read, plan and write one batch of rooms; the rooms that could not be planned, with why."""
+    from w2m_core.odometry import read_recording
+    from w2m_core.params import GridParams
+    from w2m_core.pipeline import plan_prepared, prepare_walks
+    from w2m_core.types import method_orient
+
+    orient = method_orient(chosen[0])
+    failed: list[tuple[str, str]] = []
+    ready: list[tuple[str, Any]] = []
+    for name, files in rooms:
+        try:
+            if not files:
+                raise W2MError(f"{rooms_dir / name}: no walk files inside")
+            recs = [read_recording(p) for p in files]
+            # several walks of a room are fused; one walk is turned as the method chooses
+            angle = None
+            if orient is not None and len(recs) == 1:
+                angle = float(orient([recs[0].framed_walk.walk], GridParams())[0])
+            ready.append((name, prepare_walks([r.framed_walk for r in recs], orientation_rad=angle)))
+        except W2MError as exc:
+            failed.append((name, str(exc)))
+    if ready:
+        plans = plan_prepared([p for _, p in ready], chosen[0], chosen[1])
+        for (name, _), plan in zip(ready, plans, strict=True):
+            try:
+                _write_outputs(plan, out / f"{name}.geojson", out / f"{name}.png" if png else None, name)
+            except W2MError as exc:
+                failed.append((name, str(exc)))
+    return len(rooms), failed
 
 
 @app.command("odometry")

@@ -1,0 +1,270 @@
+"""Throughput of planning with the shipped models: each figure beside what it is compared with.
+
+Run: ``.venv/bin/python benchmarks/bench_throughput.py [--repeats 3] [--skip-reconstruct]``.
+
+Generated rooms (one walk CSV each, ``ROOMS/<room>/walk.csv``, complex family, seed 99) are made once;
+then, in one run:
+
+1. ``w2m plan-many`` on ``--many`` and on ``--few`` rooms (fresh processes, interleaved, median of
+   ``--repeats``): the marginal rate ``(many - few) / (t_many - t_few)`` and its per-room time,
+   beside the per-room forward time of the shipped networks alone on the same rooms' inputs
+   (recorded from one planning pass, then replayed: footprint U-Net, door GCN, furniture U-Net,
+   batches of 32) both on one thread of torch with two cores (torch's threads = 2) and on two
+   threads with one core each, as plan-many runs them; the faster is the yardstick.
+2. ``w2m plan`` of one room beside ``python -c "import torch"`` (fresh processes, interleaved,
+   median of ``2 * repeats + 1``).
+3. Peak RSS of ``w2m plan-many`` on ``--rss-small`` and ``--rss-large`` rooms (the command's own
+   ``ru_maxrss``, read by a parent that runs nothing else).
+4. The reconstruct flow on ``--reconstruct`` changed rooms (ingested first), threads executor, on
+   SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL: rooms/min beside
+   ``w2m plan-many`` on the same rooms in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+_SCRIPT = Path(sys.executable).with_name("w2m")
+W2M = [str(_SCRIPT)] if _SCRIPT.exists() else [sys.executable, "-c", "from flows.cli import main; main()"]
+"""The ``w2m`` command as a user runs it (the venv's console script)."""
+
+
+def make_rooms(root: Path, n: int, start: int = 0) -> Path:
+    """``root/<room>/walk.csv`` for rooms ``start .. start + n - 1`` of one generator stream."""
+    from w2m_core.recordings import write_walk_csv
+    from w2m_core.synth.dataset import SampleSpec, make_sample
+
+    root.mkdir(parents=True, exist_ok=True)
+    spec = SampleSpec(family="complex", seed=99)
+    for k in range(start, start + n):
+        d = root / f"room-{k:05d}"
+        if not (d / "walk.csv").exists():
+            d.mkdir(exist_ok=True)
+            write_walk_csv(make_sample(k, spec).walks[0], d / "walk.csv")
+    return root
+
+
+def subset(src: Path, dst: Path, n: int) -> Path:
+    """A folder of copies of the first ``n`` rooms of ``src`` (copies: the inbox reader skips links)."""
+    dst.mkdir(parents=True, exist_ok=True)
+    for d in sorted(src.iterdir())[:n]:
+        if not (dst / d.name).exists():
+            shutil.copytree(d, dst / d.name)
+    return dst
+
+
+def timed(cmd: list[str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def peak_rss_mb(cmd: list[str]) -> float:
+    """Peak RSS of ``cmd``, MB: a fresh parent runs it and reads its children's ``ru_maxrss``."""
+    probe = (
+        "import resource, subprocess, sys; "
+        "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL); "
+        "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
+    )
+    out = subprocess.run([sys.executable, "-c", probe, *cmd], check=True, capture_output=True, text=True)
+    return int(out.stdout.split()[-1]) / 1024
+
+
+def _forward_child(rooms: str, n: int) -> None:
+    """Per-room forward time of the shipped networks alone (ms), printed as JSON."""
+    import threading
+
+    import torch
+
+    from flows.methods import select_method
+    from storage.models import DEFAULT_MODEL_DIR, load_cascade
+    from w2m_core.errors import W2MError
+    from w2m_core.odometry import read_recording
+    from w2m_core.pipeline import plan_prepared, prepare_walks
+
+    models = load_cascade(DEFAULT_MODEL_DIR).eval()
+    nets = {"footprint": models.footprint, "doors": models.doors, "furniture": models.furniture}
+    seen: dict[str, list[tuple[object, ...]]] = {k: [] for k in nets}
+    hooks = [
+        net.register_forward_pre_hook(lambda _m, args, k=k: seen[k].append(args)) for k, net in nets.items()
+    ]
+    method, version = select_method("cascade")
+    prepared = []
+    for d in sorted(Path(rooms).iterdir())[:n]:
+        try:
+            prepared.append(prepare_walks([read_recording(d / "walk.csv").framed_walk]))
+        except W2MError:
+            continue
+    # the method of select_method wraps the same cached models only if it loaded this folder: use ours
+    from w2m_core.cascade import cascade_method
+
+    method = cascade_method(models)
+    plan_prepared(prepared, method, version)
+    for h in hooks:
+        h.remove()
+    n_rooms = len(prepared)
+    batches = list(zip(seen["footprint"], seen["doors"], seen["furniture"], strict=True))
+
+    def run(part: list[tuple[tuple[object, ...], ...]]) -> None:
+        with torch.inference_mode():
+            for fp, dr, fu in part:
+                models.footprint(*fp)
+                models.doors(*dr)
+                models.furniture(*fu)
+
+    out = {}
+    for name, threads, workers in (("one thread, torch on 2 cores", 2, 1), ("two threads, 1 core each", 1, 2)):
+        torch.set_num_threads(threads)
+        run(batches[:1])  # warm-up
+        times = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            if workers == 1:
+                run(batches)
+            else:
+                parts = [batches[k::workers] for k in range(workers)]
+                ts = [threading.Thread(target=run, args=(p,)) for p in parts]
+                for t in ts:
+                    t.start()
+                for t in ts:
+                    t.join()
+            times.append(time.perf_counter() - t0)
+        out[name] = 1000 * statistics.median(times) / n_rooms
+    print(json.dumps({"rooms": n_rooms, "ms_per_room": out}))
+
+
+def _plan_many(rooms: Path, out: Path, extra: list[str] = ()) -> list[str]:  # type: ignore[assignment]
+    return [*W2M, "plan-many", str(rooms), "--out", str(out), *extra]
+
+
+def bench_plan_many(root: Path, a: argparse.Namespace) -> float:
+    many = subset(root / "all", root / f"many-{a.many}", a.many)
+    few = subset(root / "all", root / f"few-{a.few}", a.few)
+    t_many, t_few = [], []
+    for _ in range(a.repeats):
+        t_few.append(timed(_plan_many(few, root / "out-few")))
+        t_many.append(timed(_plan_many(many, root / "out-many")))
+    dm, df = statistics.median(t_many), statistics.median(t_few)
+    rate = (a.many - a.few) / (dm - df)
+    fwd = subprocess.run(
+        [sys.executable, __file__, "--forward-child", str(many), str(a.many)],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    res = json.loads(fwd.stdout.strip().splitlines()[-1])
+    per_room = 1000 / rate
+    print(f"plan-many: {a.few} rooms {df:.2f} s, {a.many} rooms {dm:.2f} s (medians of {a.repeats})")
+    print(f"  marginal {rate:.1f} rooms/s = {per_room:.2f} ms/room (bar: >= 60 rooms/s)")
+    for name, ms in res["ms_per_room"].items():
+        print(f"  networks alone, {name}: {ms:.2f} ms/room -> plan-many / networks {per_room / ms:.2f}x")
+    best = min(res["ms_per_room"].values())
+    print(f"  per-room time / fastest networks-alone time: {per_room / best:.2f}x (bar: <= 2)")
+    return rate
+
+
+def bench_plan_one(root: Path, a: argparse.Namespace) -> None:
+    one = next((root / "all").iterdir()) / "walk.csv"
+    t_plan, t_torch = [], []
+    for _ in range(2 * a.repeats + 1):
+        t_torch.append(timed([sys.executable, "-c", "import torch"]))
+        t_plan.append(timed([*W2M, "plan", str(one), "--out", str(root / "one.geojson")]))
+    p, t = statistics.median(t_plan), statistics.median(t_torch)
+    print(f"w2m plan of one room {p:.2f} s, python -c 'import torch' {t:.2f} s: {p / t:.2f}x (bar: <= 1.5)")
+
+
+def bench_rss(root: Path, a: argparse.Namespace) -> None:
+    small = subset(root / "all", root / f"rss-{a.rss_small}", a.rss_small)
+    large = subset(root / "all", root / f"rss-{a.rss_large}", a.rss_large)
+    rs = peak_rss_mb(_plan_many(small, root / "out-rss-small"))
+    rl = peak_rss_mb(_plan_many(large, root / "out-rss-large"))
+    print(
+        f"peak RSS of plan-many: {a.rss_small} rooms {rs:.0f} MB, {a.rss_large} rooms {rl:.0f} MB: "
+        f"{rl / rs:.2f}x (bar: <= 1.2)"
+    )
+
+
+def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
+    from prefect.testing.utilities import prefect_test_harness
+
+    from flows.ingest import ingest
+    from flows.reconstruct import reconstruct
+
+    rooms = subset(root / "all", root / f"recon-{a.reconstruct}", a.reconstruct)
+    t_pm = timed(_plan_many(rooms, root / "out-recon"))
+    few = subset(root / "all", root / f"few-{a.few}", a.few)
+    t_few = timed(_plan_many(few, root / "out-few"))
+    pm_rate = 60 * (a.reconstruct - a.few) / (t_pm - t_few)
+    backends = [("sqlite", None)]
+    pg = os.environ.get("W2M_TEST_POSTGRES_URL")
+    if pg:
+        backends.append(("postgresql", pg))
+    with prefect_test_harness(server_startup_timeout=120):
+        for name, url in backends:
+            db = root / f"db-{name}"
+            shutil.rmtree(db, ignore_errors=True)
+            db.mkdir()
+            if url is None:
+                url = f"sqlite:///{db / 'w2m.db'}"
+            else:
+                _reset_postgres(url)
+            got = ingest(str(rooms), url, str(db / "blobs"))
+            done = reconstruct(url, str(db / "blobs"), batch_size=32, executor="threads", n_workers=2)
+            assert done.n_failed == 0, done.failed
+            rate = 60 * done.n_rooms / done.seconds
+            print(
+                f"reconstruct, threads, {name}: {done.n_rooms} changed rooms ({got.n_ingested} walks) in "
+                f"{done.seconds:.1f} s = {rate:.0f} rooms/min; plan-many of the same rooms "
+                f"{pm_rate:.0f} rooms/min (marginal): {rate / pm_rate:.2f}x (bar: >= 0.7)"
+            )
+
+
+def _reset_postgres(url: str) -> None:
+    from sqlalchemy import create_engine, text
+
+    engine = create_engine(url.replace("postgresql://", "postgresql+psycopg://", 1))
+    with engine.begin() as c:
+        c.execute(text("DROP SCHEMA public CASCADE; CREATE SCHEMA public"))
+        c.execute(text("CREATE EXTENSION IF NOT EXISTS postgis"))
+    engine.dispose()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--many", type=int, default=400)
+    ap.add_argument("--few", type=int, default=32)
+    ap.add_argument("--rss-small", type=int, default=200)
+    ap.add_argument("--rss-large", type=int, default=2000)
+    ap.add_argument("--reconstruct", type=int, default=500)
+    ap.add_argument("--skip-reconstruct", action="store_true")
+    ap.add_argument("--work", default="", help="keep the generated rooms here between runs")
+    ap.add_argument("--forward-child", nargs=2)
+    a = ap.parse_args()
+    if a.forward_child:
+        _forward_child(a.forward_child[0], int(a.forward_child[1]))
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(a.work) if a.work else Path(tmp)
+        t0 = time.perf_counter()
+        make_rooms(root / "all", max(a.many, a.rss_large, a.reconstruct))
+        print(f"rooms ready in {time.perf_counter() - t0:.0f} s; load at start: {os.getloadavg()[0]:.2f}")
+        bench_plan_many(root, a)
+        bench_plan_one(root, a)
+        bench_rss(root, a)
+        if not a.skip_reconstruct:
+            bench_reconstruct(root, a)
+        print(f"load at end: {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
