@@ -122,7 +122,10 @@ def _forward_child(rooms: str, n: int) -> None:
                 models.furniture(*fu)
 
     out = {}
-    for name, threads, workers in (("one thread, torch on 2 cores", 2, 1), ("two threads, 1 core each", 1, 2)):
+    for name, threads, workers in (
+        ("one thread, torch on 2 cores", 2, 1),
+        ("two threads, 1 core each", 1, 2),
+    ):
         torch.set_num_threads(threads)
         run(batches[:1])  # warm-up
         times = []

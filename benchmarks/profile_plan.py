@@ -17,6 +17,7 @@ The profiler inflates the Python stages (every call is counted); use the table f
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
 import pstats
 import subprocess
@@ -121,10 +122,8 @@ def main() -> None:
             repo.ensure_room(p.stem)
             repo.ingest_recording(p.stem, p.read_bytes(), format="csv", contributor="bench", walk=rec.walk)
         for p in paths[:8]:  # warm-up, outside the profile
-            try:
+            with contextlib.suppress(W2MError):
                 plan_prepared([prepare_walks([read_recording(p).framed_walk])], method, version)
-            except W2MError:
-                pass
         prof = cProfile.Profile()
         t0 = time.perf_counter()
         prof.enable()
@@ -138,7 +137,7 @@ def main() -> None:
                 except W2MError:
                     continue
             plans = plan_prepared([r[2] for r in ready], method, version)
-            for (p, rec, _), plan in zip(ready, plans, strict=True):
+            for (p, _rec, _), plan in zip(ready, plans, strict=True):
                 write_plan_geojson(plan, root / "out" / f"{p.stem}.geojson")
                 stored = repo.walks_of_room(p.stem)
                 repo.save_plan(p.stem, plan, walk_ids=[w.walk_id for w in stored], param_hash=PARAM_HASH)
@@ -146,7 +145,9 @@ def main() -> None:
         prof.disable()
         wall = time.perf_counter() - t0
     stats = pstats.Stats(prof)
-    print(f"{n_planned} of {a.rooms} rooms planned, torch threads {a.threads}, {wall:.2f} s under the profiler")
+    print(
+        f"{n_planned} of {a.rooms} rooms planned, torch threads {a.threads}, {wall:.2f} s under the profiler"
+    )
     print(f"{'stage':<42} {'ms/room':>8} {'share':>6}")
     for stage, suffix, func in STAGES:
         t = _cumulative(stats, suffix, func)
