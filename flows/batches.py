@@ -10,6 +10,7 @@ Importing this module imports no torch.
 
 from __future__ import annotations
 
+import ctypes
 import os
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -53,18 +54,44 @@ def network_threads(workers: int) -> Iterator[int]:
         torch.set_num_threads(before)
 
 
+def release_free_memory() -> None:
+    """Hand the C heap's free pages back to the system (glibc ``malloc_trim``; elsewhere nothing).
+
+    Planning allocates and frees arrays of many sizes on several threads; glibc keeps what is freed
+    in per-thread arenas, so without this the resident size creeps up with the rooms planned
+    (docs/benchmarks.md, "Throughput").
+    """
+    if _LIBC is not None:
+        _LIBC.malloc_trim(0)
+
+
+def _libc() -> ctypes.CDLL | None:
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        libc.malloc_trim.argtypes = [ctypes.c_size_t]
+        return libc
+    except (OSError, AttributeError):  # not glibc
+        return None
+
+
+_LIBC = _libc()
+
+
 def map_batches(fn: Callable[[T], R], batches: Iterable[T], workers: int) -> Iterator[R]:
     """``fn`` of every batch on ``workers`` threads, results in the batches' order.
 
     At most ``2 * workers`` batches are submitted and not yet collected; ``batches`` is consumed as
     results are taken, so a generator of batches is never read ahead further than that. With one
     worker, ``fn`` runs on the calling thread. An exception of ``fn`` is raised when its batch's
-    result is taken (``fn`` should catch what a bad room raises, to keep the batch going).
+    result is taken (``fn`` should catch what a bad room raises, to keep the batch going). Free
+    memory is handed back after every batch (:func:`release_free_memory`).
     """
     if workers < 1:
         raise InvalidInputError(f"workers={workers}; it must be at least 1")
     if workers == 1:
-        yield from map(fn, batches)
+        for batch in batches:
+            yield fn(batch)
+            release_free_memory()
         return
     with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="w2m-plan") as pool:
         pending: list[Future[R]] = []
@@ -72,5 +99,6 @@ def map_batches(fn: Callable[[T], R], batches: Iterable[T], workers: int) -> Ite
             pending.append(pool.submit(fn, batch))
             if len(pending) >= 2 * workers:
                 yield pending.pop(0).result()
+                release_free_memory()
         for fut in pending:
             yield fut.result()

@@ -22,6 +22,7 @@ from typing import Any, Literal
 from prefect import flow
 from prefect.task_runners import ThreadPoolTaskRunner
 
+from flows.batches import DEFAULT_WORKERS, network_threads
 from flows.common import repository, retrying_task, settings_for
 from flows.methods import select_method
 from storage.models import DEFAULT_MODEL_DIR
@@ -126,7 +127,7 @@ def plan_rooms(
     """Fuse each room's walks, run the cascade on the batch, store one new version per room."""
     repo = repository(settings)
     method, version = select_method("cascade", Path(model_dir))  # loaded once per process
-    stored = {k: repo.walks_of_room(k) for k in room_keys}
+    stored = repo.walks_of_rooms(room_keys)
     keys = [k for k in room_keys if stored[k]]
     results = [RoomResult(k, "unchanged") for k in room_keys if not stored[k]]
     plans = _plan_all(method, version, [[w.framed for w in stored[k]] for k in keys])
@@ -199,13 +200,14 @@ def reconstruct(
     blob_root: str | None = None,
     batch_size: int = 16,
     executor: Executor = "threads",
-    n_workers: int = 1,
+    n_workers: int = DEFAULT_WORKERS,
     model_dir: str | None = None,
     rooms: list[str] | None = None,
 ) -> ReconstructSummary:
     """Plan every room whose evidence changed (or only ``rooms``, when given).
 
-    ``executor="dask"`` runs the batches on Dask: a local cluster of ``n_workers`` processes, or the
+    On threads (the default, ``n_workers`` of them), the cores are shared among the threads' networks
+    (:func:`flows.batches.network_threads`). ``executor="dask"`` runs the batches on Dask: a local cluster of ``n_workers`` processes, or the
     scheduler named by ``W2M_DASK_ADDRESS``; the database must then be reachable from every worker
     (PostgreSQL), and so must the model folder.
     """
@@ -223,7 +225,11 @@ def reconstruct(
     results: list[RoomResult] = []
     if batches:
         runner = _task_runner(executor, n_workers)
-        results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir)
+        if executor == "threads":  # the batches' networks share this process's cores
+            with network_threads(n_workers):
+                results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir)
+        else:
+            results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir)
     return ReconstructSummary(
         n_rooms=len(todo),
         n_planned=sum(r.outcome == "planned" for r in results),

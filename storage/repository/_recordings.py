@@ -176,3 +176,35 @@ class Recordings(Sessions):
                 .order_by(WalkRow.id)
             )
             return [stored_walk(r, room_key) for r in rows]
+
+    def walks_of_rooms(self, room_keys: Sequence[str]) -> dict[str, list[StoredWalk]]:
+        """:meth:`walks_of_room` of many rooms in one query: each room key to its walks.
+
+        Raises
+        ------
+        InvalidInputError
+            Some of the rooms are not in the database (the message names them).
+        """
+        keys = list(dict.fromkeys(room_keys))
+        out: dict[str, list[StoredWalk]] = {k: [] for k in keys}
+        if not keys:
+            return out
+        with self._read() as s:
+            known = dict(
+                s.execute(select(RoomRow.id, RoomRow.room_key).where(RoomRow.room_key.in_(keys))).all()
+            )
+            missing = sorted(set(keys) - set(known.values()))
+            if missing:
+                raise InvalidInputError(
+                    f"no rooms {missing} in the database; add them with ensure_room first"
+                )
+            rows = s.scalars(
+                select(WalkRow)
+                .join(RecordingRow, RecordingRow.id == WalkRow.recording_id)
+                .where(WalkRow.room_id.in_(list(known)), RecordingRow.status == "accepted")
+                .order_by(WalkRow.id)
+            )
+            for r in rows:
+                key = known[r.room_id]
+                out[key].append(stored_walk(r, key))
+        return out
