@@ -17,6 +17,7 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
+from flows.batches import DEFAULT_WORKERS
 from flows.cli_common import console as _out
 from flows.cli_common import fail as _fail
 from flows.cli_common import progress_bar
@@ -150,7 +151,9 @@ def reconstruct_cmd(
     executor: Annotated[
         str, typer.Option(help="threads, or dask (W2M_DASK_ADDRESS or a local cluster)")
     ] = "threads",
-    workers: Annotated[int, typer.Option(help="threads or local Dask worker processes")] = 1,
+    workers: Annotated[
+        int, typer.Option(help="threads (the cores shared among them) or local Dask worker processes")
+    ] = DEFAULT_WORKERS,
 ) -> None:
     """Plan every room whose evidence changed since its current plan."""
     from flows.reconstruct import reconstruct
@@ -167,7 +170,9 @@ def nightly_cmd(
     inbox: Annotated[str, typer.Argument(help="inbox folder (or fsspec URL)")],
     batch_size: Annotated[int, typer.Option(help="rooms per cascade batch")] = 16,
     executor: Annotated[str, typer.Option(help="threads or dask")] = "threads",
-    workers: Annotated[int, typer.Option(help="threads or local Dask worker processes")] = 1,
+    workers: Annotated[
+        int, typer.Option(help="threads (the cores shared among them) or local Dask worker processes")
+    ] = DEFAULT_WORKERS,
 ) -> None:
     """Ingest, then reconstruct: what the scheduled nightly deployment runs."""
     from flows.nightly import nightly

@@ -16,6 +16,7 @@ from typing import Any
 from prefect import flow
 from prefect.artifacts import create_markdown_artifact, create_table_artifact
 
+from flows.batches import DEFAULT_WORKERS
 from flows.ingest import IngestSummary, ingest
 from flows.reconstruct import Executor, ReconstructSummary, reconstruct
 
@@ -74,7 +75,7 @@ def nightly(
     blob_root: str | None = None,
     batch_size: int = 16,
     executor: Executor = "threads",
-    n_workers: int = 1,
+    n_workers: int = DEFAULT_WORKERS,
     model_dir: str | None = None,
 ) -> NightlySummary:
     """Ingest ``inbox`` (default ``W2M_INBOX``), then reconstruct the rooms whose evidence changed (see the two flows)."""

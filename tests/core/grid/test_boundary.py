@@ -1,10 +1,18 @@
 import numpy as np
 import pytest
 import shapely
+from scipy import ndimage
 
 from tests.common import furnished_room, l_room, rect_cells, u_room
 from w2m_core.errors import EmptyGeometryError
-from w2m_core.grid import HORIZONTAL, VERTICAL, extract_boundary_loop, footprint_polygon, wall_masks
+from w2m_core.grid import (
+    HORIZONTAL,
+    VERTICAL,
+    BoundaryLoop,
+    extract_boundary_loop,
+    footprint_polygon,
+    wall_masks,
+)
 
 
 def _loop_is_closed_and_clockwise(room_interior: np.ndarray) -> None:
@@ -99,3 +107,35 @@ def test_holes_are_filled_and_only_largest_component_kept() -> None:
 def test_empty_interior_raises() -> None:
     with pytest.raises(EmptyGeometryError):
         extract_boundary_loop(np.zeros((4, 4), bool))
+
+
+def _opposite_one_ray_at_a_time(loop: BoundaryLoop) -> np.ndarray:
+    """The opposite segments by walking each segment's ray alone, cell by cell (the definition)."""
+    segments = {
+        (int(o), int(i), int(j)): k
+        for k, (o, (i, j)) in enumerate(zip(loop.orientation, loop.index, strict=True))
+    }
+    out = np.arange(len(loop))
+    for k in range(len(loop)):
+        dx, dy = loop.direction[k]
+        step_x, step_y = round(dy), round(-dx)  # the right-hand normal: into the room
+        ci, cj = (int(v) for v in loop.inside_cell[k])
+        for _ in range(400):
+            if loop.orientation[k] == HORIZONTAL:
+                key = (HORIZONTAL, ci + 1, cj) if step_y > 0 else (HORIZONTAL, ci, cj)
+            else:
+                key = (VERTICAL, ci, cj + 1) if step_x > 0 else (VERTICAL, ci, cj)
+            if key in segments:
+                out[k] = segments[key]
+                break
+            ci, cj = ci + step_y, cj + step_x
+    return out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_opposite_of_ragged_rooms_matches_the_ray_walked_alone(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    mask = ndimage.binary_opening(rng.random((64, 64)) < 0.62)
+    loop = extract_boundary_loop(mask)
+    assert len(loop) > 50  # a ragged loop, not a box
+    np.testing.assert_array_equal(loop.opposite(), _opposite_one_ray_at_a_time(loop))
