@@ -76,22 +76,22 @@ class BoundaryLoop:
         step_y = np.rint(-d[:, 0]).astype(np.int64)
         o = self.orientation.astype(np.int64)
         horizontal = o == HORIZONTAL
-        ci, cj = self.inside_cell[:, 0].copy(), self.inside_cell[:, 1].copy()
-        out = np.arange(m, dtype=np.int64)  # a closed loop always finds one; itself otherwise
-        todo = np.arange(m)
-        for _ in range(2 * n):  # every ray marches one cell per step, all rays at once
-            # the segment crossed when leaving cell (ci, cj) along the ray
-            ei = ci + (horizontal[todo] & (step_y[todo] > 0))
-            ej = cj + (~horizontal[todo] & (step_x[todo] > 0))
-            inside = (ei >= 0) & (ej >= 0) & (ei <= n) & (ej <= n)
-            hit = np.full(todo.shape, -1, dtype=np.int64)
-            hit[inside] = lut[o[todo][inside], ei[inside], ej[inside]]
-            found = hit >= 0
-            out[todo[found]] = hit[found]
-            keep = ~found
-            todo, ci, cj = todo[keep], ci[keep] + step_y[todo[keep]], cj[keep] + step_x[todo[keep]]
-            if todo.size == 0:
-                break
+        # every ray, one cell per step, all steps at once: it leaves the grid within n + 1 steps
+        t = np.arange(n + 2)
+        ci = self.inside_cell[:, :1] + t * step_y[:, None]  # (m, steps)
+        cj = self.inside_cell[:, 1:] + t * step_x[:, None]
+        # the segment crossed when leaving cell (ci, cj) along the ray
+        ei = ci + (horizontal & (step_y > 0))[:, None]
+        ej = cj + (~horizontal & (step_x > 0))[:, None]
+        inside = (ei >= 0) & (ej >= 0) & (ei <= n) & (ej <= n)
+        hit = np.full(ei.shape, -1, dtype=np.int64)
+        oo = np.broadcast_to(o[:, None], ei.shape)
+        hit[inside] = lut[oo[inside], ei[inside], ej[inside]]
+        found = hit >= 0
+        first = np.argmax(found, axis=1)
+        rows = np.arange(m)
+        # a closed loop always finds one; itself otherwise
+        out: NDArray[np.int64] = np.where(found[rows, first], hit[rows, first], rows)
         return out
 
 

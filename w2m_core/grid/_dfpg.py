@@ -7,6 +7,8 @@ Mura et al., "Walk2Map", Eurographics 2021, Sec. 3.1.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -108,11 +110,19 @@ def cell_centres_m(n_cells: int, cell_size_m: float = 0.25) -> NDArray[np.float6
 
     Returns
     -------
-    (n, n, 2) float64; ``[i, j] = (x, y) = ((j + 0.5) c, (i + 0.5) c)``.
+    (n, n, 2) float64, read-only (made once per grid and kept); ``[i, j] = (x, y) =
+    ((j + 0.5) c, (i + 0.5) c)``.
     """
+    return _cell_centres_m(int(n_cells), float(cell_size_m))
+
+
+@functools.lru_cache(maxsize=16)
+def _cell_centres_m(n_cells: int, cell_size_m: float) -> NDArray[np.float64]:
     k = (np.arange(n_cells) + 0.5) * cell_size_m
     yy, xx = np.meshgrid(k, k, indexing="ij")
-    return np.stack([xx, yy], axis=-1)
+    out = np.stack([xx, yy], axis=-1)
+    out.flags.writeable = False
+    return out
 
 
 def shift_grid(grid: FloorPlanGrid, di: int, dj: int) -> FloorPlanGrid:

@@ -37,10 +37,22 @@ class EdgeGroups:
 
 
 def edge_groups(edge_attr: Tensor) -> EdgeGroups:
-    """Group (E, F) edge features by distinct row (:class:`EdgeGroups`)."""
-    rows, group = torch.unique(edge_attr, dim=0, return_inverse=True)
+    """Group (E, F) edge features by distinct row (:class:`EdgeGroups`).
+
+    Two float32 features (the door graph's) are grouped by one 64-bit key of their bits, which
+    sorts far faster than rows; rows that differ only in the sign of a zero then form two groups of
+    equal filters, which changes nothing computed.
+    """
+    if edge_attr.dtype == torch.float32 and edge_attr.ndim == 2 and edge_attr.shape[1] == 2:
+        bits = edge_attr.contiguous().view(torch.int32).to(torch.int64)
+        key = (bits[:, 0] << 32) | (bits[:, 1] & 0xFFFFFFFF)
+        _, group = torch.unique(key, return_inverse=True)
+    else:
+        _, group = torch.unique(edge_attr, dim=0, return_inverse=True)
     order = torch.argsort(group, stable=True)
-    return EdgeGroups(rows, order, torch.bincount(group, minlength=rows.shape[0]).tolist())
+    counts = torch.bincount(group)
+    first = order[torch.cumsum(counts, 0) - counts]  # one edge of each group
+    return EdgeGroups(edge_attr[first], order, counts.tolist())
 
 
 class EdgeConditionedConv(nn.Module):
