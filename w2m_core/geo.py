@@ -12,18 +12,22 @@ fused (:func:`w2m_core.fusion.fuse_walks`).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from pyproj import Geod
 from shapely.geometry.base import BaseGeometry
 
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import fit_rigid_transform
 from w2m_core.types import GeoAnchor, RigidTransform, check_lonlat
+
+if TYPE_CHECKING:
+    from pyproj import Geod
 
 __all__ = [
     "GeoAnchor",
@@ -34,7 +38,13 @@ __all__ = [
     "relative_transform",
 ]
 
-_GEOD = Geod(ellps="WGS84")
+
+@functools.lru_cache(maxsize=1)
+def _geod() -> Geod:
+    """The WGS84 ellipsoid (pyproj imported on first use: reading a metre walk needs none of it)."""
+    from pyproj import Geod
+
+    return Geod(ellps="WGS84")
 
 
 def lonlat_to_local_m(
@@ -71,7 +81,7 @@ def lonlat_to_local_m(
     if k is not None:
         raise InvalidInputError(f"position {k} ({lon[k]}, {lat[k]}) is not a WGS84 (longitude, latitude)")
     n = lon.shape[0]
-    az_deg, _, dist_m = _GEOD.inv(np.full(n, anchor.lon_deg), np.full(n, anchor.lat_deg), lon, lat)
+    az_deg, _, dist_m = _geod().inv(np.full(n, anchor.lon_deg), np.full(n, anchor.lat_deg), lon, lat)
     az = np.radians(np.asarray(az_deg, dtype=np.float64))
     d = np.asarray(dist_m, dtype=np.float64)
     return np.column_stack([d * np.sin(az), d * np.cos(az)])
@@ -94,7 +104,7 @@ def local_m_to_lonlat(anchor: GeoAnchor, xy_m: NDArray[np.float64]) -> NDArray[n
         raise InvalidInputError(f"xy_m has shape {xy.shape}, expected (n, 2)")
     n = xy.shape[0]
     az_deg = np.degrees(np.arctan2(xy[:, 0], xy[:, 1]))
-    lon, lat, _ = _GEOD.fwd(
+    lon, lat, _ = _geod().fwd(
         np.full(n, anchor.lon_deg), np.full(n, anchor.lat_deg), az_deg, np.hypot(xy[:, 0], xy[:, 1])
     )
     return np.column_stack([np.asarray(lon, dtype=np.float64), np.asarray(lat, dtype=np.float64)])
