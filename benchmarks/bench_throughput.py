@@ -207,6 +207,7 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
     few = subset(root / "all", root / f"few-{a.few}", a.few)
     t_few = timed(_plan_many(few, root / "out-few"))
     pm_rate = 60 * (a.reconstruct - a.few) / (t_pm - t_few)
+    pm_whole = 60 * a.reconstruct / t_pm
     backends = [("sqlite", None)]
     pg = os.environ.get("W2M_TEST_POSTGRES_URL")
     if pg:
@@ -221,13 +222,17 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
             else:
                 _reset_postgres(url)
             got = ingest(str(rooms), url, str(db / "blobs"))
+            # the local Prefect server records the ingest's task runs for a while after it returns,
+            # and a flow run created meanwhile waits for it (measured: docs/benchmarks.md)
+            time.sleep(a.settle)
             done = reconstruct(url, str(db / "blobs"), batch_size=32, executor="threads", n_workers=2)
             assert done.n_failed == 0, done.failed
             rate = 60 * done.n_rooms / done.seconds
             print(
                 f"reconstruct, threads, {name}: {done.n_rooms} changed rooms ({got.n_ingested} walks) in "
                 f"{done.seconds:.1f} s = {rate:.0f} rooms/min; plan-many of the same rooms "
-                f"{pm_rate:.0f} rooms/min (marginal): {rate / pm_rate:.2f}x (bar: >= 0.7)"
+                f"{pm_rate:.0f} rooms/min marginal, {pm_whole:.0f} whole command: "
+                f"{rate / pm_rate:.2f}x / {rate / pm_whole:.2f}x (bar: >= 0.7)"
             )
 
 
@@ -250,6 +255,7 @@ def main() -> None:
     ap.add_argument("--rss-large", type=int, default=2000)
     ap.add_argument("--reconstruct", type=int, default=500)
     ap.add_argument("--skip-reconstruct", action="store_true")
+    ap.add_argument("--settle", type=float, default=20.0, help="s between ingest and reconstruct")
     ap.add_argument("--work", default="", help="keep the generated rooms here between runs")
     ap.add_argument("--forward-child", nargs=2)
     a = ap.parse_args()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -112,10 +113,18 @@ def polygons_to_mask(geom: BaseGeometry, n_cells: int = 64, cell_size_m: float =
     >>> int(polygons_to_mask(box(0, 0, 1, 0.5), 8, 0.25).sum())
     8
     """
+    out = np.zeros((n_cells, n_cells), dtype=bool)
     if geom is None or geom.is_empty:
-        return np.zeros((n_cells, n_cells), dtype=bool)
-    centres = cell_centres_m(n_cells, cell_size_m)
-    return np.asarray(shapely.contains_xy(geom, centres[..., 0], centres[..., 1]), dtype=bool)
+        return out
+    # only the cells whose centres lie within the bounds can be inside
+    x0, y0, x1, y1 = geom.bounds
+    j0, i0 = (max(0, math.floor(v / cell_size_m - 0.5)) for v in (x0, y0))
+    j1, i1 = (min(n_cells, math.ceil(v / cell_size_m + 0.5)) for v in (x1, y1))
+    if j1 <= j0 or i1 <= i0:
+        return out
+    centres = cell_centres_m(n_cells, cell_size_m)[i0:i1, j0:j1]
+    out[i0:i1, j0:j1] = shapely.contains_xy(geom, centres[..., 0], centres[..., 1])
+    return out
 
 
 def _runs(a: NDArray[np.bool_]) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
