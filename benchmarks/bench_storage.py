@@ -7,7 +7,8 @@ Usage::
 
 For each backend it makes a fresh database (a SQLite file in a temporary folder; a new PostgreSQL
 database, dropped afterwards unless --keep), bulk-loads N georeferenced rooms with one recording and
-one walk each, then stores one plan per room through ``Repository.save_plan`` (64 x 64 grid, labels and
+one walk each, then stores one plan per room through ``Repository.save_plan`` (or, with ``--batch N``,
+``Repository.save_plans`` of N rooms at a time, one transaction each) (64 x 64 grid, labels and
 four float32 probability arrays, doors, furniture, WGS84 geometry) and reports plans per second.
 Then it times ``current_plans_in_bbox`` on random 300 m boxes (PostGIS: GiST + ``&&``; SQLite: the
 bounding-box columns), median and p95 in milliseconds.
@@ -36,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from storage.blobs import LocalBlobStore
 from storage.engine import make_engine, normalise_url
 from storage.migrate import upgrade
+from storage.records import PlanToSave
 from storage.repository import Repository
 from storage.schema import RecordingRow, RoomRow, WalkRow
 from w2m_core.grid import make_grid
@@ -130,7 +132,14 @@ def _bulk_rooms(repo: Repository, n: int, seed: int) -> list[int]:
 
 
 def run(
-    backend: str, url: str, n: int, n_queries: int, seed: int, blobs: Path, writers: int = 1
+    backend: str,
+    url: str,
+    n: int,
+    n_queries: int,
+    seed: int,
+    blobs: Path,
+    writers: int = 1,
+    batch: int = 1,
 ) -> dict[str, float]:
     engine = make_engine(url, pool_size=max(5, writers + 2))
     upgrade(engine)
@@ -144,11 +153,20 @@ def run(
     lock = threading.Lock()
 
     def write(chunk: range) -> None:
-        for i in chunk:
-            repo.save_plan(f"room-{i:06d}", plans[i % len(plans)], walk_ids=[walk_ids[i]], param_hash="bench")
+        rooms = list(chunk)
+        for k in range(0, len(rooms), batch):
+            part = rooms[k : k + batch]
+            if batch == 1:
+                i = part[0]
+                repo.save_plan(
+                    f"room-{i:06d}", plans[i % len(plans)], walk_ids=[walk_ids[i]], param_hash="bench"
+                )
+            else:
+                jobs = [PlanToSave(f"room-{i:06d}", plans[i % len(plans)], [walk_ids[i]]) for i in part]
+                repo.save_plans(jobs, param_hash="bench")
             with lock:
-                done[0] += 1
-                if done[0] % 10000 == 0:
+                done[0] += len(part)
+                if done[0] % 10000 < len(part):
                     rate = done[0] / (time.perf_counter() - t0)
                     print(f"  [{backend}] {done[0]} plans, {rate:.0f} plans/s so far", flush=True)
 
@@ -203,6 +221,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--writers", type=int, default=1, help="concurrent writer threads (PostgreSQL)")
     ap.add_argument("--keep", action="store_true", help="keep the databases")
+    ap.add_argument("--batch", type=int, default=1, help="plans per save_plans call (1: save_plan)")
     args = ap.parse_args()
     backends = ["sqlite", "postgres"] if args.backend == "both" else [args.backend]
     for b in backends:
@@ -234,12 +253,13 @@ def main() -> None:
                     args.seed,
                     Path(tmp) / "blobs",
                     args.writers if b == "postgres" else 1,
+                    args.batch,
                 )
             finally:
                 if drop is not None and not args.keep:
                     drop()
             print(
-                f"{b} ({args.writers if b == 'postgres' else 1} writer(s)): {r['n']} plans in {r['write_s']:.1f} s = {r['plans_per_s']:.0f} plans/s "
+                f"{b} ({args.writers if b == 'postgres' else 1} writer(s), batches of {args.batch}): {r['n']} plans in {r['write_s']:.1f} s = {r['plans_per_s']:.0f} plans/s "
                 f"(setup {r['setup_s']:.1f} s); bbox query of current plans: median {r['bbox_median_ms']:.2f} ms, "
                 f"p95 {r['bbox_p95_ms']:.2f} ms, {r['bbox_mean_hits']:.1f} hits on average; "
                 f"grids {r['grid_bytes_per_plan'] / 1024:.1f} KiB per plan",

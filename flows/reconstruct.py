@@ -4,9 +4,9 @@ The rooms come from :meth:`storage.repository.Repository.rooms_to_replan` (new w
 another model version or other parameters), so the work grows with the rooms that changed, not with
 all rooms. They are planned in batches of ``batch_size`` rooms (one cascade forward pass per batch,
 each room's walks fused), on threads of this process by default or on Dask (``executor="dask"``: a
-local cluster of ``n_workers`` processes, or the scheduler at ``W2M_DASK_ADDRESS``). Each room's plan
-is written in its own transaction, so a batch killed half-way leaves whole plans only and the next run
-completes the rest.
+local cluster of ``n_workers`` processes, or the scheduler at ``W2M_DASK_ADDRESS``). A batch's plans
+are written in one transaction (:meth:`~storage.repository.Repository.save_plans`), so a batch killed
+half-way leaves whole batches only and the next run completes the rest.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from flows.batches import DEFAULT_WORKERS, network_threads
 from flows.common import repository, retrying_task, settings_for
 from flows.methods import select_method
 from storage.models import DEFAULT_MODEL_DIR
+from storage.records import PlanToSave
 from storage.repository import hash_params
 from storage.settings import StorageSettings
 from w2m_core.cascade import CascadeParams
@@ -120,6 +121,10 @@ def _plan_all(method: Method, version: str, rooms: Sequence[Sequence[FramedWalk]
         return out
 
 
+def _why(exc: W2MError) -> str:
+    return f"{type(exc).__name__}: {exc}"
+
+
 @retrying_task("plan-rooms", "plan {room_keys[0]} (+{n_more})")
 def plan_rooms(
     room_keys: list[str], settings: StorageSettings, model_dir: str, n_more: int = 0
@@ -131,25 +136,28 @@ def plan_rooms(
     keys = [k for k in room_keys if stored[k]]
     results = [RoomResult(k, "unchanged") for k in room_keys if not stored[k]]
     plans = _plan_all(method, version, [[w.framed for w in stored[k]] for k in keys])
+    jobs: list[PlanToSave] = []
     for key, plan in zip(keys, plans, strict=True):
         walks = stored[key]
+        if isinstance(plan, W2MError):  # this room's walks make no plan; the batch goes on
+            results.append(RoomResult(key, "rejected", n_walks=len(walks), error=_why(plan)))
+            continue
         try:
-            if isinstance(plan, W2MError):
-                raise plan
             # a walk the plan did not fuse keeps its stored frame: its registered pose is a guess
             frames = registered_to_first(plan, [w.walk for w in walks])
-            saved = repo.save_plan(
-                key, plan, walk_ids=[w.walk_id for w in walks], param_hash=PARAM_HASH, walk_frames=frames
-            )
-        except StorageError:
-            raise
-        except W2MError as exc:  # this room's walks make no plan; the batch goes on
-            why = f"{type(exc).__name__}: {exc}"
-            results.append(RoomResult(key, "rejected", n_walks=len(walks), error=why))
+        except W2MError as exc:
+            results.append(RoomResult(key, "rejected", n_walks=len(walks), error=_why(exc)))
             continue
-        results.append(
-            RoomResult(key, "planned" if saved.created else "unchanged", saved.version, len(walks))
-        )
+        jobs.append(PlanToSave(key, plan, [w.walk_id for w in walks], frames))
+    # the batch's plans in one transaction: all of them or, interrupted, none
+    for job, saved in zip(jobs, repo.save_plans(jobs, param_hash=PARAM_HASH), strict=True):
+        n = len(stored[job.room_key])
+        if isinstance(saved, W2MError):
+            results.append(RoomResult(job.room_key, "rejected", n_walks=n, error=_why(saved)))
+        elif saved.created:
+            results.append(RoomResult(job.room_key, "planned", saved.version, n))
+        else:
+            results.append(RoomResult(job.room_key, "unchanged", saved.version, n))
     return results
 
 

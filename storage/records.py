@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as dt
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -11,6 +12,7 @@ from w2m_core.types import FramedWalk, GeoAnchor, Plan, RigidTransform, Walk, Wa
 __all__ = [
     "ForgetReport",
     "PlanSummary",
+    "PlanToSave",
     "RecordingInfo",
     "RecordingStatus",
     "RoomInfo",
@@ -97,6 +99,19 @@ class StoredWalk:
     def framed(self) -> FramedWalk:
         """The walk with its frame, as planning takes it (:func:`w2m_core.pipeline.plan_many`)."""
         return FramedWalk(self.walk, self.frame)
+
+
+@dataclass(frozen=True, slots=True)
+class PlanToSave:
+    """One room's plan to store with :meth:`storage.repository.Repository.save_plans`.
+
+    The arguments of :meth:`~storage.repository.Repository.save_plan` but the parameter hash.
+    """
+
+    room_key: str
+    plan: Plan
+    walk_ids: Sequence[int]
+    walk_frames: Sequence[RigidTransform | None] | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -27,7 +27,7 @@ from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.orm import Session
 
 from storage.geo import to_geojson_text, to_wkt_text
-from storage.records import SavedPlan
+from storage.records import PlanToSave, SavedPlan
 from storage.repository._plan_reads import latest_plan_row
 from storage.repository._rooms import find_room
 from storage.repository._rows import (
@@ -205,6 +205,11 @@ def _set_walk_frames(s: Session, frames: dict[int, RigidTransform]) -> None:
 
 
 # ---------------------------------------------------------------------- the writer
+_Job = tuple[str, Plan, list[int], str, str, dict[str, Any], dict[int, RigidTransform]]
+"""One plan ready to write: room key, plan, walk ids, parameter and inputs hashes, its rows' values
+(:func:`_plan_rows`) and the walks' new frames (the arguments of ``PlanWriter._write_plan``)."""
+
+
 class PlanWriter(Sessions):
     """:meth:`save_plan`: the next version of a room's plan, unless its inputs did not change."""
 
@@ -247,6 +252,81 @@ class PlanWriter(Sessions):
         StorageError
             The database failed, or the write lost its race ``max_retries`` times.
         """
+        with self._read() as s:
+            job = self._prepare(s, room_key, plan, walk_ids, param_hash, walk_frames)
+        return self._run_in_transaction(
+            lambda s: self._write_plan(s, *job),
+            retry_if=_retry_plan_race(room_key),
+            gave_up=(
+                f"could not store the plan of room {room_key!r} after {self.max_retries} attempts "
+                "(other writers kept winning); try again"
+            ),
+            backoff=True,
+        )
+
+    def save_plans(
+        self, jobs: Sequence[PlanToSave], *, param_hash: str
+    ) -> list[SavedPlan | InvalidInputError]:
+        """:meth:`save_plan` of many rooms: read in one transaction, written in one transaction.
+
+        A job whose inputs are wrong (unknown room, walks not of the room, ``walk_ids`` not matching
+        the plan) gets its :class:`~w2m_core.errors.InvalidInputError` in its place in the result and
+        is not written; the others are written together, so an interrupted call leaves all of their
+        plans or none. A race with another writer retries the whole write. A room that vanishes
+        between the read and the write (erased meanwhile) fails the whole write with its
+        ``InvalidInputError``; call again.
+
+        Returns
+        -------
+        Per job, in order, its :class:`SavedPlan` or the error that kept it out.
+
+        Raises
+        ------
+        StorageError
+            The database failed, or the write lost its race ``max_retries`` times.
+        """
+        results: list[SavedPlan | InvalidInputError | None] = []
+        ready: list[tuple[int, _Job]] = []
+        with self._read() as s:
+            for k, job in enumerate(jobs):
+                try:
+                    prepared = self._prepare(
+                        s, job.room_key, job.plan, job.walk_ids, param_hash, job.walk_frames
+                    )
+                except InvalidInputError as exc:
+                    results.append(exc)
+                    continue
+                results.append(None)
+                ready.append((k, prepared))
+
+        def write_all(s: Session) -> list[SavedPlan]:
+            return [self._write_plan(s, *prepared) for _, prepared in ready]
+
+        if ready:
+            keys = ", ".join(jobs[k].room_key for k, _ in ready[:3])
+            saved = self._run_in_transaction(
+                write_all,
+                retry_if=_retry_plan_race(keys),
+                gave_up=(
+                    f"could not store the plans of rooms {keys}... after {self.max_retries} attempts "
+                    "(other writers kept winning); try again"
+                ),
+                backoff=True,
+            )
+            for (k, _), done in zip(ready, saved, strict=True):
+                results[k] = done
+        return [r for r in results if r is not None]
+
+    def _prepare(
+        self,
+        s: Session,
+        room_key: str,
+        plan: Plan,
+        walk_ids: Sequence[int],
+        param_hash: str,
+        walk_frames: Sequence[RigidTransform | None] | None,
+    ) -> _Job:
+        """What :meth:`_write_plan` needs of one plan, read in the transaction ``s`` and computed."""
         ids = [int(w) for w in walk_ids]
         if not ids or len(set(ids)) != len(ids):
             raise InvalidInputError(f"walk_ids={ids}; give the distinct ids of the walks that went in")
@@ -255,41 +335,32 @@ class PlanWriter(Sessions):
                 f"the plan says it used {plan.n_walks} walks but {len(ids)} walk ids were given"
             )
         h = _inputs_hash(ids, plan.model_version, param_hash)
-        with self._read() as s:
-            room = find_room(s, room_key)
-            georef = georef_of(room)
-            found = {
-                r.id: r
-                for r in s.execute(
-                    select(
-                        WalkRow.id,
-                        WalkRow.room_id,
-                        WalkRow.north_up,
-                        WalkRow.anchor_lon_deg,
-                        WalkRow.anchor_lat_deg,
-                        WalkRow.to_room_rotation_rad,
-                        WalkRow.to_room_pivot_walk_x_m,
-                        WalkRow.to_room_pivot_walk_y_m,
-                        WalkRow.to_room_pivot_room_x_m,
-                        WalkRow.to_room_pivot_room_y_m,
-                    ).where(WalkRow.id.in_(ids))
-                ).all()
-            }
-            missing = [w for w in ids if w not in found or found[w].room_id != room.id]
-            if missing:
-                raise InvalidInputError(f"walks {missing} are not stored walks of room {room_key!r}")
+        room = find_room(s, room_key)
+        georef = georef_of(room)
+        found = {
+            r.id: r
+            for r in s.execute(
+                select(
+                    WalkRow.id,
+                    WalkRow.room_id,
+                    WalkRow.north_up,
+                    WalkRow.anchor_lon_deg,
+                    WalkRow.anchor_lat_deg,
+                    WalkRow.to_room_rotation_rad,
+                    WalkRow.to_room_pivot_walk_x_m,
+                    WalkRow.to_room_pivot_walk_y_m,
+                    WalkRow.to_room_pivot_room_x_m,
+                    WalkRow.to_room_pivot_room_y_m,
+                ).where(WalkRow.id.in_(ids))
+            ).all()
+        }
+        missing = [w for w in ids if w not in found or found[w].room_id != room.id]
+        if missing:
+            raise InvalidInputError(f"walks {missing} are not stored walks of room {room_key!r}")
         placement = place_walks_in_room([walk_frame_of(found[w]) for w in ids], walk_frames, georef)
         prepared = _plan_rows(plan_in_frame(plan, placement.plan_to_room), georef)
         walk_to_room = {w: f for w, f in zip(ids, placement.walk_to_room, strict=True) if f is not None}
-        return self._run_in_transaction(
-            lambda s: self._write_plan(s, room_key, plan, ids, param_hash, h, prepared, walk_to_room),
-            retry_if=_retry_plan_race(room_key),
-            gave_up=(
-                f"could not store the plan of room {room_key!r} after {self.max_retries} attempts "
-                "(other writers kept winning); try again"
-            ),
-            backoff=True,
-        )
+        return room_key, plan, ids, param_hash, h, prepared, walk_to_room
 
     def _write_plan(
         self,

@@ -17,7 +17,9 @@ from sqlalchemy import Engine, func, select
 from sqlalchemy.exc import IntegrityError, OperationalError
 
 from storage import schema
+from storage.records import PlanToSave, SavedPlan
 from storage.repository import Repository, hash_params
+from storage.repository._rows import grid_row
 from tests.common import rectangle_loop
 from tests.storage.helpers import KEY, box_plan, ingest_walk
 from w2m_core.errors import InvalidInputError, StorageError
@@ -355,3 +357,48 @@ def test_no_attempts_left_gives_up_with_a_storage_error(repo: Repository) -> Non
     repo.max_retries = 0
     with pytest.raises(StorageError, match="could not create room 'r1'"):
         repo.ensure_room("r1")
+
+
+def test_save_plans_writes_a_batch_and_keeps_out_the_wrong_ones(repo: Repository, engine: Engine) -> None:
+    w1, w2 = ingest_walk(repo, "r1"), ingest_walk(repo, "r2")
+    ingest_walk(repo, "other")
+    repo.save_plan("r2", box_plan(), walk_ids=[w2], param_hash=P)  # r2 already has these inputs
+    got = repo.save_plans(
+        [
+            PlanToSave("r1", box_plan(), [w1]),
+            PlanToSave("r1x", box_plan(), [w1]),  # no such room
+            PlanToSave("r2", box_plan(), [w2]),
+            PlanToSave("other", box_plan(), [w1]),  # a walk of another room
+        ],
+        param_hash=P,
+    )
+    assert isinstance(got[0], SavedPlan) and got[0].created and got[0].version == 1
+    assert isinstance(got[1], InvalidInputError) and "no room" in str(got[1])
+    assert isinstance(got[2], SavedPlan) and not got[2].created and got[2].version == 1
+    assert isinstance(got[3], InvalidInputError) and "not stored walks of room" in str(got[3])
+    assert _count(engine, schema.FloorPlanRow) == 2
+    current = repo.current_plan("r1")
+    assert current is not None and current.walk_ids == (w1,)
+    assert repo.save_plans([], param_hash=P) == []
+
+
+def test_a_failure_in_a_batch_of_plans_leaves_none_of_them(
+    repo: Repository, engine: Engine, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    walks = [ingest_walk(repo, f"r{k}") for k in range(3)]
+    calls = {"n": 0}
+    real = grid_row
+
+    def boom_on_third(*args: object) -> object:
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise RuntimeError("power cut")
+        return real(*args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr("storage.repository._plans.grid_row", boom_on_third)
+    jobs = [PlanToSave(f"r{k}", box_plan(), [w]) for k, w in enumerate(walks)]
+    with pytest.raises(RuntimeError, match="power cut"):
+        repo.save_plans(jobs, param_hash=P)
+    assert _count(engine, schema.FloorPlanRow) == 0
+    monkeypatch.undo()
+    assert [s.version for s in repo.save_plans(jobs, param_hash=P) if isinstance(s, SavedPlan)] == [1, 1, 1]
