@@ -85,8 +85,8 @@ def _forward_child(rooms: str, n: int) -> None:
 
     import torch
 
-    from flows.methods import select_method
     from storage.models import DEFAULT_MODEL_DIR, load_cascade
+    from w2m_core.cascade import cascade_method
     from w2m_core.errors import W2MError
     from w2m_core.odometry import read_recording
     from w2m_core.pipeline import plan_prepared, prepare_walks
@@ -97,18 +97,13 @@ def _forward_child(rooms: str, n: int) -> None:
     hooks = [
         net.register_forward_pre_hook(lambda _m, args, k=k: seen[k].append(args)) for k, net in nets.items()
     ]
-    method, version = select_method("cascade")
     prepared = []
     for d in sorted(Path(rooms).iterdir())[:n]:
         try:
             prepared.append(prepare_walks([read_recording(d / "walk.csv").framed_walk]))
         except W2MError:
             continue
-    # the method of select_method wraps the same cached models only if it loaded this folder: use ours
-    from w2m_core.cascade import cascade_method
-
-    method = cascade_method(models)
-    plan_prepared(prepared, method, version)
+    plan_prepared(prepared, cascade_method(models), models.version)  # records every network's inputs
     for h in hooks:
         h.remove()
     n_rooms = len(prepared)
@@ -145,8 +140,8 @@ def _forward_child(rooms: str, n: int) -> None:
     print(json.dumps({"rooms": n_rooms, "ms_per_room": out}))
 
 
-def _plan_many(rooms: Path, out: Path, extra: list[str] = ()) -> list[str]:  # type: ignore[assignment]
-    return [*W2M, "plan-many", str(rooms), "--out", str(out), *extra]
+def _plan_many(rooms: Path, out: Path) -> list[str]:
+    return [*W2M, "plan-many", str(rooms), "--out", str(out)]
 
 
 def bench_plan_many(root: Path, a: argparse.Namespace) -> float:

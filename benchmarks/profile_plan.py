@@ -133,11 +133,11 @@ def main() -> None:
             for p in paths[k : k + 32]:
                 try:
                     rec = read_recording(p)
-                    ready.append((p, rec, prepare_walks([rec.framed_walk])))
+                    ready.append((p, prepare_walks([rec.framed_walk])))
                 except W2MError:
                     continue
-            plans = plan_prepared([r[2] for r in ready], method, version)
-            for (p, _rec, _), plan in zip(ready, plans, strict=True):
+            plans = plan_prepared([r[1] for r in ready], method, version)
+            for (p, _), plan in zip(ready, plans, strict=True):
                 write_plan_geojson(plan, root / "out" / f"{p.stem}.geojson")
                 stored = repo.walks_of_room(p.stem)
                 repo.save_plan(p.stem, plan, walk_ids=[w.walk_id for w in stored], param_hash=PARAM_HASH)

@@ -11,6 +11,7 @@ half-way leaves whole batches only and the next run completes the rest.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import time
@@ -215,8 +216,8 @@ def reconstruct(
     """Plan every room whose evidence changed (or only ``rooms``, when given).
 
     On threads (the default, ``n_workers`` of them), the cores are shared among the threads' networks
-    (:func:`flows.batches.network_threads`). ``executor="dask"`` runs the batches on Dask: a local cluster of ``n_workers`` processes, or the
-    scheduler named by ``W2M_DASK_ADDRESS``; the database must then be reachable from every worker
+    (:func:`flows.batches.network_threads`). ``executor="dask"`` runs the batches on Dask: a local
+    cluster of ``n_workers`` processes, or the scheduler named by ``W2M_DASK_ADDRESS``; the database must then be reachable from every worker
     (PostgreSQL), and so must the model folder.
     """
     t0 = time.perf_counter()
@@ -233,10 +234,9 @@ def reconstruct(
     results: list[RoomResult] = []
     if batches:
         runner = _task_runner(executor, n_workers)
-        if executor == "threads":  # the batches' networks share this process's cores
-            with network_threads(n_workers):
-                results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir)
-        else:
+        # on threads the batches' networks share this process's cores
+        shared = network_threads(n_workers) if executor == "threads" else contextlib.nullcontext()
+        with shared:
             results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir)
     return ReconstructSummary(
         n_rooms=len(todo),

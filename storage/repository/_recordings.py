@@ -167,15 +167,7 @@ class Recordings(Sessions):
 
     def walks_of_room(self, room_key: str) -> list[StoredWalk]:
         """The room's walks (of accepted recordings), in the order they were stored."""
-        with self._read() as s:
-            room = find_room(s, room_key)
-            rows = s.scalars(
-                select(WalkRow)
-                .join(RecordingRow, RecordingRow.id == WalkRow.recording_id)
-                .where(WalkRow.room_id == room.id, RecordingRow.status == "accepted")
-                .order_by(WalkRow.id)
-            )
-            return [stored_walk(r, room_key) for r in rows]
+        return self.walks_of_rooms([room_key])[room_key]
 
     def walks_of_rooms(self, room_keys: Sequence[str]) -> dict[str, list[StoredWalk]]:
         """:meth:`walks_of_room` of many rooms in one query: each room key to its walks.
@@ -195,9 +187,8 @@ class Recordings(Sessions):
             )
             missing = sorted(set(keys) - set(known.values()))
             if missing:
-                raise InvalidInputError(
-                    f"no rooms {missing} in the database; add them with ensure_room first"
-                )
+                which = f"room {missing[0]!r}" if len(missing) == 1 else f"rooms {missing}"
+                raise InvalidInputError(f"no {which} in the database; add it with ensure_room first")
             rows = s.scalars(
                 select(WalkRow)
                 .join(RecordingRow, RecordingRow.id == WalkRow.recording_id)

@@ -24,7 +24,7 @@ from flows.cli import app
 from storage.models import DEFAULT_MODEL_DIR, load_cascade
 from w2m_core.cascade import CascadeModels, cascade_method
 from w2m_core.errors import W2MError
-from w2m_core.nn import EdgeConditionedConv
+from w2m_core.nn import DoorGraphBatch, EdgeConditionedConv
 from w2m_core.pipeline import plan_walks
 from w2m_core.planfile import write_plan_geojson
 from w2m_core.recordings import write_walk_csv
@@ -112,14 +112,11 @@ def test_the_plain_door_network_is_a_different_computation_of_the_same_function(
     shipped = load_cascade(DEFAULT_MODEL_DIR)
     assert all(isinstance(c, EdgeConditionedConv) for c in shipped.doors.convs)
     torch.manual_seed(0)
-    x = torch.rand(30, shipped.doors.n_node_features)
-    edge_index = torch.randint(0, 30, (2, 90))
-    edge_attr = torch.randint(0, 3, (90, 2)).float() / 8
-
-    class G:
-        pass
-
-    g = G()
-    g.x, g.edge_index, g.edge_attr = x, edge_index, edge_attr  # type: ignore[attr-defined]
+    g = DoorGraphBatch(
+        x=torch.rand(30, shipped.doors.n_node_features),
+        edge_index=torch.randint(0, 30, (2, 90)),
+        edge_attr=torch.randint(0, 3, (90, 2)).float() / 8,
+        n_nodes=(30,),
+    )
     with torch.inference_mode():
         torch.testing.assert_close(plain.eval().doors(g), shipped.eval().doors(g), atol=1e-4, rtol=1e-4)

@@ -402,3 +402,18 @@ def test_a_failure_in_a_batch_of_plans_leaves_none_of_them(
     assert _count(engine, schema.FloorPlanRow) == 0
     monkeypatch.undo()
     assert [s.version for s in repo.save_plans(jobs, param_hash=P) if isinstance(s, SavedPlan)] == [1, 1, 1]
+
+
+def test_walks_of_rooms_reads_each_rooms_walks_as_walks_of_room(repo: Repository) -> None:
+    a1, a2 = ingest_walk(repo, "ra", salt="1"), ingest_walk(repo, "ra", salt="2")
+    b1 = ingest_walk(repo, "rb")
+    repo.ensure_room("empty")
+    got = repo.walks_of_rooms(["rb", "ra", "empty", "ra"])
+    assert list(got) == ["rb", "ra", "empty"]
+    assert [w.walk_id for w in got["ra"]] == [a1, a2] and [w.walk_id for w in got["rb"]] == [b1]
+    assert got["empty"] == []
+    assert [w.walk_id for w in repo.walks_of_room("ra")] == [a1, a2]
+    with pytest.raises(InvalidInputError, match=r"no rooms \['x', 'y'\]"):
+        repo.walks_of_rooms(["ra", "y", "x"])
+    with pytest.raises(InvalidInputError, match="no room 'x'"):
+        repo.walks_of_room("x")
