@@ -9,11 +9,12 @@ JOBS ?= 2
 
 all: test
 
-$(STAMP): pyproject.toml w2m_core/recordings/_android_scan.c
+# dev pulls in the postgres and dask extras; constraints.txt pins torch to the release of our models
+$(STAMP): pyproject.toml setup.py constraints.txt w2m_core/recordings/_android_scan.c
 	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) (Python 3.11) on PATH" >&2; exit 2; }
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -8,15 +8,16 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
-import numpy as np
 import typer
 
 from flows.batches import DEFAULT_WORKERS, map_batches, network_threads
+from flows.cli_common import METHOD_HELP
 from flows.cli_common import console as console
 from flows.cli_common import err_console as err_console
 from flows.cli_common import fail as _fail
@@ -28,7 +29,16 @@ from flows.cli_eval import eval_cmd
 from flows.cli_train import train_cmd
 from w2m_core.errors import W2MError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help="walk2map: floor plans from indoor walks.")
+# The temporary Prefect server that a run without PREFECT_API_URL starts sends no telemetry (walk2map
+# runs offline); an operator's own setting wins.
+os.environ.setdefault("PREFECT_SERVER_ANALYTICS_ENABLED", "false")
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    rich_markup_mode=None,  # plain help: option types only where an option takes a value
+    help="walk2map: floor plans from indoor walks.",
+)
 app.add_typer(data_app, name="data")
 
 
@@ -47,6 +57,37 @@ def _register_db_commands() -> None:
 
 
 _register_db_commands()
+
+
+def _print_version(value: bool) -> None:
+    if not value:
+        return
+    from importlib.metadata import PackageNotFoundError, version
+
+    import w2m_core
+
+    try:
+        package = version("walk2map")
+    except PackageNotFoundError:  # run from a checkout that was never installed
+        package = "(not installed)"
+    card = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v2" / "card.json"
+    try:
+        models = str(json.loads(card.read_text())["version"])
+    except (OSError, ValueError, KeyError):
+        models = "none installed"
+    console.print(f"walk2map {package} (shipped models: {models})", markup=False, highlight=False)
+    raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_print_version, is_eager=True, help="Show the version and exit."),
+    ] = False,
+) -> None:
+    """walk2map: floor plans from indoor walks."""
+
 
 WALK_SUFFIXES = (
     ".csv",
@@ -77,27 +118,20 @@ def _read_walks(paths: Sequence[Path]) -> list[Any]:
     return recordings
 
 
-def _write_outputs(plan: Any, out: Path, png: Path | None, title: str) -> None:
-    from w2m_core.grid import walk_idm
+def _write_outputs(plan: Any, out: Path, png: Path | None, title: str, first: Any = None) -> None:
+    """The plan file and, when asked, its picture; a georeferenced ``first`` walk adds a north arrow."""
     from w2m_core.planfile import write_plan_geojson
 
     out.parent.mkdir(parents=True, exist_ok=True)
     write_plan_geojson(plan, out)
     if png is not None:
-        from w2m_core.render import render_plan_png
+        from w2m_core.geo import Georeference
+        from w2m_core.render import render_room_png
 
-        walk_grid = plan.walks_grid[0] if plan.walks_grid else None
-        n = plan.grid.cells.shape[0]
-        idm = walk_idm(walk_grid) if walk_grid is not None else np.zeros((n, n), np.float32)
+        anchor = None if first is None else first.framed_walk.frame.anchor
+        georef = None if anchor is None else Georeference(anchor.lon_deg, anchor.lat_deg, 0.0)
         png.parent.mkdir(parents=True, exist_ok=True)
-        render_plan_png(
-            png,
-            idm=idm,
-            plan_grid=plan.grid,
-            walk_xy_grid_m=None if walk_grid is None else walk_grid.xy_m,
-            title=title,
-            confidence=plan.confidence,
-        )
+        render_room_png(png, plan, title=title, georef=georef)
 
 
 def _plan(recordings: Sequence[Any], method: tuple[Any, str]) -> Any:
@@ -109,13 +143,12 @@ def _plan(recordings: Sequence[Any], method: tuple[Any, str]) -> Any:
 @app.command("plan")
 def plan_cmd(
     walks: Annotated[
-        list[Path], typer.Argument(help="recordings of one room: walk CSV/Parquet or Android logs")
+        list[Path],
+        typer.Argument(metavar="WALK", help="recordings of one room: walk CSV/Parquet or Android logs"),
     ],
     out: Annotated[Path, typer.Option(help="plan GeoJSON to write")],
     png: Annotated[Path | None, typer.Option(help="also draw the plan to this PNG")] = None,
-    method: Annotated[
-        str, typer.Option(help="cascade, heuristic, or auto (the cascade when its models ship)")
-    ] = "auto",
+    method: Annotated[str, typer.Option(metavar="NAME", help=METHOD_HELP)] = "auto",
     models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
 ) -> None:
     """One room's floor plan from its walk(s)."""
@@ -125,7 +158,7 @@ def plan_cmd(
     loaded = _read_walks(walks)
     with _user_errors(str(walks[0])):
         plan = _plan(loaded, _method(method, models))
-    _write_outputs(plan, out, png, title=walks[0].name)
+    _write_outputs(plan, out, png, title=walks[0].name, first=loaded[0])
     console.print(
         f"{out}: footprint {plan.footprint.area:.1f} m², {len(plan.doors)} door(s), "
         f"furniture {plan.furniture.area:.1f} m² ({plan.model_version})"
@@ -150,12 +183,13 @@ def _room_inputs(rooms_dir: Path) -> list[tuple[str, list[Path]]]:
 
 @app.command("plan-many")
 def plan_many_cmd(
-    rooms_dir: Annotated[Path, typer.Argument(help="ROOMS_DIR/<room>/ walk files, or ROOMS_DIR/<room>.csv")],
+    rooms_dir: Annotated[
+        Path,
+        typer.Argument(metavar="ROOMS_DIR", help="ROOMS_DIR/<room>/ walk files, or ROOMS_DIR/<room>.csv"),
+    ],
     out: Annotated[Path, typer.Option(help="output folder: <room>.geojson per room")],
     png: Annotated[bool, typer.Option(help="also write <room>.png")] = False,
-    method: Annotated[
-        str, typer.Option(help="cascade, heuristic, or auto (the cascade when its models ship)")
-    ] = "auto",
+    method: Annotated[str, typer.Option(metavar="NAME", help=METHOD_HELP)] = "auto",
     models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
     batch: Annotated[int, typer.Option(help="rooms per batch of the cascade")] = 32,
     workers: Annotated[
@@ -232,7 +266,8 @@ def _plan_room_batch(
 @app.command("odometry")
 def odometry_cmd(
     recording: Annotated[
-        Path, typer.Argument(help="phone IMU recording (Android sensor log, .txt or .txt.gz)")
+        Path,
+        typer.Argument(metavar="RECORDING", help="phone IMU recording (Android sensor log, .txt or .txt.gz)"),
     ],
     out: Annotated[Path, typer.Option(help="walk CSV to write (t_s on the recording's clock)")],
     manhattan: Annotated[

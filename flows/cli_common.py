@@ -54,6 +54,23 @@ def progress_bar() -> Progress:
     )
 
 
+def _method_help() -> str:
+    from flows.methods import METHODS, RULES
+
+    what = {
+        "auto": "the shipped cascade, or the heuristic where no models are installed",
+        "cascade": "the learned Walk2Map cascade",
+        "heuristic": "the hand-written baseline",
+        "pix2pix": "the one-network baseline",
+    }
+    named = [f"{name} ({what[name]})" for name in METHODS if name not in RULES]
+    return ", ".join(named) + "; or a trivial yardstick rule: " + ", ".join(r for r in METHODS if r in RULES)
+
+
+METHOD_HELP = _method_help()
+"""The help of every ``--method`` option: each name :func:`flows.methods.select_method` knows, and what it is."""
+
+
 def method_option(name: str, models: Path | None = None) -> tuple[Any, str]:
     """The pipeline method and its version string for a ``--method`` choice (an unknown one: status 2).
 

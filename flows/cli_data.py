@@ -10,7 +10,7 @@ import typer
 
 from flows.cli_common import console, fail, progress_bar, user_errors
 
-data_app = typer.Typer(no_args_is_help=True, help="Synthetic data sets.")
+data_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help="Synthetic data sets.")
 
 
 @data_app.command("make")

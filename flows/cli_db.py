@@ -17,7 +17,9 @@ from rich.console import Console
 
 from w2m_core.errors import W2MError
 
-db_app = typer.Typer(no_args_is_help=True, help="The plan database (W2M_DATABASE_URL).")
+db_app = typer.Typer(
+    no_args_is_help=True, rich_markup_mode=None, help="The plan database (W2M_DATABASE_URL)."
+)
 _err = Console(stderr=True)
 _out = Console(width=None if sys.stdout.isatty() else 120)
 

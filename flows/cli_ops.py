@@ -16,6 +16,7 @@ from typing import Annotated, Any
 
 import typer
 from rich.table import Table
+from rich.text import Text
 
 from flows.batches import DEFAULT_WORKERS
 from flows.cli_common import console as _out
@@ -23,7 +24,9 @@ from flows.cli_common import fail as _fail
 from flows.cli_common import progress_bar
 from w2m_core.errors import PlanNotFoundError, W2MError
 
-plans_app = typer.Typer(no_args_is_help=True, help="Stored floor plans: list, show, export.")
+plans_app = typer.Typer(
+    no_args_is_help=True, rich_markup_mode=None, help="Stored floor plans: list, show, export."
+)
 
 
 Counter = Callable[[], tuple[int, int | None]]
@@ -134,7 +137,9 @@ def print_problems(quarantined: dict[str, str], rejected: dict[str, str], failed
 
 
 def ingest_cmd(
-    inbox: Annotated[str, typer.Argument(help="inbox folder (or fsspec URL): INBOX/<room>/<recording>")],
+    inbox: Annotated[
+        str, typer.Argument(metavar="INBOX", help="inbox folder (or fsspec URL): INBOX/<room>/<recording>")
+    ],
 ) -> None:
     """Ingest the inbox's new recordings (read, validate, trim, walk; bad files quarantined)."""
     from flows.ingest import ingest
@@ -167,7 +172,7 @@ def reconstruct_cmd(
 
 
 def nightly_cmd(
-    inbox: Annotated[str, typer.Argument(help="inbox folder (or fsspec URL)")],
+    inbox: Annotated[str, typer.Argument(metavar="INBOX", help="inbox folder (or fsspec URL)")],
     batch_size: Annotated[int, typer.Option(help="rooms per cascade batch")] = 16,
     executor: Annotated[str, typer.Option(help="threads or dask")] = "threads",
     workers: Annotated[
@@ -194,27 +199,33 @@ def plans_list(
     try:
         with Repository.open() as repo:
             rows = repo.plan_history(history) if history else repo.current_plans()
+            fused = repo.fused_walk_counts([r.plan_id for r in rows])
     except W2MError as exc:
         _fail(str(exc))
     t = Table(title="plan versions" if history else "current plans")
+    labels = [Text(r.room_key + (" (erased inputs)" if r.has_erased_inputs else "")) for r in rows]
     for col in (
         "room",
         "version",
         "created (UTC)",
-        "walks",
+        "walks fused",
         "area m²",
         "doors",
         "furniture m²",
         "confidence",
         "model",
     ):
-        t.add_column(col, justify="left" if col in ("room", "model", "created (UTC)") else "right")
-    for r in rows:
+        if col == "room":  # a room key is shown whole (up to 60 characters, then folded), never as markup
+            width = min(60, max((len(label) for label in labels), default=4))
+            t.add_column(col, min_width=width, overflow="fold")
+        else:
+            t.add_column(col, justify="left" if col in ("model", "created (UTC)") else "right")
+    for label, r in zip(labels, rows, strict=True):
         t.add_row(
-            r.room_key + (" (erased inputs)" if r.has_erased_inputs else ""),
+            label,
             str(r.version),
             r.created_at.strftime("%Y-%m-%d %H:%M"),
-            str(r.n_walks),
+            f"{fused[r.plan_id]} / {r.n_walks}",
             f"{r.area_m2:.1f}",
             str(r.n_doors),
             f"{r.furniture_area_m2:.1f}",
@@ -238,7 +249,7 @@ def _load(room: str, version: int | None) -> tuple[Any, Any, Any]:
 
 @plans_app.command("show")
 def plans_show(
-    room: Annotated[str, typer.Argument(help="room key")],
+    room: Annotated[str, typer.Argument(metavar="ROOM", help="room key")],
     version: Annotated[int | None, typer.Option(help="plan version (default: the current one)")] = None,
 ) -> None:
     """One plan version: its summary, doors and furniture."""
@@ -274,18 +285,28 @@ def plans_export(
     out: Annotated[Path, typer.Option(help="plan GeoJSON to write")],
     version: Annotated[int | None, typer.Option(help="plan version (default: the current one)")] = None,
     crs: Annotated[
-        str, typer.Option(help="local (room metres) or EPSG:4326 (georeferenced rooms)")
-    ] = "local",
+        str,
+        typer.Option(
+            help="auto (WGS84 where the room is georeferenced, else local room metres), local or EPSG:4326"
+        ),
+    ] = "auto",
     png: Annotated[Path | None, typer.Option(help="also draw the plan to this PNG")] = None,
 ) -> None:
-    """Write a stored plan as GeoJSON (room metres or WGS84) and, optionally, a PNG."""
-    from storage.exports import write_plan_png, write_stored_geojson
+    """Write a stored plan as GeoJSON (WGS84, or room metres marked as a local CRS) and, optionally, a PNG."""
+    from storage.exports import export_crs, write_plan_png, write_stored_geojson
 
     try:
         info, stored, walks = _load(room, version)
-        write_stored_geojson(stored, info, out, crs)  # type: ignore[arg-type]
+        target = export_crs(info, crs)
+        write_stored_geojson(stored, info, out, target)
         if png is not None:
             write_plan_png(stored, walks, png)
     except W2MError as exc:
         _fail(str(exc))
-    _out.print(f"wrote {out}" + (f" and {png}" if png else ""), markup=False, highlight=False)
+    frame = (
+        "WGS84 lon/lat, EPSG:4326"
+        if target == "EPSG:4326"
+        else "local room metres, a local engineering CRS"
+        + ("" if info.is_georeferenced else "; the room has no georeference")
+    )
+    _out.print(f"wrote {out} ({frame})" + (f" and {png}" if png else ""), markup=False, highlight=False)

@@ -5,19 +5,22 @@
    (simulated IMU, through our pedestrian dead reckoning) and, for every other room, a walk2map IMU
    table (Parquet). One more phone log is deliberately broken (cut short).
 2. Drops them into ``OUT/inbox/<room>/`` and runs the ``nightly`` Prefect flow (ingest, then
-   reconstruct) on a temporary local Prefect server, into the database of ``W2M_DATABASE_URL``
-   (default: the SQLite file in the user's data directory) and the blob store of ``W2M_BLOB_ROOT``.
+   reconstruct) on a temporary local Prefect server, into the database of ``W2M_DATABASE_URL`` and
+   the blob store of ``W2M_BLOB_ROOT``; by default both live beside the demo's output, in
+   ``OUT/data/`` (or in ``W2M_DATA_DIR`` where that is set), never in the user's global data folder.
 3. Prints the run's summary, the stored plans, one analyst SQL query over them and the scores against
    the simulated ground truth, and draws every plan to ``OUT/plans/<room>.png``.
 
-Everything is seeded: a second run finds every recording already ingested and stores no new version.
+Everything is seeded: a second run finds every recording already ingested and stores no new version,
+and names the files that are still quarantined.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -34,8 +37,10 @@ from w2m_core.recordings import write_imu_table, write_walk_csv
 from w2m_core.synth.dataset import SampleSpec, make_sample_with_long_walks
 from w2m_core.synth.imu import ImuSimParams, simulate_imu, write_android_log
 from w2m_core.synth.real_footprints import load_ilc_footprints
-from w2m_core.types import FloorPlanGrid, RigidTransform
+from w2m_core.types import FloorPlanGrid, Plan, RigidTransform
 from w2m_core.vectorise import grid_to_plan
+
+DATA_DIR_ENV = "W2M_DATA_DIR"
 
 DEMO_QUERY = """SELECT room_key, version, ROUND(area_m2, 1) AS area_m2, n_doors,
        ROUND(furniture_area_m2, 1) AS furniture_m2, ROUND(mean_confidence, 2) AS confidence
@@ -93,6 +98,12 @@ def write_inbox(
     return truths
 
 
+def walks_fused_text(plan: Plan, n_walks: int) -> str:
+    """``fused / total`` walks of a plan: ``"2 / 3"`` when one of three walks was not fused."""
+    fused = n_walks if plan.registration is None else int(plan.registration.fused.sum())
+    return f"{fused} / {n_walks}"
+
+
 def _f1(p: float, r: float) -> str:
     return f"{2 * p * r / (p + r):.2f}" if p + r > 0 else "-"
 
@@ -101,13 +112,46 @@ def run_demo(
     out: Path, n_rooms: int, seed: int, console: Console, progress: Callable[[], Progress]
 ) -> dict[str, Any]:
     """Run the demo into ``out``; returns a summary (counts, new versions, scores)."""
+    inbox, plans_dir = out / "inbox", out / "plans"
+    plans_dir.mkdir(parents=True, exist_ok=True)
+    with demo_data_dir(out):
+        return _run_demo(out, inbox, plans_dir, n_rooms, seed, console, progress)
+
+
+@contextlib.contextmanager
+def demo_data_dir(out: Path) -> Iterator[None]:
+    """The demo's own data folder, ``OUT/data`` (database, blobs, contributor key), unless ``W2M_DATA_DIR`` is set.
+
+    ``W2M_DATABASE_URL`` and ``W2M_BLOB_ROOT`` still win where set (the settings' usual order).
+    """
+    from storage.settings import get_settings
+
+    if os.environ.get(DATA_DIR_ENV):
+        yield
+        return
+    os.environ[DATA_DIR_ENV] = str(out.resolve() / "data")
+    get_settings.cache_clear()
+    try:
+        yield
+    finally:
+        os.environ.pop(DATA_DIR_ENV, None)
+        get_settings.cache_clear()
+
+
+def _run_demo(
+    out: Path,
+    inbox: Path,
+    plans_dir: Path,
+    n_rooms: int,
+    seed: int,
+    console: Console,
+    progress: Callable[[], Progress],
+) -> dict[str, Any]:
     from flows.nightly import nightly
     from storage.exports import write_plan_png
     from storage.repository import Repository
     from storage.settings import get_settings
 
-    inbox, plans_dir = out / "inbox", out / "plans"
-    plans_dir.mkdir(parents=True, exist_ok=True)
     settings = get_settings()
     console.print(
         f"database {settings.resolved_database_url()}\nblob store {settings.resolved_blob_root()}",
@@ -136,11 +180,19 @@ def run_demo(
 
     scores = []
     with Repository.open(settings) as repo:
+        for q in repo.quarantined_recordings():  # files of an earlier run that are still bad
+            if q.room_key in truths and q.error not in i.quarantined.values():
+                console.print(
+                    f"still quarantined (seen before, unchanged) in {q.room_key}: {q.error}",
+                    markup=False,
+                    highlight=False,
+                    soft_wrap=True,
+                )
         table = Table(title="stored plans (current versions)")
         for col in (
             "room",
             "version",
-            "walks",
+            "walks fused",
             "area m²",
             "doors",
             "furniture m²",
@@ -159,7 +211,9 @@ def run_demo(
                 score = score_plan(stored.plan, truth)
                 scores.append(score)
                 s = stored.summary
-                write_plan_png(stored, repo.walks_of_room(name), plans_dir / f"{name}.png")
+                write_plan_png(
+                    stored, repo.walks_of_room(name), plans_dir / f"{name}.png", room=repo.get_room(name)
+                )
                 n = truth.cells.shape[0]
                 truth_plan = grid_to_plan(
                     truth, RigidTransform(), np.zeros((n, n), np.float32), "ground-truth"
@@ -168,7 +222,7 @@ def run_demo(
                 table.add_row(
                     name,
                     str(s.version),
-                    str(s.n_walks),
+                    walks_fused_text(stored.plan, s.n_walks),
                     f"{s.area_m2:.1f}",
                     str(s.n_doors),
                     f"{s.furniture_area_m2:.1f}",

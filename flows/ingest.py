@@ -14,10 +14,11 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
-from prefect import flow
+from prefect import flow, get_run_logger
 from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.common import repository, resolve_inbox, retrying_task, settings_for
+from flows.reports import ingest_lines, log_ingest, publish_quarantine, publish_summary
 from storage.blobs import sha256_hex
 from storage.inbox import (
     InboxFile,
@@ -189,6 +190,7 @@ def ingest(
     inbox = resolve_inbox(inbox)
     settings = settings_for(database_url, blob_root)
     new, seen = find_new_files(inbox, settings)
+    get_run_logger().info("inbox %s: %d new files, %d seen before", inbox, len(new), len(seen))
     by_room: dict[str, list[InboxFile]] = {}
     for f in new:
         by_room.setdefault(f.room_key, []).append(f)
@@ -214,4 +216,7 @@ def ingest(
         failed={r.url: r.error or "" for r in results if r.outcome == "failed"},
         rooms=tuple(sorted({r.room_key for r in results if r.outcome == "ingested"})),
     )
+    log_ingest(summary)
+    publish_summary("ingest-summary", "walk2map ingest run", ingest_lines(summary))
+    publish_quarantine("ingest-quarantine", summary.quarantined)
     return summary

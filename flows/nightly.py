@@ -13,12 +13,12 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from prefect import flow
-from prefect.artifacts import create_markdown_artifact, create_table_artifact
+from prefect import flow, get_run_logger
 
 from flows.batches import DEFAULT_WORKERS
 from flows.ingest import IngestSummary, ingest
 from flows.reconstruct import Executor, ReconstructSummary, reconstruct
+from flows.reports import ingest_lines, publish_quarantine, publish_summary, reconstruct_lines
 
 
 class NightlyFailedError(RuntimeError):
@@ -37,35 +37,20 @@ class NightlySummary:
         """A JSON-able copy."""
         return asdict(self)
 
-    def to_markdown(self) -> str:
-        """The summary as the markdown of the ``nightly-summary`` artifact."""
-        i, r = self.ingest, self.reconstruct
-        lines = [
-            "# walk2map nightly run",
-            "",
-            "| stage | items | done | unchanged | bad data | failed | seconds |",
-            "|---|---:|---:|---:|---:|---:|---:|",
-            f"| ingest | {i.n_files} files | {i.n_ingested} ingested | {i.n_skipped} seen before | "
-            f"{i.n_quarantined} quarantined | {i.n_failed} | {i.seconds:.1f} |",
-            f"| reconstruct | {r.n_rooms} rooms | {r.n_planned} re-planned | {r.n_unchanged} | "
-            f"{r.n_rejected} rejected | {r.n_failed} | {r.seconds:.1f} |",
-            "",
+    def lines(self) -> list[str]:
+        """The summary's markdown lines: the total, then each stage as its own run reports it."""
+        r = self.reconstruct
+        return [
             f"Plan versions written: {len(r.versions)}; total time {self.seconds:.1f} s.",
+            "",
+            "## Ingest",
+            "",
+            *ingest_lines(self.ingest, heading="###"),
+            "",
+            "## Reconstruct",
+            "",
+            *reconstruct_lines(r, heading="###"),
         ]
-        if i.quarantined:
-            lines += ["", "## Quarantined files", ""]
-            lines += [f"- `{url}`: {why}" for url, why in i.quarantined.items()]
-        if r.rejected:
-            lines += ["", "## Rooms whose walks gave no plan", ""]
-            lines += [f"- `{key}`: {why}" for key, why in r.rejected.items()]
-        if i.failed or r.failed:
-            lines += ["", "## Failures (not bad data; re-run after fixing the cause)", ""]
-            lines += [f"- file `{url}`: {why}" for url, why in i.failed.items()]
-            lines += [f"- room `{key}`: {why}" for key, why in r.failed.items()]
-        if r.versions:
-            lines += ["", "## New plan versions", ""]
-            lines += [f"- {key}: version {v}" for key, v in sorted(r.versions.items())]
-        return "\n".join(lines) + "\n"
 
 
 @flow(name="nightly")
@@ -83,13 +68,15 @@ def nightly(
     got = ingest(inbox, database_url, blob_root)
     done = reconstruct(database_url, blob_root, batch_size, executor, n_workers, model_dir)
     summary = NightlySummary(got, done, time.perf_counter() - t0)
-    create_markdown_artifact(summary.to_markdown(), key="nightly-summary", description="walk2map nightly run")
-    if got.quarantined:
-        create_table_artifact(
-            [{"file": url, "reason": why} for url, why in got.quarantined.items()],
-            key="nightly-quarantine",
-            description="files quarantined by the ingest stage",
-        )
+    publish_summary("nightly-summary", "walk2map nightly run", summary.lines())
+    publish_quarantine("nightly-quarantine", got.quarantined)
+    get_run_logger().info(
+        "nightly: %d files ingested, %d quarantined, %d plan versions written (%.1f s)",
+        got.n_ingested,
+        got.n_quarantined,
+        len(done.versions),
+        summary.seconds,
+    )
     if got.n_failed or done.n_failed:
         raise NightlyFailedError(
             f"{got.n_failed} files and {done.n_failed} rooms failed: "

@@ -20,12 +20,14 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from prefect import flow
+from prefect import flow, get_run_logger
 from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.batches import DEFAULT_WORKERS, network_threads
 from flows.common import repository, retrying_task, settings_for
 from flows.methods import select_method
+from flows.reports import log_reconstruct, publish_summary, reconstruct_lines
+from storage.extras import import_extra
 from storage.models import DEFAULT_MODEL_DIR
 from storage.records import PlanToSave
 from storage.repository import hash_params
@@ -171,7 +173,7 @@ def find_changed_rooms(settings: StorageSettings, version: str) -> list[str]:
 def _task_runner(executor: Executor, n_workers: int) -> Any:
     if executor == "threads":
         return ThreadPoolTaskRunner(max_workers=max(1, n_workers))
-    from prefect_dask.task_runners import DaskTaskRunner
+    DaskTaskRunner = import_extra("prefect_dask.task_runners", "dask").DaskTaskRunner
 
     address = os.environ.get(DASK_ADDRESS_ENV)
     if address:
@@ -231,6 +233,13 @@ def reconstruct(
         wanted = set(rooms)
         todo = [k for k in todo if k in wanted]
     batches = [todo[k : k + batch_size] for k in range(0, len(todo), batch_size)]
+    get_run_logger().info(
+        "%d rooms with changed evidence, in %d batches of up to %d (model %s)",
+        len(todo),
+        len(batches),
+        batch_size,
+        version,
+    )
     results: list[RoomResult] = []
     if batches:
         runner = _task_runner(executor, n_workers)
@@ -238,7 +247,7 @@ def reconstruct(
         shared = network_threads(n_workers) if executor == "threads" else contextlib.nullcontext()
         with shared:
             results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir)
-    return ReconstructSummary(
+    summary = ReconstructSummary(
         n_rooms=len(todo),
         n_planned=sum(r.outcome == "planned" for r in results),
         n_unchanged=sum(r.outcome == "unchanged" for r in results),
@@ -252,3 +261,6 @@ def reconstruct(
         rejected={r.room_key: r.error or "" for r in results if r.outcome == "rejected"},
         failed={r.room_key: r.error or "" for r in results if r.outcome == "failed"},
     )
+    log_reconstruct(summary)
+    publish_summary("reconstruct-summary", "walk2map reconstruct run", reconstruct_lines(summary))
+    return summary

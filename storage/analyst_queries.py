@@ -1,7 +1,8 @@
 """The analyst queries shown in the README, kept here so the tests run exactly these texts.
 
 Each query reads only the views (``current_floor_plans``, ``floor_plan_history``, ``current_doors``,
-``current_furniture``), so it works for the read-only ``w2m_analyst`` role. ``portable`` runs on SQLite
+``current_furniture``; their ``site``, ``building``, ``is_first_version`` and ``n_contributors`` come
+from migration 0004), so it works for the read-only ``w2m_analyst`` role. ``portable`` runs on SQLite
 and PostgreSQL; ``postgis``, where given, is the PostGIS form (native geometry, true distances).
 """
 
@@ -75,6 +76,18 @@ LIMIT 10""",
 FROM current_doors
 WHERE confidence < 0.5
 ORDER BY confidence, room_key, door_index""",
+    ),
+    AnalystQuery(
+        "Furniture area per building, and how many of its rooms are new (first version)",
+        """SELECT site, building, COUNT(*) AS n_rooms,
+       SUM(CASE WHEN is_first_version THEN 1 ELSE 0 END) AS n_new_rooms,
+       SUM(area_m2) AS floor_area_m2, SUM(furniture_area_m2) AS furniture_area_m2,
+       ROUND(CAST(100 * SUM(furniture_area_m2) / SUM(area_m2) AS NUMERIC), 1) AS furniture_pct
+FROM current_floor_plans
+WHERE building IS NOT NULL
+GROUP BY site, building
+HAVING SUM(area_m2) > 0
+ORDER BY site, building""",
     ),
 )
 

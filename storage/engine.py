@@ -18,6 +18,7 @@ from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import URL, Connection, make_url
 from sqlalchemy.exc import ArgumentError
 
+from storage.extras import import_extra
 from w2m_core.errors import StorageError
 
 __all__ = ["WRITE", "make_engine", "normalise_url"]
@@ -80,6 +81,13 @@ def make_engine(url: str | URL, **kwargs: Any) -> Engine:
 
     A SQLite file's folder is created when missing. Extra keyword arguments go to
     :func:`sqlalchemy.create_engine`.
+
+    Raises
+    ------
+    StorageError
+        The URL cannot be parsed or names an unsupported backend.
+    storage.extras.MissingExtraError
+        A PostgreSQL URL without psycopg installed (``pip install 'walk2map[postgres]'``).
     """
     u = normalise_url(url)
     if u.get_backend_name() == "sqlite":
@@ -92,6 +100,7 @@ def make_engine(url: str | URL, **kwargs: Any) -> Engine:
         event.listen(engine, "connect", _sqlite_connect)
         event.listen(engine, "begin", _sqlite_begin)
         return engine
+    import_extra("psycopg", "postgres")  # the driver, without which SQLAlchemy raises a bare ImportError
     kwargs.setdefault("pool_pre_ping", True)
     kwargs.setdefault("connect_args", dict(POSTGRES_CONNECT_ARGS))
     return create_engine(u, **kwargs)

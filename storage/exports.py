@@ -1,4 +1,4 @@
-"""Stored plans out to files: plan GeoJSON (room metres or WGS84) and PNG pictures."""
+"""Stored plans out to files: plan GeoJSON (WGS84 or, for rooms without georeference, room metres) and PNG pictures."""
 
 from __future__ import annotations
 
@@ -7,54 +7,78 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
-import numpy as np
-from shapely.geometry import mapping, shape
+from shapely.geometry import shape
 
 from storage.records import RoomInfo, StoredPlan, StoredWalk
 from w2m_core.errors import InvalidInputError
 from w2m_core.frames import walks_on_plan_grid
 from w2m_core.geo import Georeference
-from w2m_core.grid import walk_idm
-from w2m_core.params import GridParams
-from w2m_core.planfile import plan_to_geojson
-from w2m_core.render import render_plan_png
+from w2m_core.planfile import WGS84_DIGITS, geojson_geometry, plan_to_geojson
+from w2m_core.render import render_room_png
 
-__all__ = ["ExportCrs", "plan_geojson", "write_plan_png", "write_stored_geojson"]
+__all__ = ["ExportCrs", "export_crs", "plan_geojson", "write_plan_png", "write_stored_geojson"]
 
-ExportCrs = Literal["local", "EPSG:4326"]
+ExportCrs = Literal["auto", "local", "EPSG:4326"]
+"""``auto``: WGS84 where the room is georeferenced, else local room metres."""
 
 
-def plan_geojson(stored: StoredPlan, room: RoomInfo, crs: ExportCrs = "local") -> dict[str, Any]:
-    """The plan GeoJSON of a stored version, in room metres or (georeferenced rooms) WGS84 lon/lat.
+def export_crs(room: RoomInfo, crs: str = "auto") -> Literal["local", "EPSG:4326"]:
+    """The CRS an export of ``room`` is written in: ``crs``, with ``"auto"`` resolved.
 
     Raises
     ------
     InvalidInputError
         ``crs="EPSG:4326"`` for a room without georeference, or an unknown ``crs``.
     """
-    doc = plan_to_geojson(stored.plan)
-    doc["properties"].update(
-        {"room_key": room.room_key, "version": stored.version, "plan_id": stored.summary.plan_id}
-    )
+    if crs == "auto":
+        return "EPSG:4326" if room.is_georeferenced else "local"
     if crs == "local":
-        return doc
+        return "local"
     if crs != "EPSG:4326":
-        raise InvalidInputError(f"crs={crs!r}; use 'local' (room metres) or 'EPSG:4326'")
+        raise InvalidInputError(
+            f"crs={crs!r}; use 'auto' (WGS84 where georeferenced), 'local' (room metres) or 'EPSG:4326'"
+        )
     if not room.is_georeferenced:
         raise InvalidInputError(
             f"room {room.room_key!r} has no georeference; export it in local metres or add an anchor"
         )
+    return "EPSG:4326"
+
+
+def plan_geojson(stored: StoredPlan, room: RoomInfo, crs: ExportCrs = "auto") -> dict[str, Any]:
+    """The plan GeoJSON of a stored version, in room metres or (georeferenced rooms) WGS84 lon/lat.
+
+    Feature ids are ``"{room_key}/v{version}/{kind}-{k}"``: the same on every export of the version.
+    WGS84 files (``properties.crs = "EPSG:4326"``, no ``crs`` member, as RFC 7946) carry
+    :data:`~w2m_core.planfile.WGS84_DIGITS` decimals; local files name the local engineering CRS of
+    the room frame in their ``crs`` member (:func:`w2m_core.planfile.local_crs_wkt`), so GDAL reads
+    them as metres, never as degrees. Polygons follow the RFC 7946 winding either way.
+
+    Raises
+    ------
+    InvalidInputError
+        See :func:`export_crs`.
+    """
+    target = export_crs(room, crs)
+    prefix = f"{room.room_key}/v{stored.version}/"
+    doc = plan_to_geojson(stored.plan, id_prefix=prefix, frame="room")
+    doc["properties"].update(
+        {"room_key": room.room_key, "version": stored.version, "plan_id": stored.summary.plan_id}
+    )
+    if target == "local":
+        return doc
     assert room.anchor_lon_deg is not None and room.anchor_lat_deg is not None
     georef = Georeference(room.anchor_lon_deg, room.anchor_lat_deg, room.heading_deg or 0.0)
     for feat in doc["features"]:
-        feat["geometry"] = mapping(georef.local_to_wgs84(shape(feat["geometry"])))
+        lonlat = georef.local_to_wgs84(shape(feat["geometry"]))
+        feat["geometry"] = geojson_geometry(lonlat, digits=WGS84_DIGITS)
     doc["properties"]["crs"] = "EPSG:4326"
     doc.pop("crs", None)
     return doc
 
 
 def write_stored_geojson(
-    stored: StoredPlan, room: RoomInfo, path: str | os.PathLike[str], crs: ExportCrs = "local"
+    stored: StoredPlan, room: RoomInfo, path: str | os.PathLike[str], crs: ExportCrs = "auto"
 ) -> Path:
     """Write :func:`plan_geojson` to ``path`` (atomically); returns the path."""
     out = Path(path)
@@ -66,28 +90,34 @@ def write_stored_geojson(
 
 
 def write_plan_png(
-    stored: StoredPlan, walks: list[StoredWalk], path: str | os.PathLike[str], title: str = ""
+    stored: StoredPlan,
+    walks: list[StoredWalk],
+    path: str | os.PathLike[str],
+    title: str = "",
+    room: RoomInfo | None = None,
 ) -> Path:
-    """Draw a stored version: the walks' inverse-distance map, the plan and its interior confidence.
+    """Draw a stored version: the fused walks' inverse-distance map, the plan and its confidences.
 
-    ``walks`` are the room's stored walks; those of the version (still present) are drawn.
+    ``walks`` are the room's stored walks; those of the version (still present) are drawn, the walks
+    the plan did not fuse apart from the room. A georeferenced ``room`` adds a north arrow.
     """
     plan = stored.plan
     by_id = {w.walk_id: w for w in walks}
-    used = [by_id[w] for w in stored.walk_ids if w is not None and w in by_id]
-    n = plan.grid.cells.shape[0]
-    grid = GridParams(n_cells=n, cell_size_m=plan.grid.cell_size_m)
-    on_grid = walks_on_plan_grid(plan, [w.framed for w in used])
-    idm = (
-        np.max(np.stack([walk_idm(w, grid) for w in on_grid]), 0) if on_grid else np.zeros((n, n), np.float32)
+    on_grid = [
+        walks_on_plan_grid(plan, [by_id[w].framed])[0] if w is not None and w in by_id else None
+        for w in stored.walk_ids
+    ]
+    georef = (
+        Georeference(room.anchor_lon_deg, room.anchor_lat_deg, room.heading_deg or 0.0)
+        if room is not None and room.anchor_lon_deg is not None and room.anchor_lat_deg is not None
+        else None
     )
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    return render_plan_png(
+    return render_room_png(
         out,
-        idm=idm,
-        plan_grid=plan.grid,
-        walk_xy_grid_m=np.concatenate([w.xy_m for w in on_grid]) if on_grid else None,
+        plan,
+        on_grid,
+        georef=georef,
         title=title or f"{stored.summary.room_key} v{stored.version} ({plan.model_version})",
-        confidence=plan.confidence,
     )

@@ -3,10 +3,16 @@
 ``w2m db upgrade`` calls :func:`upgrade`; the CLI and the flows call :func:`ensure_schema`, which
 upgrades an empty database and refuses one that is behind (run ``w2m db upgrade``) or ahead of this
 code (upgrade walk2map).
+
+The repository's ``migrations/`` folder is installed as the package ``storage.migrations`` (see
+setup.py); it is found through :mod:`importlib.resources`, in a wheel as in an editable install, and
+no ``alembic.ini`` is read (the one in the repository is for the ``alembic`` command line).
 """
 
 from __future__ import annotations
 
+import functools
+from importlib import resources
 from pathlib import Path
 
 from alembic import command
@@ -24,16 +30,42 @@ __all__ = [
     "downgrade",
     "ensure_schema",
     "head_revision",
+    "migrations_dir",
     "upgrade",
 ]
 
-_ROOT = Path(__file__).resolve().parents[1]
+MIGRATIONS_PACKAGE = "storage.migrations"
+"""The package that holds ``env.py`` and ``versions/`` (the repository's ``migrations/`` folder)."""
+
+
+@functools.cache
+def migrations_dir() -> Path:
+    """The folder of the installed migrations (``env.py``, ``script.py.mako``, ``versions/``).
+
+    Raises
+    ------
+    StorageError
+        The migrations are not installed beside this code, or not as plain files (a zipped install).
+    """
+    try:
+        where = resources.files(MIGRATIONS_PACKAGE)
+    except ModuleNotFoundError as exc:
+        raise StorageError(
+            f"the schema migrations ({MIGRATIONS_PACKAGE}) are not installed; reinstall walk2map "
+            "(in a checkout: pip install -e .)"
+        ) from exc
+    if not isinstance(where, Path) or not (where / "env.py").is_file():
+        raise StorageError(
+            f"the schema migrations ({MIGRATIONS_PACKAGE}) are not plain files on disk ({where}); "
+            "install walk2map from its wheel into a folder, not a zip archive"
+        )
+    return where
 
 
 def alembic_config(engine: Engine | None = None) -> Config:
-    """An Alembic config for ``migrations/`` (no ``alembic.ini`` needed); bound to ``engine``'s URL."""
-    cfg = Config(str(_ROOT / "alembic.ini")) if (_ROOT / "alembic.ini").exists() else Config()
-    cfg.set_main_option("script_location", str(_ROOT / "migrations"))
+    """An Alembic config for the installed migrations (no ``alembic.ini``); bound to ``engine``'s URL."""
+    cfg = Config()
+    cfg.set_main_option("script_location", str(migrations_dir()))
     if engine is not None:
         cfg.set_main_option(
             "sqlalchemy.url", engine.url.render_as_string(hide_password=False).replace("%", "%%")
@@ -45,7 +77,7 @@ def head_revision() -> str:
     """The newest migration of this code."""
     head = ScriptDirectory.from_config(alembic_config()).get_current_head()
     if head is None:
-        raise StorageError(f"no migrations found in {_ROOT / 'migrations'}")
+        raise StorageError(f"no migrations found in {migrations_dir() / 'versions'}")
     return head
 
 

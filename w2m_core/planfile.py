@@ -7,10 +7,14 @@ The format is a public interface (``docs/contracts.md``, "Plan GeoJSON"). A plan
 - ``footprint``: exactly one ``Polygon``, the interior space enclosed by the walls;
 - ``door``: one 2-point ``LineString`` per door, on the footprint boundary;
 - ``furniture``: ``Polygon`` or ``MultiPolygon``, inside the footprint (writers emit one ``Polygon``
-  feature per furniture polygon).
+  feature per furniture polygon);
+- ``wall``: one straight 2-point ``LineString`` per wall, the footprint's boundary less its doors
+  (:func:`footprint_walls`); writers emit them last, with the footprint's confidence.
 
-Coordinates are metres in the frame of the (first) input walk, rounded to 1 mm; polygons follow the
-RFC 7946 winding (exterior counter-clockwise, holes clockwise). The collection's ``properties`` carry
+Every feature written has a stable ``id``, ``"{prefix}{kind}-{k}"`` (``k`` counts within its kind).
+Coordinates are metres in the frame of the (first) input walk, rounded to 1 mm, polygons in RFC 7946
+winding (exterior counter-clockwise, holes clockwise); the legacy ``crs`` member names a local
+engineering CRS in metres (:func:`local_crs_wkt`; GDAL honours it). The collection's ``properties`` carry
 ``model_version``, ``cell_size_m``, ``n_walks``, the ``grid_transform`` (walk frame to grid frame) and
 every JSON-serialisable entry of ``Plan.extra``. Features of unknown kinds are kept aside by the
 reader, so files from newer writers still read.
@@ -18,17 +22,20 @@ reader, so files from newer writers still read.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
-from shapely.geometry import LineString, MultiPolygon, Polygon
-from shapely.geometry.polygon import orient
+from shapely.geometry import LineString, MultiPolygon, Point, Polygon, mapping
+from shapely.geometry.base import BaseGeometry
 from shapely.validation import explain_validity
 
 from w2m_core.errors import InvalidInputError, PlanNotFoundError
@@ -36,18 +43,24 @@ from w2m_core.types import Plan
 
 __all__ = [
     "FEATURE_KINDS",
+    "WGS84_DIGITS",
     "PlanFeatures",
     "PlanNotFoundError",
+    "footprint_walls",
+    "geojson_geometry",
+    "local_crs_wkt",
     "plan_features_from_geojson",
     "plan_to_geojson",
     "read_plan_geojson",
     "write_plan_geojson",
 ]
 
-FEATURE_KINDS: tuple[str, str, str] = ("footprint", "door", "furniture")
+FEATURE_KINDS: tuple[str, ...] = ("footprint", "door", "furniture", "wall")
 """The feature kinds a plan file defines."""
 
 _DIGITS = 3  # 1 mm
+WGS84_DIGITS = 7
+"""Decimals of WGS84 degrees written (about 1 cm)."""
 _RESERVED = ("model_version", "cell_size_m", "n_walks", "n_cells", "grid_transform", "crs")
 
 PathLike = str | os.PathLike[str]
@@ -68,6 +81,8 @@ class PlanFeatures:
     furniture_confidences : in [0, 1], one per polygon of ``furniture.geoms``.
     properties : the collection's ``properties`` (``model_version``, ``cell_size_m``, ``n_walks`` ...).
     extra_features : features of kinds this reader does not know, as parsed JSON, untouched.
+    walls : one segment per ``wall`` feature, in file order (empty for files without walls).
+    wall_confidences : in [0, 1], one per wall.
     """
 
     footprint: Polygon
@@ -78,39 +93,85 @@ class PlanFeatures:
     furniture_confidences: tuple[float, ...]
     properties: dict[str, Any] = field(default_factory=dict)
     extra_features: tuple[dict[str, Any], ...] = ()
+    walls: tuple[LineString, ...] = ()
+    wall_confidences: tuple[float, ...] = ()
 
     @property
     def model_version(self) -> str | None:
         """``properties.model_version`` when present."""
-        v = self.properties.get("model_version")
-        return None if v is None else str(v)
+        return None if (v := self.properties.get("model_version")) is None else str(v)
 
     @property
     def cell_size_m(self) -> float | None:
         """``properties.cell_size_m`` when present."""
-        v = self.properties.get("cell_size_m")
-        return None if v is None else float(v)
+        return None if (v := self.properties.get("cell_size_m")) is None else float(v)
 
     @property
     def n_walks(self) -> int | None:
         """``properties.n_walks`` when present."""
-        v = self.properties.get("n_walks")
-        return None if v is None else int(v)
+        return None if (v := self.properties.get("n_walks")) is None else int(v)
 
 
-# --------------------------------------------------------------------------------------------------
-# writing
-
-
-def _round(xy: NDArray[np.float64]) -> list[list[float]]:
+# ---------------------------------------------------------------------------------------- writing
+def _round(xy: NDArray[np.float64], digits: int = _DIGITS) -> NDArray[np.float64]:
     # ``+ 0.0`` turns -0.0 into 0.0.
-    out: list[list[float]] = (np.round(np.asarray(xy, dtype=np.float64)[:, :2], _DIGITS) + 0.0).tolist()
+    out: NDArray[np.float64] = np.round(np.asarray(xy, dtype=np.float64)[:, :2], digits) + 0.0
     return out
 
 
-def _polygon_coords(poly: Polygon) -> list[list[list[float]]]:
-    p = orient(poly, sign=1.0)
-    return [_round(np.asarray(p.exterior.coords))] + [_round(np.asarray(r.coords)) for r in p.interiors]
+def geojson_geometry(geom: BaseGeometry, digits: int = _DIGITS) -> dict[str, Any]:
+    """A GeoJSON geometry object of ``geom``: coordinates rounded to ``digits``, RFC 7946 winding.
+
+    Polygon exteriors come out counter-clockwise and holes clockwise, whatever the input's order.
+
+    >>> geojson_geometry(Polygon([(0, 0), (0, 1), (1, 1)]), digits=1)["coordinates"]
+    [[[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]]]
+    """
+    g = shapely.orient_polygons(shapely.transform(geom, lambda xy: _round(xy, digits)))
+    out: dict[str, Any] = json.loads(json.dumps(mapping(g)))
+    return out
+
+
+def local_crs_wkt(frame: str = "walk") -> str:
+    """WKT2 of a local engineering CRS in metres, for a file in a local (walk or room) frame.
+
+    GDAL reads it from the legacy GeoJSON ``crs`` member (``SetFromUserInput``) as a ``LOCAL_CS``
+    in metres, neither geographic nor projected, so a GIS never takes the metres for degrees.
+    """
+    name = f"walk2map {frame} frame (local metres, not georeferenced)"
+    axes = ",".join(
+        f'AXIS["{a}",unspecified,ORDER[{k}],LENGTHUNIT["metre",1]]' for k, a in ((1, "x"), (2, "y"))
+    )
+    return f'ENGCRS["{name}",EDATUM["walk2map {frame} frame"],CS[Cartesian,2],{axes}]'
+
+
+def footprint_walls(
+    footprint: Polygon, doors: Sequence[LineString] = (), tol_m: float = 1e-3
+) -> tuple[LineString, ...]:
+    """The walls of a footprint: each straight edge of its rings, less the doors on it.
+
+    Rings are taken with the RFC 7946 winding (exterior counter-clockwise, then each hole clockwise),
+    each from its first vertex; a door lies on an edge when both its ends are within ``tol_m`` of it,
+    and an edge a door interrupts gives one wall on each side of it. Pieces no longer than ``tol_m``
+    are dropped.
+
+    >>> [w.length for w in footprint_walls(Polygon([(0, 0), (4, 0), (4, 3), (0, 3)]),
+    ...                                    [LineString([(1, 0), (2, 0)])])]
+    [1.0, 2.0, 3.0, 4.0, 3.0]
+    """
+    poly = shapely.orient_polygons(footprint.simplify(0.0))
+    ends = [(Point(d.coords[0]), Point(d.coords[-1])) for d in doors]
+    walls: list[LineString] = []
+    for ring in (poly.exterior, *poly.interiors):
+        for a, b in itertools.pairwise(np.asarray(ring.coords)[:, :2]):
+            edge = LineString([a, b])
+            on = [sorted(map(edge.project, e)) for e in ends if max(map(edge.distance, e)) <= tol_m]
+            t = 0.0
+            for t0, t1 in [*sorted(on), [edge.length, edge.length]]:
+                if t0 - t > tol_m:
+                    walls.append(LineString([edge.interpolate(t), edge.interpolate(t0)]))
+                t = max(t, t1)
+    return tuple(walls)
 
 
 def _door_coords(door: LineString, k: int) -> list[list[float]]:
@@ -126,7 +187,8 @@ def _door_coords(door: LineString, k: int) -> list[list[float]]:
                 f"door {k} is not straight (a point lies {off.max():.3f} m off its chord); split it "
                 "into one LineString per straight door"
             )
-    return _round(np.stack([a, b]))
+    out: list[list[float]] = _round(np.stack([a, b])).tolist()
+    return out
 
 
 def _jsonable(value: Any) -> tuple[bool, Any]:
@@ -163,7 +225,9 @@ def _normalise_crs(crs: str) -> str:
     return f"{auth[0]}:{auth[1]}" if auth else str(c.to_string())
 
 
-def plan_to_geojson(plan: Plan, crs: str | None = None) -> dict[str, Any]:
+def plan_to_geojson(
+    plan: Plan, crs: str | None = None, *, id_prefix: str = "", frame: str = "walk"
+) -> dict[str, Any]:
     """The plan as a GeoJSON ``FeatureCollection`` (a dict ready for ``json.dump``).
 
     Parameters
@@ -172,14 +236,17 @@ def plan_to_geojson(plan: Plan, crs: str | None = None) -> dict[str, Any]:
     crs : optional name of the projected CRS (metres) that the walk frame *is*, e.g. ``"EPSG:32632"``
         when the walk was recorded in UTM coordinates. The coordinates are not transformed; the CRS is
         recorded as a legacy GeoJSON ``crs`` member and as ``properties.crs``. Omit it for a local
-        frame.
+        frame: the ``crs`` member then names the local engineering CRS :func:`local_crs_wkt` of
+        ``frame`` (``"walk"``, or ``"room"`` for a stored plan).
+    id_prefix : put before every feature ``id`` (``"{id_prefix}{kind}-{k}"``), e.g. the room and
+        version of a stored plan.
 
     Returns
     -------
     dict
         ``{"type": "FeatureCollection", "properties": {...}, "features": [...]}``: one ``footprint``
-        Polygon, one ``door`` LineString per door, one ``furniture`` Polygon per furniture polygon;
-        coordinates rounded to 1 mm.
+        Polygon, one ``door`` LineString per door, one ``furniture`` Polygon per furniture polygon,
+        one ``wall`` LineString per wall; coordinates rounded to 1 mm.
 
     Raises
     ------
@@ -189,80 +256,44 @@ def plan_to_geojson(plan: Plan, crs: str | None = None) -> dict[str, Any]:
     """
     if plan.footprint.is_empty:
         raise InvalidInputError("the plan's footprint is empty; there is nothing to write")
-    features: list[dict[str, Any]] = [
-        {
-            "type": "Feature",
-            "properties": {
-                "kind": "footprint",
-                "confidence": float(plan.footprint_confidence),
-                "area_m2": round(float(plan.footprint.area), 4),
-            },
-            "geometry": {"type": "Polygon", "coordinates": _polygon_coords(plan.footprint)},
-        }
-    ]
+
+    def feature(kind: str, k: int, conf: float, geometry: dict[str, Any], **size: float) -> dict[str, Any]:
+        props = {"kind": kind, "confidence": float(conf), **{n: round(v, 4) for n, v in size.items()}}
+        return {"type": "Feature", "id": f"{id_prefix}{kind}-{k}", "properties": props, "geometry": geometry}
+
+    fp = plan.footprint
+    features = [feature("footprint", 0, plan.footprint_confidence, geojson_geometry(fp), area_m2=fp.area)]
     for k, (door, conf) in enumerate(zip(plan.doors, plan.door_confidences, strict=True)):
-        coords = _door_coords(door, k)
-        features.append(
-            {
-                "type": "Feature",
-                "properties": {
-                    "kind": "door",
-                    "confidence": float(conf),
-                    "width_m": round(float(math.dist(coords[0], coords[1])), 4),
-                },
-                "geometry": {"type": "LineString", "coordinates": coords},
-            }
-        )
-    for poly, conf in zip(plan.furniture.geoms, plan.furniture_confidences, strict=True):
-        features.append(
-            {
-                "type": "Feature",
-                "properties": {
-                    "kind": "furniture",
-                    "confidence": float(conf),
-                    "area_m2": round(float(poly.area), 4),
-                },
-                "geometry": {"type": "Polygon", "coordinates": _polygon_coords(poly)},
-            }
-        )
+        xy = _door_coords(door, k)
+        line = {"type": "LineString", "coordinates": xy}
+        features.append(feature("door", k, conf, line, width_m=math.dist(xy[0], xy[1])))
+    for k, (poly, conf) in enumerate(zip(plan.furniture.geoms, plan.furniture_confidences, strict=True)):
+        features.append(feature("furniture", k, conf, geojson_geometry(poly), area_m2=poly.area))
+    for k, wall in enumerate(footprint_walls(fp, plan.doors)):
+        line = geojson_geometry(wall)
+        features.append(feature("wall", k, plan.footprint_confidence, line, length_m=wall.length))
     t = plan.transform
     props: dict[str, Any] = {} if plan.registration is None else plan.registration.to_properties()
     for key, value in plan.extra.items():
         ok, v = _jsonable(value)
         if ok and isinstance(key, str) and key not in _RESERVED:
             props[key] = v
-    props.update(
-        {
-            "model_version": str(plan.model_version),
-            "cell_size_m": float(plan.cell_size_m),
-            "n_walks": int(plan.n_walks),
-            "n_cells": int(plan.grid.n_cells),
-            "grid_transform": {
-                "rotation_rad": float(t.rotation_rad),
-                "pivot_walk_m": [float(t.pivot_from_m[0]), float(t.pivot_from_m[1])],
-                "pivot_grid_m": [float(t.pivot_to_m[0]), float(t.pivot_to_m[1])],
-            },
-        }
-    )
-    out: dict[str, Any] = {"type": "FeatureCollection"}
+    props.update(model_version=str(plan.model_version), cell_size_m=float(plan.cell_size_m))
+    props.update(n_walks=int(plan.n_walks), n_cells=int(plan.grid.n_cells))
+    props["grid_transform"] = {
+        "rotation_rad": float(t.rotation_rad),
+        "pivot_walk_m": [float(t.pivot_from_m[0]), float(t.pivot_from_m[1])],
+        "pivot_grid_m": [float(t.pivot_to_m[0]), float(t.pivot_to_m[1])],
+    }
+    name = local_crs_wkt(frame) if crs is None else _normalise_crs(crs)
     if crs is not None:
-        name = _normalise_crs(crs)
         props["crs"] = name
-        out["crs"] = {"type": "name", "properties": {"name": name}}
-    out["properties"] = props
-    out["features"] = features
-    return out
+    crs_member = {"type": "name", "properties": {"name": name}}
+    return {"type": "FeatureCollection", "crs": crs_member, "properties": props, "features": features}
 
 
 def write_plan_geojson(plan: Plan, path: PathLike, crs: str | None = None) -> Path:
-    """Write :func:`plan_to_geojson` of ``plan`` to ``path`` (UTF-8 JSON).
-
-    The file is written to a temporary name and renamed into place.
-
-    Returns
-    -------
-    The path written.
-    """
+    """Write :func:`plan_to_geojson` of ``plan`` to ``path`` (UTF-8 JSON, renamed into place); return it."""
     p = Path(path)
     text = json.dumps(plan_to_geojson(plan, crs=crs), allow_nan=False)
     tmp = p.with_name(f".{p.name}.tmp-{os.getpid()}")
@@ -275,10 +306,7 @@ def write_plan_geojson(plan: Plan, path: PathLike, crs: str | None = None) -> Pa
     return p
 
 
-# --------------------------------------------------------------------------------------------------
-# reading
-
-
+# ---------------------------------------------------------------------------------------- reading
 def _positions(coords: Any, depth: int, where: str) -> Any:
     """Check nested coordinate arrays of the given depth (1 = one position) hold finite numbers."""
     if depth == 1:
@@ -327,8 +355,8 @@ def plan_features_from_geojson(
     ----------
     obj : the parsed GeoJSON.
     source : how to name the input in error messages (a file name).
-    strict : also check that every door lies on the footprint boundary and every furniture polygon
-        inside the footprint, within ``tol_m``.
+    strict : also check that every door and wall lies on the footprint boundary and every furniture
+        polygon inside the footprint, within ``tol_m``.
     tol_m : tolerance of the ``strict`` checks, metres.
 
     Returns
@@ -350,14 +378,8 @@ def plan_features_from_geojson(
     if not isinstance(props, dict):
         raise InvalidInputError(f"{source}: the collection's 'properties' must be an object")
 
-    footprints: list[tuple[int, Polygon, float]] = []
-    doors: list[LineString] = []
-    door_conf: list[float] = []
-    furn: list[Polygon] = []
-    furn_conf: list[float] = []
+    found: dict[str, list[tuple[int, Any, float]]] = {kind: [] for kind in FEATURE_KINDS}
     extra: list[dict[str, Any]] = []
-    door_at: list[int] = []  # feature index of every door / furniture polygon, for messages
-    furn_at: list[int] = []
     for k, f in enumerate(feats):
         where = f"{source} feature {k}"
         if not isinstance(f, dict) or f.get("type") != "Feature":
@@ -381,21 +403,19 @@ def plan_features_from_geojson(
         if kind == "footprint":
             if gtype != "Polygon":
                 raise InvalidInputError(f"{where}: a footprint must be a Polygon, got {gtype!r}")
-            footprints.append((k, _polygon_from(_positions(coords, 3, where), where), conf))
-        elif kind == "door":
+            found[kind].append((k, _polygon_from(_positions(coords, 3, where), where), conf))
+        elif kind in ("door", "wall"):
             if gtype != "LineString":
-                raise InvalidInputError(f"{where}: a door must be a LineString, got {gtype!r}")
+                raise InvalidInputError(f"{where}: a {kind} must be a LineString, got {gtype!r}")
             pts = _positions(coords, 2, where)
-            if len(pts) != 2:
+            if kind == "door" and len(pts) != 2:
                 raise InvalidInputError(
                     f"{where}: a door must be a 2-point LineString, got {len(pts)} points"
                 )
             line = LineString(pts)
             if line.length == 0:
-                raise InvalidInputError(f"{where}: the door has zero length")
-            doors.append(line)
-            door_conf.append(conf)
-            door_at.append(k)
+                raise InvalidInputError(f"{where}: the {kind} has zero length")
+            found[kind].append((k, line, conf))
         else:
             if gtype == "Polygon":
                 polys = [_polygon_from(_positions(coords, 3, where), where)]
@@ -405,10 +425,9 @@ def plan_features_from_geojson(
                 raise InvalidInputError(
                     f"{where}: furniture must be a Polygon or MultiPolygon, got {gtype!r}"
                 )
-            furn.extend(polys)
-            furn_conf.extend([conf] * len(polys))
-            furn_at.extend([k] * len(polys))
+            found[kind].extend((k, p, conf) for p in polys)
 
+    footprints = found["footprint"]
     if len(footprints) != 1:
         at = ", ".join(str(k) for k, _, _ in footprints)
         raise InvalidInputError(
@@ -417,27 +436,26 @@ def plan_features_from_geojson(
         )
     _, footprint, fp_conf = footprints[0]
     if strict:
-        edge = footprint.boundary.buffer(tol_m)
-        region = footprint.buffer(tol_m)
-        for k, line in zip(door_at, doors, strict=True):
-            if not edge.covers(line):
-                raise InvalidInputError(
-                    f"{source} feature {k} (kind 'door'): the door is not on the footprint boundary"
-                )
-        for k, poly in zip(furn_at, furn, strict=True):
-            if not region.covers(poly):
-                raise InvalidInputError(
-                    f"{source} feature {k} (kind 'furniture'): the furniture is not inside the footprint"
-                )
+        edge, region = footprint.boundary.buffer(tol_m), footprint.buffer(tol_m)
+        for kind, zone, what in (
+            ("door", edge, "is not on the footprint boundary"),
+            ("furniture", region, "is not inside the footprint"),
+            ("wall", edge, "is not on the footprint boundary"),
+        ):
+            for k, g, _ in found[kind]:
+                if not zone.covers(g):
+                    raise InvalidInputError(f"{source} feature {k} (kind {kind!r}): the {kind} {what}")
     return PlanFeatures(
         footprint=footprint,
-        doors=tuple(doors),
-        furniture=MultiPolygon(furn),
+        doors=tuple(g for _, g, _ in found["door"]),
+        furniture=MultiPolygon([g for _, g, _ in found["furniture"]]),
         footprint_confidence=fp_conf,
-        door_confidences=tuple(door_conf),
-        furniture_confidences=tuple(furn_conf),
+        door_confidences=tuple(c for _, _, c in found["door"]),
+        furniture_confidences=tuple(c for _, _, c in found["furniture"]),
         properties=dict(props),
         extra_features=tuple(extra),
+        walls=tuple(g for _, g, _ in found["wall"]),
+        wall_confidences=tuple(c for _, _, c in found["wall"]),
     )
 
 

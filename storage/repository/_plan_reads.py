@@ -129,3 +129,19 @@ class PlanReader(Sessions):
         """The current version of every room's plan, by room key."""
         with self._read() as s:
             return [plan_summary(r, k) for r, k in s.execute(_current().order_by(RoomRow.room_key)).all()]
+
+    def fused_walk_counts(self, plan_ids: list[int]) -> dict[int, int]:
+        """How many of each plan's walks were fused (gave it evidence), by plan id; one query.
+
+        A plan of one walk counts it; a walk erased since still counts for the version it made.
+        """
+        if not plan_ids:
+            return {}
+        with self._read() as s:
+            q = (
+                select(PlanWalkRow.plan_id, func.count())
+                .where(PlanWalkRow.plan_id.in_(plan_ids), PlanWalkRow.fused)
+                .group_by(PlanWalkRow.plan_id)
+            )
+            counts = {int(p): int(n) for p, n in s.execute(q).all()}
+        return {p: counts.get(p, 0) for p in plan_ids}

@@ -26,7 +26,7 @@ from sqlalchemy import insert, select, update
 from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.orm import Session
 
-from storage.geo import to_geojson_text, to_wkt_text
+from storage.geo import WGS84_DIGITS, to_geojson_text, to_wkt_text
 from storage.records import PlanToSave, SavedPlan
 from storage.repository._plan_reads import latest_plan_row
 from storage.repository._rooms import find_room
@@ -128,14 +128,17 @@ class _Geo:
 
 
 def _geo(g: BaseGeometry, georef: Georeference | None) -> _Geo:
-    """The row geometry of ``g`` (room-frame metres), in WGS84 too when the room is georeferenced."""
+    """The row geometry of ``g`` (room-frame metres), in WGS84 too when the room is georeferenced.
+
+    The texts are in RFC 7946 winding (:mod:`storage.geo`); the geometry columns keep ``g`` as it is.
+    """
     w = georef.local_to_wgs84(g) if georef is not None else None
     return _Geo(
         g,
         w,
         to_wkt_text(g),
         to_geojson_text(g),
-        None if w is None else to_geojson_text(w, digits=8),
+        None if w is None else to_geojson_text(w, digits=WGS84_DIGITS),
     )
 
 

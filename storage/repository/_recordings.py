@@ -188,7 +188,9 @@ class Recordings(Sessions):
             missing = sorted(set(keys) - set(known.values()))
             if missing:
                 which = f"room {missing[0]!r}" if len(missing) == 1 else f"rooms {missing}"
-                raise InvalidInputError(f"no {which} in the database; add it with ensure_room first")
+                raise InvalidInputError(
+                    f"no {which} in the database; rooms come in with their recordings (w2m ingest INBOX), and w2m plans list shows the stored ones"
+                )
             rows = s.scalars(
                 select(WalkRow)
                 .join(RecordingRow, RecordingRow.id == WalkRow.recording_id)

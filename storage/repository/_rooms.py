@@ -31,7 +31,9 @@ def find_room(s: Session, room_key: str, *, lock: bool = False) -> RoomRow:
         q = q.with_for_update()
     room = s.scalars(q).one_or_none()
     if room is None:
-        raise InvalidInputError(f"no room {room_key!r} in the database; add it with ensure_room first")
+        raise InvalidInputError(
+            f"no room {room_key!r} in the database; rooms come in with their recordings (w2m ingest INBOX), and w2m plans list shows the stored ones"
+        )
     return room
 
 

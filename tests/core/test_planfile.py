@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import LineString, MultiPolygon, Polygon, box
 
 from w2m_core.errors import InvalidInputError
@@ -16,6 +17,9 @@ from w2m_core.grid import make_grid
 from w2m_core.planfile import (
     PlanFeatures,
     PlanNotFoundError,
+    footprint_walls,
+    geojson_geometry,
+    local_crs_wkt,
     plan_features_from_geojson,
     plan_to_geojson,
     read_plan_geojson,
@@ -55,9 +59,10 @@ def _kinds(obj: dict[str, Any]) -> list[str]:
 def test_collection_layout_and_properties() -> None:
     obj = plan_to_geojson(_plan())
     assert obj["type"] == "FeatureCollection"
-    assert _kinds(obj) == ["footprint", "door", "furniture", "furniture"]
-    assert [f["geometry"]["type"] for f in obj["features"]] == ["Polygon", "LineString", "Polygon", "Polygon"]
-    assert [f["properties"]["confidence"] for f in obj["features"]] == [0.97, 0.8, 0.6, 0.55]
+    assert _kinds(obj) == ["footprint", "door", "furniture", "furniture"] + ["wall"] * 5
+    types = [f["geometry"]["type"] for f in obj["features"]]
+    assert types == ["Polygon", "LineString", "Polygon", "Polygon"] + ["LineString"] * 5
+    assert [f["properties"]["confidence"] for f in obj["features"]] == [0.97, 0.8, 0.6, 0.55] + [0.97] * 5
     props = obj["properties"]
     assert props["model_version"] == "test-0.1"
     assert props["cell_size_m"] == 0.5
@@ -71,7 +76,8 @@ def test_collection_layout_and_properties() -> None:
         "pivot_walk_m": [10.0, 20.0],
         "pivot_grid_m": [2.0, 2.0],
     }
-    assert "crs" not in obj
+    assert "crs" not in props  # a local frame: no named CRS
+    assert obj["crs"] == {"type": "name", "properties": {"name": local_crs_wkt("walk")}}
     json.dumps(obj, allow_nan=False)
 
 
@@ -114,7 +120,7 @@ def test_no_doors_no_furniture() -> None:
     obj = plan_to_geojson(
         _plan(doors=(), door_confidences=(), furniture=MultiPolygon(), furniture_confidences=())
     )
-    assert _kinds(obj) == ["footprint"]
+    assert _kinds(obj) == ["footprint"] + ["wall"] * 4
     features = plan_features_from_geojson(obj)
     assert features.doors == ()
     assert features.furniture.is_empty
@@ -192,7 +198,7 @@ BOWTIE = [[[0, 0], [1, 1], [1, 0], [0, 1], [0, 0]]]
         (lambda v: {"type": "Feature"}, "expected a GeoJSON FeatureCollection"),
         (lambda v: {**v, "features": {}}, "'features' must be a list"),
         (lambda v: _drop(v, 0), "exactly one footprint feature, found 0"),
-        (lambda v: _append(v, copy.deepcopy(v["features"][0])), "found 2 (features 0, 4)"),
+        (lambda v: _append(v, copy.deepcopy(v["features"][0])), "found 2 (features 0, 9)"),
         (
             lambda v: _set(v, 1, coordinates=[[11, 20], [11.5, 20], [12, 20]]),
             "feature 1 (kind 'door'): a door must be a 2-point",
@@ -227,11 +233,11 @@ BOWTIE = [[[0, 0], [1, 1], [1, 0], [0, 1], [0, 0]]]
         (lambda v: _set(v, 2, kind=None), "feature 2: properties.kind"),
         (
             lambda v: _append(v, {"type": "Feature", "properties": {"confidence": 1}, "geometry": None}),
-            "feature 4: properties.kind is missing",
+            "feature 9: properties.kind is missing",
         ),
         (
             lambda v: _append(v, {"type": "Feature", "properties": {"kind": "door", "confidence": 1}}),
-            "feature 4 (kind 'door'): the geometry is missing",
+            "feature 9 (kind 'door'): the geometry is missing",
         ),
     ],
 )
@@ -281,3 +287,114 @@ def test_missing_file_and_bad_json(tmp_path: Path) -> None:
     q.write_text(json.dumps(_drop(_valid(), 0)))
     with pytest.raises(InvalidInputError, match=r"bad2\.geojson: expected exactly one footprint"):
         read_plan_geojson(q)
+
+
+# ---------------------------------------------------------------------------------------------- walls, ids, CRS
+
+
+def test_walls_are_the_footprint_boundary_less_its_doors() -> None:
+    plan = _plan()
+    walls = footprint_walls(plan.footprint, plan.doors)
+    assert [len(w.coords) for w in walls] == [2] * 5
+    assert sorted(round(w.length, 6) for w in walls) == [1.0, 2.1, 3.0, 3.0, 4.0]
+    edge = plan.footprint.boundary
+    assert all(edge.buffer(1e-9).covers(w) for w in walls)
+    assert all(w.intersection(plan.doors[0]).length == 0 for w in walls)
+    assert sum(w.length for w in walls) + plan.doors[0].length == pytest.approx(edge.length)
+    obj = plan_to_geojson(plan)
+    written = [f for f in obj["features"] if f["properties"]["kind"] == "wall"]
+    assert [f["geometry"]["coordinates"] for f in written] == [[list(xy) for xy in w.coords] for w in walls]
+    assert [f["properties"]["length_m"] for f in written] == [round(w.length, 4) for w in walls]
+
+
+def test_walls_follow_the_winding_and_include_holes() -> None:
+    clockwise = Polygon([(0, 0), (0, 3), (4, 3), (4, 0)], [[(1, 1), (2, 1), (2, 2), (1, 2)]])
+    walls = footprint_walls(clockwise)
+    assert len(walls) == 8
+    ext = np.array([w.coords[0] for w in walls[:4]] + [walls[0].coords[0]])
+    hole = np.array([w.coords[0] for w in walls[4:]] + [walls[4].coords[0]])
+    assert Polygon(ext).exterior.is_ccw and not Polygon(hole).exterior.is_ccw
+    # a door along a whole edge leaves no wall there; a door off the boundary cuts nothing
+    assert len(footprint_walls(box(0, 0, 4, 3), [LineString([(0, 0), (4, 0)])])) == 3
+    assert len(footprint_walls(box(0, 0, 4, 3), [LineString([(1, 1), (2, 1)])])) == 4
+
+
+def test_feature_ids_are_stable_and_unique() -> None:
+    a, b = plan_to_geojson(_plan(), id_prefix="r1/v2/"), plan_to_geojson(_plan(), id_prefix="r1/v2/")
+    ids = [f["id"] for f in a["features"]]
+    assert ids == [f["id"] for f in b["features"]] and len(set(ids)) == len(ids)
+    assert ids[:4] == ["r1/v2/footprint-0", "r1/v2/door-0", "r1/v2/furniture-0", "r1/v2/furniture-1"]
+    assert ids[4:] == [f"r1/v2/wall-{k}" for k in range(5)]
+    assert plan_to_geojson(_plan())["features"][0]["id"] == "footprint-0"
+
+
+def test_geojson_geometry_rounds_and_winds_every_polygon() -> None:
+    cw = Polygon([(0, 0), (0, 1.23456789), (1, 1)])
+    multi = MultiPolygon(
+        [cw, Polygon([(5, 5), (5, 6), (6, 6), (6, 5)], [[(5.2, 5.2), (5.8, 5.2), (5.5, 5.8)]])]
+    )
+    g = geojson_geometry(multi, digits=7)
+    assert g["type"] == "MultiPolygon"
+    for poly in g["coordinates"]:
+        assert Polygon(poly[0]).exterior.is_ccw
+        assert all(not Polygon(r).exterior.is_ccw for r in poly[1:])
+    assert [0.0, 1.2345679] in g["coordinates"][0][0]
+    line = geojson_geometry(LineString([(1.00049, 2), (3, 4)]))
+    assert line == {"type": "LineString", "coordinates": [[1.0, 2.0], [3.0, 4.0]]}
+
+
+def test_walls_read_back_and_are_checked_in_strict_mode() -> None:
+    obj = _valid()
+    got = plan_features_from_geojson(obj, strict=True)
+    assert len(got.walls) == 5 and got.wall_confidences == (0.97,) * 5
+    assert all(w.length > 0 for w in got.walls)
+    off = _set(obj, 4, coordinates=[[11, 21], [12, 21]])
+    plan_features_from_geojson(off)
+    with pytest.raises(
+        InvalidInputError, match=r"feature 4 \(kind 'wall'\): the wall is not on the footprint"
+    ):
+        plan_features_from_geojson(off, strict=True)
+    with pytest.raises(InvalidInputError, match=r"feature 4 \(kind 'wall'\): a wall must be a LineString"):
+        plan_features_from_geojson(_set(obj, 4, type="Polygon", coordinates=SQUARE))
+    # a file of the first format (no walls, no ids, no crs member) still reads
+    old = copy.deepcopy(obj)
+    old["features"] = [f for f in old["features"] if f["properties"]["kind"] != "wall"]
+    for f in old["features"]:
+        del f["id"]
+    del old["crs"]
+    got = plan_features_from_geojson(old, strict=True)
+    assert got.walls == () and len(got.doors) == 1
+
+
+def test_gdal_reads_a_walk_frame_file_as_local_metres(tmp_path: Path) -> None:
+    """An independent reader (GDAL through pyogrio) sees metres of a local engineering CRS."""
+    pyogrio = pytest.importorskip("pyogrio", reason="pyogrio (GDAL) is the independent reader")
+    import pyproj
+
+    p = write_plan_geojson(_plan(), tmp_path / "plan.geojson")
+    meta, _, wkb, fields = pyogrio.raw.read(p)
+    crs = pyproj.CRS.from_user_input(meta["crs"])
+    assert not crs.is_geographic and not crs.is_projected
+    assert crs.type_name == "Engineering CRS" and crs.axis_info[0].unit_name == "metre"
+    kinds = list(fields[list(meta["fields"]).index("kind")])
+    assert {k: kinds.count(k) for k in set(kinds)} == {"footprint": 1, "door": 1, "furniture": 2, "wall": 5}
+    geoms = shapely.from_wkb(wkb)
+    fp = geoms[kinds.index("footprint")]
+    assert fp.geom_type == "Polygon" and fp.exterior.is_ccw and fp.bounds == (10.0, 20.0, 14.0, 23.0)
+    assert {g.geom_type for g, k in zip(geoms, kinds, strict=True) if k in ("door", "wall")} == {"LineString"}
+
+
+def test_walls_and_doors_of_a_planned_room_tile_its_boundary() -> None:
+    """On a plan of the pipeline, walls and doors cover the footprint's boundary once, no more."""
+    from w2m_core.pipeline import plan_walks
+    from w2m_core.testing import rectangle_loop
+
+    plan = plan_walks([rectangle_loop(5.0, 3.0)])
+    walls = footprint_walls(plan.footprint, plan.doors)
+    edge = plan.footprint.boundary
+    assert len(walls) >= 4 and plan.doors
+    assert sum(w.length for w in walls) + sum(d.length for d in plan.doors) == pytest.approx(edge.length)
+    covered = shapely.union_all([*walls, *plan.doors])
+    assert covered.symmetric_difference(edge).length < 1e-6
+    features = plan_features_from_geojson(plan_to_geojson(plan), strict=True)
+    assert len(features.walls) == len(walls) and features.wall_confidences[0] == plan.footprint_confidence

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -44,7 +45,10 @@ def test_operator_commands_end_to_end(tmp_path: Path, w2m_env: Path) -> None:
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["plans", "show", "no-such-room"], "no room 'no-such-room'"),
+        (
+            ["plans", "show", "no-such-room"],
+            "no room 'no-such-room' in the database; rooms come in with their recordings (w2m ingest INBOX)",
+        ),
         (["plans", "export", "room-x", "--out", "x.geojson", "--crs", "EPSG:4326"], "no georeference"),
         (["ingest", "/no/such/inbox"], "not a folder"),
         (["reconstruct", "--executor", "spark"], "--executor"),
@@ -60,3 +64,14 @@ def test_bad_input_is_one_line_and_status_2(
     r = runner.invoke(app, args)
     assert r.exit_code == 2, r.output
     assert message in r.output
+
+
+def test_plans_list_shows_room_keys_whole_and_as_typed(tmp_path: Path, w2m_env: Path) -> None:
+    long_key = "building-7-floor-2-north-wing-room-0042"
+    inbox = make_inbox(tmp_path / "inbox", {long_key: 2, "[red]x": 1})
+    assert runner.invoke(app, ["nightly", str(inbox)]).exit_code == 0
+    r = runner.invoke(app, ["plans", "list"])
+    assert r.exit_code == 0, r.output
+    assert long_key in r.output  # not elided by a narrow table
+    assert "[red]x" in r.output  # a key is text, never rich markup
+    assert re.search(r"\b[12] / 2\b", r.output) and re.search(r"\b1 / 1\b", r.output)  # walks fused / total

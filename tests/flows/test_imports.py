@@ -39,7 +39,7 @@ def env(tmp_path: Path) -> dict[str, str]:
     return e
 
 
-@pytest.mark.parametrize("args", [["--help"], ["plans", "list"], ["plan", "--help"]])
+@pytest.mark.parametrize("args", [["--help"], ["--version"], ["plans", "list"], ["plan", "--help"]])
 def test_help_and_listing_plans_import_no_torch(args: list[str], env: dict[str, str]) -> None:
     assert _loaded(args, env) == {"torch": False, "torch_geometric": False, "scipy.signal": False}
 

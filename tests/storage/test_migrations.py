@@ -7,6 +7,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+import shapely
+from shapely.geometry import Polygon
 from sqlalchemy import Engine, inspect, text
 
 from storage.blobs import LocalBlobStore
@@ -14,8 +16,9 @@ from storage.engine import make_engine
 from storage.migrate import check, current_revision, downgrade, ensure_schema, head_revision, upgrade
 from storage.repository import Repository
 from tests.storage.conftest import KEY
-from tests.storage.helpers import ingest_walk
+from tests.storage.helpers import box_plan, ingest_walk
 from w2m_core.errors import StorageError
+from w2m_core.geo import Georeference
 from w2m_core.pipeline import plan_walks
 from w2m_core.testing import moved_walk, rectangle_loop
 from w2m_core.types import GeoAnchor
@@ -47,8 +50,9 @@ def test_upgrade_from_empty_to_head_and_no_drift(empty_engine: Engine) -> None:
 def test_downgrade_one_step_and_upgrade_again(empty_engine: Engine) -> None:
     upgrade(empty_engine)
     downgrade(empty_engine)
-    assert current_revision(empty_engine) == "0002"
-    downgrade(empty_engine)
+    assert current_revision(empty_engine) == "0003"
+    assert _views(empty_engine) >= VIEWS
+    downgrade(empty_engine, "0001")
     assert current_revision(empty_engine) == "0001"
     assert not (_views(empty_engine) & VIEWS)
     upgrade(empty_engine)
@@ -132,3 +136,116 @@ def test_walk_frames_and_registrations_move_between_json_and_columns(
     assert extra["walks_not_fused"] == list(plan.registration.walks_not_fused)
     upgrade(empty_engine)
     assert state() == before
+
+
+_ADDED = ("site", "building", "is_first_version", "n_contributors")
+
+
+def _columns(engine: Engine) -> dict[str, list[str]]:
+    insp = inspect(engine)
+    return {view: [c["name"] for c in insp.get_columns(view)] for view in sorted(VIEWS)}
+
+
+def _added(engine: Engine) -> list[tuple[object, ...]]:
+    """What 0004 adds, per row of every view."""
+    out: list[tuple[object, ...]] = []
+    cols = ", ".join(_ADDED)
+    with engine.connect() as c:
+        for view, order in (
+            ("current_floor_plans", "room_key"),
+            ("floor_plan_history", "room_key, version"),
+            ("current_doors", "room_key, door_index"),
+            ("current_furniture", "room_key, furniture_index"),
+        ):
+            rows = c.execute(text(f"SELECT '{view}', room_key, version, {cols} FROM {view} ORDER BY {order}"))
+            out += [(*r[:5], bool(r[5]), r[6]) for r in rows]
+    return out
+
+
+def _clockwise(gj: str, digits: int) -> str:
+    """A GeoJSON polygon text as writers before 0004 left it: exterior clockwise, ``digits`` decimals."""
+    obj = json.loads(gj)
+    ring = [[round(c + 1e-9, digits) for c in xy] for xy in obj["coordinates"][0]]
+    if Polygon(ring).exterior.is_ccw:
+        ring = ring[::-1]
+    return json.dumps({"type": "Polygon", "coordinates": [ring]}, separators=(",", ":"))
+
+
+def test_0004_adds_place_first_version_and_contributors_and_goes_back(
+    empty_engine: Engine, tmp_path: Path
+) -> None:
+    """0004: every view row gains site, building, is_first_version and n_contributors after the
+    columns it had; old clockwise geometry texts are rewound. One step down gives the views of 0002
+    back (the same columns, the same rows); up again gives the same answers."""
+    upgrade(empty_engine, "0003")
+    before_cols = _columns(empty_engine)
+    repo = Repository(empty_engine, LocalBlobStore(tmp_path / "blobs"), KEY)
+    repo.ensure_room("a", Georeference(8.5417, 47.3769), site="campus", building="north")
+    repo.ensure_room("b")
+    walks = [ingest_walk(repo, "a", contributor=c, salt=str(k)) for k, c in enumerate(["d1", "d2", "d1"])]
+    repo.save_plan("a", box_plan(n_walks=1), walk_ids=walks[:1], param_hash="p")
+    repo.save_plan("a", box_plan(n_walks=3, model_version="m2"), walk_ids=walks, param_hash="p")
+    repo.save_plan(
+        "b", box_plan(n_doors=2, furniture=False), walk_ids=[ingest_walk(repo, "b")], param_hash="p"
+    )
+    with empty_engine.begin() as c:
+        for plan_id, gj, lonlat in c.execute(
+            text("SELECT id, footprint_geojson, footprint_lonlat_geojson FROM floor_plans")
+        ).all():
+            c.execute(
+                text(
+                    "UPDATE floor_plans SET footprint_geojson = :g, footprint_lonlat_geojson = :w WHERE id = :i"
+                ),
+                {
+                    "g": _clockwise(gj, 6),
+                    "w": None if lonlat is None else _clockwise(lonlat, 9),
+                    "i": plan_id,
+                },
+            )
+        rows_before = c.execute(text("SELECT * FROM current_floor_plans ORDER BY room_key")).all()
+
+    upgrade(empty_engine)
+    assert current_revision(empty_engine) == "0004"
+    after_cols = _columns(empty_engine)
+    for view, cols in before_cols.items():
+        assert after_cols[view] == cols + list(_ADDED), view
+    added = _added(empty_engine)
+    assert [r for r in added if r[0] == "current_floor_plans"] == [
+        ("current_floor_plans", "a", 2, "campus", "north", False, 2),
+        ("current_floor_plans", "b", 1, None, None, True, 1),
+    ]
+    assert [r for r in added if r[0] == "floor_plan_history"] == [
+        ("floor_plan_history", "a", 1, "campus", "north", True, 1),
+        ("floor_plan_history", "a", 2, "campus", "north", False, 2),
+        ("floor_plan_history", "b", 1, None, None, True, 1),
+    ]
+    assert [r[1:] for r in added if r[0] == "current_doors"] == [
+        ("a", 2, "campus", "north", False, 2),
+        ("b", 1, None, None, True, 1),
+        ("b", 1, None, None, True, 1),
+    ]
+    assert [r[1:] for r in added if r[0] == "current_furniture"] == [("a", 2, "campus", "north", False, 2)]
+    with empty_engine.connect() as c:
+        rows_after = c.execute(text("SELECT * FROM current_floor_plans ORDER BY room_key")).all()
+        texts = c.execute(text("SELECT footprint_geojson, footprint_lonlat_geojson FROM floor_plans")).all()
+    n = len(rows_before[0])
+    for old, new in zip(rows_before, rows_after, strict=True):  # the former columns, unchanged but the texts
+        differ = {k for k in range(n) if old[k] != new[k]}
+        assert differ <= {
+            before_cols["current_floor_plans"].index(c)
+            for c in ("footprint_geojson", "footprint_lonlat_geojson")
+        }
+    for gj, lonlat in texts:
+        assert shapely.from_geojson(gj).exterior.is_ccw
+        if lonlat is not None:
+            assert shapely.from_geojson(lonlat).exterior.is_ccw
+            assert all(round(v, 7) == v for xy in json.loads(lonlat)["coordinates"][0] for v in xy)
+
+    downgrade(empty_engine)
+    assert current_revision(empty_engine) == "0003"
+    assert _columns(empty_engine) == before_cols
+    with empty_engine.connect() as c:
+        assert len(c.execute(text("SELECT * FROM current_doors")).all()) == 3
+    upgrade(empty_engine)
+    assert _added(empty_engine) == added
+    check(empty_engine)

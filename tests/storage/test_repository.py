@@ -417,3 +417,19 @@ def test_walks_of_rooms_reads_each_rooms_walks_as_walks_of_room(repo: Repository
         repo.walks_of_rooms(["ra", "y", "x"])
     with pytest.raises(InvalidInputError, match="no room 'x'"):
         repo.walks_of_room("x")
+
+
+def test_fused_walk_counts_count_only_the_walks_that_gave_evidence(repo: Repository) -> None:
+    from w2m_core.pipeline import plan_prepared, prepare_walks
+    from w2m_core.types import Walk
+
+    repo.ensure_room("r-fused")
+    ids = [ingest_walk(repo, "r-fused", salt=f"fused-{k}") for k in range(2)]
+    loop = rectangle_loop(6.0, 3.0)
+    segment = Walk(np.arange(41) * 0.1, np.c_[np.linspace(30.0, 32.0, 41), np.full(41, 30.0)])
+    ambiguous = plan_prepared([prepare_walks([loop, segment], min_margin=0.02)])[0]
+    assert ambiguous.registration is not None and ambiguous.registration.walks_not_fused == (1,)
+    two = repo.save_plan("r-fused", ambiguous, walk_ids=ids, param_hash="p")
+    one = repo.save_plan("r-fused", plan_walks([loop]), walk_ids=ids[:1], param_hash="q")
+    assert repo.fused_walk_counts([two.plan_id, one.plan_id]) == {two.plan_id: 1, one.plan_id: 1}
+    assert repo.fused_walk_counts([]) == {}

@@ -51,7 +51,7 @@ def pool_door_probabilities(p_walk: NDArray[np.float32], pooling: DoorPooling) -
     elif pooling == "fused":
         raise InvalidInputError("door_pooling='fused' classifies one graph per room; nothing to pool")
     else:
-        out = p.max(axis=0)
+        out = np.asarray(p.max(axis=0), dtype=np.float32)
     return out
 
 

@@ -7,7 +7,7 @@ fixed number of Arrow calls per file, not per line.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 import pyarrow as pa
@@ -62,8 +62,7 @@ def _field_spans(
         buffer=fields,
         strides=(pair,),
     )
-    out: NDArray[np.int32] | NDArray[np.int64] = windows[first].view(fields.dtype)
-    return out
+    return cast("NDArray[np.int32] | NDArray[np.int64]", windows[first].view(fields.dtype))
 
 
 def _classify(data: pa.Buffer, type_span: NDArray[np.int32] | NDArray[np.int64]) -> NDArray[np.uint8]:

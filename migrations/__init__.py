@@ -1,0 +1,1 @@
+"""The Alembic migrations of walk2map, installed as ``storage.migrations`` (see setup.py)."""
