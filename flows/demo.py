@@ -119,6 +119,22 @@ def run_demo(
 
 
 @contextlib.contextmanager
+def quiet_prefect() -> Iterator[None]:
+    """Prefect's console log at errors only while the demo's flow runs (the demo prints its own summary,
+    quarantined files included).
+
+    The level is put back afterwards, so a process that runs the demo keeps its own logging.
+    """
+    logger = logging.getLogger("prefect")
+    level = logger.level
+    logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
+
+
+@contextlib.contextmanager
 def demo_data_dir(out: Path) -> Iterator[None]:
     """The demo's own data folder, ``OUT/data`` (database, blobs, contributor key), unless ``W2M_DATA_DIR`` is set.
 
@@ -162,9 +178,10 @@ def _run_demo(
         task = bar.add_task("simulating rooms and phone recordings", total=n_rooms)
         truths = write_inbox(inbox, n_rooms, seed, lambda: bar.advance(task))
 
-    os.environ.setdefault("PREFECT_LOGGING_LEVEL", "WARNING")
-    logging.getLogger("prefect").setLevel(logging.WARNING)
-    with console.status("nightly flow: ingest, then reconstruct (starting a temporary Prefect server) ..."):
+    with (
+        quiet_prefect(),
+        console.status("nightly flow: ingest, then reconstruct (starting a temporary Prefect server) ..."),
+    ):
         summary = nightly(str(inbox))
     i, r = summary.ingest, summary.reconstruct
     console.print(
