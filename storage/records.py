@@ -10,6 +10,7 @@ from typing import Any, Literal
 from w2m_core.types import FramedWalk, GeoAnchor, Plan, RigidTransform, Walk, WalkFrame
 
 __all__ = [
+    "BuildingInfo",
     "ForgetReport",
     "PlanSummary",
     "PlanToSave",
@@ -22,6 +23,16 @@ __all__ = [
 ]
 
 RecordingStatus = Literal["accepted", "quarantined"]
+
+
+@dataclass(frozen=True, slots=True)
+class BuildingInfo:
+    """A building of a site, with how many rooms it has and how many of them are georeferenced."""
+
+    site: str
+    building: str
+    n_rooms: int
+    n_georeferenced: int
 
 
 @dataclass(frozen=True, slots=True)

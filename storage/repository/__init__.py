@@ -28,6 +28,7 @@ from __future__ import annotations
 from storage.blobs import LocalBlobStore
 from storage.engine import make_engine
 from storage.migrate import ensure_schema
+from storage.repository._catalogue import Catalogue
 from storage.repository._erasure import Erasure
 from storage.repository._plan_reads import PlanReader
 from storage.repository._plans import PlanWriter, hash_params, mean_confidence
@@ -38,7 +39,7 @@ from storage.settings import StorageSettings, get_settings
 __all__ = ["Repository", "hash_params", "mean_confidence"]
 
 
-class Repository(Rooms, Recordings, PlanWriter, PlanReader, Erasure):
+class Repository(Rooms, Catalogue, Recordings, PlanWriter, PlanReader, Erasure):
     """Rooms, recordings, walks and floor-plan versions in one database and a blob store.
 
     Parameters

@@ -9,6 +9,7 @@ from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.orm import InstrumentedAttribute, Session, aliased
 
 from storage.records import RoomInfo
+from storage.repository._catalogue import rooms_with_buildings
 from storage.repository._rows import room_info
 from storage.repository._session import Sessions, database_error, is_transient
 from storage.schema import Building, FloorPlanRow, PlanWalkRow, RecordingRow, RoomRow, Site, WalkRow
@@ -139,7 +140,11 @@ class Rooms(Sessions):
             There is no such room.
         """
         with self._read() as s:
-            return room_info(find_room(s, room_key))
+            row = s.execute(rooms_with_buildings().where(RoomRow.room_key == room_key)).one_or_none()
+            if row is None:
+                find_room(s, room_key)  # raises the error that names the room
+            assert row is not None
+            return room_info(row[0], row[1], row[2])
 
     def rooms_to_replan(self, model_version: str, param_hash: str) -> list[str]:
         """Rooms whose evidence changed since their current plan, sorted by key.
