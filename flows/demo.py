@@ -120,10 +120,9 @@ def run_demo(
 
 @contextlib.contextmanager
 def quiet_prefect() -> Iterator[None]:
-    """Prefect's console log at errors only while the demo's flow runs (the demo prints its own summary,
-    quarantined files included).
+    """Prefect's console log at errors only, while the demo's flow runs.
 
-    The level is put back afterwards, so a process that runs the demo keeps its own logging.
+    The demo prints its own summary, quarantined files included. The level is put back afterwards, so a process that runs the demo keeps its own logging.
     """
     logger = logging.getLogger("prefect")
     level = logger.level

@@ -225,6 +225,8 @@ def reconstruct(
     t0 = time.perf_counter()
     if batch_size < 1:
         raise ValueError(f"batch_size={batch_size}; it must be at least 1")
+    if executor == "dask":  # a missing extra is said before any work, not when work first appears
+        import_extra("prefect_dask.task_runners", "dask")
     settings = settings_for(database_url, blob_root)
     mdir = model_dir or str(DEFAULT_MODEL_DIR)
     version = model_version(mdir)

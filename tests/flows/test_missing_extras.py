@@ -27,3 +27,14 @@ def test_dask_executor_without_the_dask_extra(monkeypatch: pytest.MonkeyPatch) -
     with pytest.raises(MissingExtraError, match=r"--executor dask.*pip install 'walk2map\[dask\]'"):
         _task_runner("dask", 2)
     assert _task_runner("threads", 2) is not None  # threads need no extra
+
+
+@pytest.mark.usefixtures("prefect_api")
+def test_reconstruct_on_dask_without_the_extra_says_so_before_any_work(
+    w2m_env: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "prefect_dask", None)
+    monkeypatch.setitem(sys.modules, "prefect_dask.task_runners", None)
+    r = CliRunner().invoke(app, ["reconstruct", "--executor", "dask"])  # an empty database: no work
+    assert r.exit_code == 2, r.output
+    assert "pip install 'walk2map[dask]'" in r.output
