@@ -18,6 +18,7 @@ and names the files that are still quarantined.
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import os
 from collections.abc import Callable, Iterator
@@ -63,6 +64,28 @@ def _rooms(n_rooms: int, seed: int) -> list[tuple[str, Any]]:
     return out
 
 
+DEMO_SITE, DEMO_BUILDING = "Demo campus", "Building A"
+DEMO_ANCHOR_LON_DEG, DEMO_ANCHOR_LAT_DEG = 8.5417, 47.3769
+"""Where the demo's building stands (WGS84): its rooms are laid out eastwards from here."""
+
+
+def demo_room_meta(k: int, n_rooms: int) -> dict[str, Any]:
+    """The ``room.json`` of demo room ``k``: every room in one building.
+
+    Each room lies 20 m east of the one before, north-up; the last room (of two or more) has no
+    georeference, as a room mapped before its building was surveyed.
+    """
+    meta: dict[str, Any] = {"site": DEMO_SITE, "building": DEMO_BUILDING}
+    if k < n_rooms - 1 or n_rooms == 1:
+        metres_per_deg_lon = 111_320.0 * float(np.cos(np.radians(DEMO_ANCHOR_LAT_DEG)))
+        meta |= {
+            "anchor_lon_deg": round(DEMO_ANCHOR_LON_DEG + 20.0 * k / metres_per_deg_lon, 7),
+            "anchor_lat_deg": DEMO_ANCHOR_LAT_DEG,
+            "heading_deg": 0.0,
+        }
+    return meta
+
+
 def write_inbox(
     inbox: Path, n_rooms: int, seed: int, advance: Callable[[], None]
 ) -> dict[str, FloorPlanGrid]:
@@ -84,6 +107,7 @@ def write_inbox(
             other = simulate_imu(s.walks[2], np.random.default_rng([seed, k, 2]), params)
             write_imu_table(other, d / "3-phone-imu.parquet", resample=True)
         (d / "1-trajectory.csv.meta.json").write_text('{"contributor": "demo-odometry-app"}')
+        (d / "room.json").write_text(json.dumps(demo_room_meta(k, n_rooms)))
         advance()
     # one phone log whose upload was cut off mid-line
     bad = inbox / "room-00-complex" / "4-phone-cut-off.txt"
