@@ -21,6 +21,8 @@ import contextlib
 import json
 import logging
 import os
+import shlex
+import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -31,6 +33,7 @@ from rich.progress import Progress
 from rich.table import Table
 from sqlalchemy import text
 
+from storage.settings import StorageSettings
 from w2m_core.errors import W2MError
 from w2m_core.metrics import aggregate_scores, score_plan
 from w2m_core.planfile import write_plan_geojson
@@ -120,6 +123,15 @@ def write_inbox(
             data[: len(data) // 3].rsplit(b"\n", 1)[0] + b"\n1700000000123\tTYPE_ACCELEROMETER\t0.12\t"
         )
     return truths
+
+
+def viewer_command(settings: StorageSettings) -> str:
+    """The shell command that serves the viewer on the demo's database and blob store."""
+    w2m = Path(sys.executable).with_name("w2m")
+    env = f"W2M_DATABASE_URL={shlex.quote(settings.resolved_database_url())}"
+    if settings.blob_root is not None:
+        env += f" W2M_BLOB_ROOT={shlex.quote(str(settings.resolved_blob_root()))}"
+    return f"{env} {shlex.quote(str(w2m) if w2m.exists() else 'w2m')} serve"
 
 
 def walks_fused_text(plan: Plan, n_walks: int) -> str:
@@ -281,6 +293,12 @@ def _run_demo(
         counts = repo.counts()
     console.print(aggregate_scores(scores, "stored plans vs simulated ground truth").to_markdown())
     console.print(f"plans drawn to {plans_dir}/", markup=False, highlight=False)
+    console.print(
+        f"browse them in the viewer (http://127.0.0.1:8765): {viewer_command(settings)}",
+        markup=False,
+        highlight=False,
+        soft_wrap=True,
+    )
     return {
         "ingested": i.n_ingested,
         "skipped": i.n_skipped,

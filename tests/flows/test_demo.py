@@ -65,6 +65,8 @@ def test_demo_keeps_its_database_beside_its_output(
     data = out / "data"
     assert f"database sqlite:///{data / 'walk2map.db'}" in r.output
     assert (data / "walk2map.db").exists() and any((data / "blobs").rglob("*"))
+    assert f"W2M_DATABASE_URL=sqlite:///{data / 'walk2map.db'}" in r.output  # the viewer's command
+    assert r.output.rstrip().endswith(" serve")
     assert not (tmp_path / "global").exists()
     assert "W2M_DATA_DIR" not in os.environ  # the demo's setting does not outlive it
     with Repository.open(StorageSettings(data_dir=data)) as repo:
