@@ -89,7 +89,51 @@ def forget_cmd(
     rooms = ", ".join(report.rooms) if report.rooms else "none"
     _out.print(
         f"erased {report.n_recordings} recording(s), {report.n_walks} walk(s), {report.n_blobs} blob(s); "
-        f"rooms to re-plan: {rooms}",
+        f"rooms to re-plan: {rooms}; later runs take none of this contributor's files in again "
+        f"(tombstones kept); {report.n_orphan_blobs} orphan blob(s) swept",
         markup=False,
         highlight=False,
+        soft_wrap=True,
     )
+
+
+@db_app.command("check")
+def db_check(
+    dry_run: Annotated[bool, typer.Option("--dry-run", help="report only; remove nothing")] = False,
+    grace_s: Annotated[
+        float,
+        typer.Option(help="orphan blobs younger than this (seconds) are kept: an ingest may be writing"),
+    ] = 3600.0,
+) -> None:
+    """Check the database and the blob store: schema, orphan blobs (removed), recordings missing their blob.
+
+    Exit status 1 when recordings miss their blob (restore them from a backup).
+    """
+    from storage.migrate import current_revision, head_revision
+    from storage.repository import Repository
+
+    try:
+        with Repository.open() as repo:
+            revision = current_revision(repo.engine)
+            sweep = repo.sweep_blobs(grace_s, dry_run=dry_run)
+    except W2MError as exc:
+        _fail(str(exc))
+    _out.print(f"schema {revision} (this walk2map: {head_revision()})", markup=False, highlight=False)
+    due = len(sweep.orphans) - len(sweep.young_orphans)
+    what = f"would remove {due}" if dry_run else f"removed {len(sweep.removed)}"
+    _out.print(
+        f"blob store: {sweep.n_blobs} blob(s), {sweep.n_referenced} named by recordings; "
+        f"{len(sweep.orphans)} orphan(s): {what}, kept {len(sweep.young_orphans)} younger than {grace_s:g} s",
+        markup=False,
+        highlight=False,
+        soft_wrap=True,
+    )
+    if sweep.missing:
+        ids = ", ".join(str(i) for i in sweep.missing[:20]) + (" ..." if len(sweep.missing) > 20 else "")
+        _out.print(
+            f"{len(sweep.missing)} recording(s) miss their blob (ids {ids}): restore the blob store from a backup",
+            markup=False,
+            highlight=False,
+            soft_wrap=True,
+        )
+        raise typer.Exit(1)

@@ -114,8 +114,8 @@ def _counts_table(title: str, columns: Sequence[str], counts: Sequence[int], sec
 
 def ingest_summary_table(s: Any) -> Table:
     """The ingest summary as a rich table."""
-    columns = ("files", "ingested", "seen before", "quarantined", "failed")
-    counts = (s.n_files, s.n_ingested, s.n_skipped, s.n_quarantined, s.n_failed)
+    columns = ("files", "ingested", "seen before", "quarantined", "erased on request", "failed")
+    counts = (s.n_files, s.n_ingested, s.n_skipped, s.n_quarantined, s.n_erased, s.n_failed)
     return _counts_table(f"ingest {s.inbox}", columns, counts, s.seconds)
 
 

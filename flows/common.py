@@ -14,7 +14,7 @@ from sqlalchemy.exc import DBAPIError
 
 from storage.repository import Repository
 from storage.settings import StorageSettings
-from w2m_core.errors import InvalidInputError, StorageError
+from w2m_core.errors import InvalidInputError, StorageError, W2MError
 
 log = logging.getLogger(__name__)
 
@@ -68,8 +68,14 @@ def repository(settings: StorageSettings) -> Repository:
 
 
 def is_transient(exc: BaseException | None) -> bool:
-    """Whether a failure is worth another attempt: the database or the file system, not the data."""
-    return isinstance(exc, (StorageError, DBAPIError, OSError, TimeoutError))
+    """Whether a failure is worth another attempt: the database or the file system, not the data.
+
+    Our own errors say what they are: only :class:`StorageError` is transient; a walk2map error that
+    also is an ``OSError`` (a recording file that is not there, erased data) is not.
+    """
+    if isinstance(exc, W2MError):
+        return isinstance(exc, StorageError)
+    return isinstance(exc, (DBAPIError, OSError, TimeoutError))
 
 
 def retry_transient(task: Task[..., Any], task_run: TaskRun, state: State[Any]) -> bool:

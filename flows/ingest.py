@@ -28,12 +28,13 @@ from storage.inbox import (
     read_room_meta,
     scan_inbox,
 )
+from storage.repository import Repository
 from storage.settings import StorageSettings
-from w2m_core.errors import StorageError, W2MError
+from w2m_core.errors import ErasedDataError, StorageError, W2MError
 from w2m_core.odometry import read_recording
 from w2m_core.recordings import TrimParams
 
-Outcome = Literal["ingested", "quarantined", "skipped", "failed"]
+Outcome = Literal["ingested", "quarantined", "skipped", "erased", "failed"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,7 +52,11 @@ class FileResult:
 
 @dataclass(frozen=True, slots=True)
 class IngestSummary:
-    """One ingest run: counts, the quarantined and failed files with their reasons, and time."""
+    """One ingest run: counts, the quarantined and failed files with their reasons, and time.
+
+    ``erased`` are the files not taken in because their bytes or their contributor were erased on
+    request (``w2m forget``); they are counted apart from the files seen before.
+    """
 
     inbox: str
     n_files: int
@@ -63,6 +68,8 @@ class IngestSummary:
     quarantined: dict[str, str] = field(default_factory=dict)
     failed: dict[str, str] = field(default_factory=dict)
     rooms: tuple[str, ...] = ()
+    n_erased: int = 0
+    erased: tuple[str, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         """A JSON-able copy."""
@@ -102,8 +109,11 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
     data = read_bytes(file)
     error: str | None = None
     contributor = "anonymous"
+    rec: Any = None
     try:
         contributor = read_contributor(file)
+        if repo.is_erased_contributor(contributor):
+            return FileResult(file.url, file.room_key, "erased", error="its contributor was erased")
         meta = read_room_meta(file)
         repo.ensure_room(file.room_key, meta.georef, site=meta.site, building=meta.building)
         with local_copy(file, data) as path:
@@ -113,6 +123,16 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
     except W2MError as exc:
         msg = str(exc)
         error = f"{type(exc).__name__}: {msg if file.name in msg else f'{file.url}: {msg}'}"
+    try:
+        return _store(repo, file, data, contributor, rec, error)
+    except ErasedDataError as exc:  # a forget committed while this file was read
+        return FileResult(file.url, file.room_key, "erased", error=str(exc))
+
+
+def _store(
+    repo: Repository, file: InboxFile, data: bytes, contributor: str, rec: Any, error: str | None
+) -> FileResult:
+    """Store a read file with its walk, or quarantined with its error."""
     if error is not None:
         repo.ensure_room(file.room_key)
         info, _ = repo.ingest_recording(
@@ -154,22 +174,28 @@ def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = Tru
 
 
 @retrying_task("find-new-files")
-def find_new_files(inbox: str, settings: StorageSettings) -> tuple[list[InboxFile], list[InboxFile]]:
-    """The inbox's files split into (new, seen before), by content hash.
+def find_new_files(
+    inbox: str, settings: StorageSettings
+) -> tuple[list[InboxFile], list[InboxFile], list[InboxFile]]:
+    """The inbox's files split into (new, seen before, erased), by content hash.
 
     Seen before: processed by an earlier run, or a copy of another file of this inbox (the first
-    copy, in room and name order, is the new one).
+    copy, in room and name order, is the new one). Erased: bytes that ``w2m forget`` erased, which
+    are never taken in again.
     """
     files = scan_inbox(inbox)
     hashes = {f.url: sha256_hex(read_bytes(f)) for f in files}
-    done = set(repository(settings).processed_recordings(list(hashes.values())))
+    repo = repository(settings)
+    done = set(repo.processed_recordings(list(hashes.values())))
+    erased = repo.erased_recordings(list(hashes.values()))
     new: list[InboxFile] = []
     seen: list[InboxFile] = []
+    gone: list[InboxFile] = []
     for f in files:
         h = hashes[f.url]
-        (seen if h in done else new).append(f)
+        (gone if h in erased else seen if h in done else new).append(f)
         done.add(h)
-    return new, seen
+    return new, seen, gone
 
 
 @flow(name="ingest", task_runner=ThreadPoolTaskRunner(max_workers=4))
@@ -189,13 +215,16 @@ def ingest(
     t0 = time.perf_counter()
     inbox = resolve_inbox(inbox)
     settings = settings_for(database_url, blob_root)
-    new, seen = find_new_files(inbox, settings)
-    get_run_logger().info("inbox %s: %d new files, %d seen before", inbox, len(new), len(seen))
+    new, seen, gone = find_new_files(inbox, settings)
+    get_run_logger().info(
+        "inbox %s: %d new files, %d seen before, %d erased on request", inbox, len(new), len(seen), len(gone)
+    )
     by_room: dict[str, list[InboxFile]] = {}
     for f in new:
         by_room.setdefault(f.room_key, []).append(f)
     futures = {k: ingest_room.submit(k, fs, settings, trim_imu, len(fs)) for k, fs in by_room.items()}
     results = [FileResult(f.url, f.room_key, "skipped") for f in seen]
+    results += [FileResult(f.url, f.room_key, "erased", error="its bytes were erased") for f in gone]
     for key, fut in futures.items():
         fut.wait()
         if fut.state.is_completed():
@@ -215,6 +244,8 @@ def ingest(
         quarantined={r.url: r.error or "" for r in results if r.outcome == "quarantined"},
         failed={r.url: r.error or "" for r in results if r.outcome == "failed"},
         rooms=tuple(sorted({r.room_key for r in results if r.outcome == "ingested"})),
+        n_erased=sum(r.outcome == "erased" for r in results),
+        erased=tuple(r.url for r in results if r.outcome == "erased"),
     )
     log_ingest(summary)
     publish_summary("ingest-summary", "walk2map ingest run", ingest_lines(summary))

@@ -42,9 +42,10 @@ def _cell(text: str) -> str:
 def ingest_lines(s: IngestSummary, heading: str = "##") -> list[str]:
     """The markdown of an ingest run: its counts, quarantined and failed files (sections at ``heading``)."""
     lines = [
-        "| files | ingested | seen before | quarantined | failed | seconds |",
-        "|---:|---:|---:|---:|---:|---:|",
-        f"| {s.n_files} | {s.n_ingested} | {s.n_skipped} | {s.n_quarantined} | {s.n_failed} | {s.seconds:.1f} |",
+        "| files | ingested | seen before | quarantined | erased on request | failed | seconds |",
+        "|---:|---:|---:|---:|---:|---:|---:|",
+        f"| {s.n_files} | {s.n_ingested} | {s.n_skipped} | {s.n_quarantined} | {s.n_erased} | {s.n_failed} "
+        f"| {s.seconds:.1f} |",
         "",
         f"Inbox {_code(s.inbox)}; rooms with new walks: {len(s.rooms)}.",
     ]
@@ -96,6 +97,8 @@ def log_ingest(s: IngestSummary) -> None:
         logger.warning("quarantined %s: %s", url, why)
     for url, why in s.failed.items():
         logger.error("failed %s: %s", url, why)
+    if s.n_erased:
+        logger.info("%d file(s) not taken in: erased on request (w2m forget)", s.n_erased)
     logger.info(
         "ingest of %s: %d files, %d ingested, %d seen before, %d quarantined, %d failed (%.1f s)",
         s.inbox,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+from collections.abc import Iterator
 from pathlib import Path
 
 from w2m_core.errors import StorageError
@@ -93,3 +94,20 @@ class LocalBlobStore:
         except FileNotFoundError:
             return False
         return True
+
+    def iter_blobs(self) -> Iterator[tuple[str, float]]:
+        """Every stored blob as ``(sha256, modified_unix_s)``; temporary files and strangers are skipped."""
+        if not self.root.is_dir():
+            return
+        for first in sorted(self.root.iterdir()):
+            if not (first.is_dir() and len(first.name) == 2):
+                continue
+            for second in sorted(first.iterdir()):
+                if not second.is_dir():
+                    continue
+                for path in sorted(second.iterdir()):
+                    if _HEX64.match(path.name) and path.name.startswith(first.name + second.name):
+                        try:
+                            yield path.name, path.stat().st_mtime
+                        except FileNotFoundError:  # removed meanwhile
+                            continue

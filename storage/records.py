@@ -10,6 +10,7 @@ from typing import Any, Literal
 from w2m_core.types import FramedWalk, GeoAnchor, Plan, RigidTransform, Walk, WalkFrame
 
 __all__ = [
+    "BlobSweep",
     "BuildingInfo",
     "ForgetReport",
     "PlanSummary",
@@ -187,3 +188,24 @@ class ForgetReport:
     n_blobs: int
     rooms: tuple[str, ...]
     superseded_plan_ids: tuple[int, ...]
+    n_orphan_blobs: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class BlobSweep:
+    """What a sweep of the blob store found (:meth:`storage.repository.Repository.sweep_blobs`).
+
+    ``orphans`` are blobs no recording row names (left by a killed run or a full disk, or erased
+    bytes whose file removal was interrupted); those of erased recordings, and the others once older
+    than the sweep's grace period, are ``removed`` (unless it was a dry run). ``young_orphans`` were
+    too new to remove (an ingest may be about to commit them). ``missing`` are the recordings whose
+    blob is gone (data lost: restore it from a backup).
+    """
+
+    n_blobs: int
+    n_referenced: int
+    orphans: tuple[str, ...]
+    removed: tuple[str, ...]
+    young_orphans: tuple[str, ...]
+    missing: tuple[int, ...]
+    dry_run: bool

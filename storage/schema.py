@@ -256,6 +256,29 @@ class PlanWalkRow(Base):
     fused: Mapped[bool] = mapped_column(Boolean, default=True, server_default=true())
 
 
+class ErasedRecordingRow(Base):
+    """A tombstone: the content hash of a recording that ``w2m forget`` erased.
+
+    It holds no personal data (the sha256 of bytes that are gone), and ingest skips any file with
+    this hash for ever, so an inbox that still holds the file never brings it back.
+    """
+
+    __tablename__ = "erased_recordings"
+    sha256: Mapped[str] = mapped_column(String(64), primary_key=True)
+    erased_at: Mapped[dt.datetime] = mapped_column(UTCDateTime(), default=_now)
+
+
+class ErasedContributorRow(Base):
+    """A tombstone: the pseudonymous id (keyed hash) of a contributor that ``w2m forget`` erased.
+
+    Ingest takes no later upload of this contributor either; only the pseudonym is kept.
+    """
+
+    __tablename__ = "erased_contributors"
+    contributor_id: Mapped[str] = mapped_column(String(64), primary_key=True)
+    erased_at: Mapped[dt.datetime] = mapped_column(UTCDateTime(), default=_now)
+
+
 class ConfidenceGridRow(Base):
     """The labelled grid of a floor-plan version and its per-cell / per-segment probabilities.
 

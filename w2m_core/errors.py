@@ -46,3 +46,7 @@ class ModelNotFoundError(W2MError, FileNotFoundError):
 
 class StorageError(W2MError):
     """The database or the blob store failed."""
+
+
+class ErasedDataError(W2MError, PermissionError):
+    """The bytes or the contributor of an upload were erased on request (``w2m forget``); they are taken in no more."""

@@ -9,13 +9,14 @@ from sqlalchemy import exists, or_, select, update
 from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.orm import Session
 
+from storage.blobs import sha256_hex
 from storage.records import RecordingInfo, RecordingStatus, StoredWalk
-from storage.repository._erasure import pseudonym
+from storage.repository._erasure import erased_contributor, erased_hashes, pseudonym
 from storage.repository._rooms import find_room, rows_of_room
 from storage.repository._rows import jsonable_extra, recording_info, stored_walk, walk_row
 from storage.repository._session import Sessions
 from storage.schema import RecordingRow, RoomRow, WalkRow
-from w2m_core.errors import InvalidInputError
+from w2m_core.errors import ErasedDataError, InvalidInputError
 from w2m_core.types import Walk, WalkFrame
 
 __all__ = ["Recordings"]
@@ -58,14 +59,20 @@ class Recordings(Sessions):
         ------
         InvalidInputError
             Both or neither of ``walk`` and ``error``, or an unknown room.
+        ErasedDataError
+            The bytes, or the contributor, were erased (``w2m forget``); nothing is stored.
         """
         if (walk is None) == (error is None):
             raise InvalidInputError("give either the walk of the recording or the error that stopped it")
         pseudonym_id = pseudonym(self._key, contributor)
-        sha = self.blobs.put(data)
+        sha = sha256_hex(data)
+        with self._read() as s:  # erased bytes or contributors never reach the blob store again
+            _refuse_erased(s, sha, pseudonym_id)
+        self.blobs.put(data)
         odo = jsonable_extra(odometry or {})
 
         def write(s: Session) -> tuple[RecordingInfo, StoredWalk | None]:
+            _refuse_erased(s, sha, pseudonym_id)  # again: a forget may have committed meanwhile
             room = find_room(s, room_key)
             rec = s.scalars(select(RecordingRow).where(RecordingRow.sha256 == sha)).one_or_none()
             created = rec is None
@@ -94,9 +101,16 @@ class Recordings(Sessions):
                 s.flush()
             return info, None if row is None else stored_walk(row, key)
 
-        return self._run_in_transaction(
-            write, retry_if=_retry_duplicate_upload, gave_up="could not store the recording"
-        )
+        try:
+            return self._run_in_transaction(
+                write, retry_if=_retry_duplicate_upload, gave_up="could not store the recording"
+            )
+        except ErasedDataError:
+            with self._read() as s:
+                named = s.scalar(select(RecordingRow.id).where(RecordingRow.sha256 == sha)) is not None
+            if not named:  # the bytes were put just before a forget committed: take them out again
+                self.blobs.delete(sha)
+            raise
 
     def quarantine_recording(self, recording_id: int, error: str) -> None:
         """Mark a recording quarantined with the error that put it there."""
@@ -201,3 +215,14 @@ class Recordings(Sessions):
                 key = known[r.room_id]
                 out[key].append(stored_walk(r, key))
         return out
+
+
+def _refuse_erased(s: Session, sha: str, contributor_id: str) -> None:
+    if erased_hashes(s, [sha]):
+        raise ErasedDataError(
+            f"recording {sha[:12]}... was erased on request (w2m forget); it is not taken in again"
+        )
+    if erased_contributor(s, contributor_id):
+        raise ErasedDataError(
+            f"contributor {contributor_id[:12]}... was erased on request (w2m forget); their uploads are not taken in"
+        )

@@ -30,7 +30,7 @@ def _summary(**kw: object) -> IngestSummary:
 def test_ingest_lines_count_and_name_every_bad_file() -> None:
     s = _summary(quarantined={"/in/a`b|c.csv": "bad | header\nline 2"}, failed={"/in/x.csv": "OSError: gone"})
     md = "\n".join(ingest_lines(s))
-    assert "| 3 | 1 | 0 | 1 | 1 | 0.5 |" in md
+    assert "| 3 | 1 | 0 | 1 | 0 | 1 | 0.5 |" in md
     assert "- `` /in/a`b|c.csv ``: bad \\| header line 2" in md  # a backtick in a name stays a code span
     assert "## Failed files" in md and "- `/in/x.csv`: OSError: gone" in md
     assert "###" in "\n".join(ingest_lines(s, heading="###"))
@@ -86,7 +86,7 @@ def test_nightly_logs_and_artifacts_reach_the_server(tmp_path: Path, w2m_env: Pa
     assert {"ingest-summary", "ingest-quarantine", "reconstruct-summary", "nightly-summary"} <= set(by_key)
     assert {"nightly-quarantine"} <= set(by_key)
     ingest_md = str(by_key["ingest-summary"].data)
-    assert "| 3 | 2 | 0 | 1 | 0 |" in ingest_md and bad in ingest_md
+    assert "| 3 | 2 | 0 | 1 | 0 | 0 |" in ingest_md and bad in ingest_md
     assert "- `room-a`: version 1" in str(by_key["reconstruct-summary"].data)
     assert "Plan versions written: 2" in str(by_key["nightly-summary"].data)
     assert bad in str(by_key["ingest-quarantine"].data)

@@ -36,6 +36,8 @@ TABLES = (
     "rooms",
     "buildings",
     "sites",
+    "erased_recordings",
+    "erased_contributors",
 )
 
 

@@ -50,7 +50,8 @@ def test_upgrade_from_empty_to_head_and_no_drift(empty_engine: Engine) -> None:
 def test_downgrade_one_step_and_upgrade_again(empty_engine: Engine) -> None:
     upgrade(empty_engine)
     downgrade(empty_engine)
-    assert current_revision(empty_engine) == "0003"
+    assert current_revision(empty_engine) == "0004"
+    assert "erased_recordings" not in inspect(empty_engine).get_table_names()
     assert _views(empty_engine) >= VIEWS
     downgrade(empty_engine, "0001")
     assert current_revision(empty_engine) == "0001"
@@ -177,8 +178,7 @@ def test_0004_adds_place_first_version_and_contributors_and_goes_back(
     """0004: every view row gains site, building, is_first_version and n_contributors after the
     columns it had; old clockwise geometry texts are rewound. One step down gives the views of 0002
     back (the same columns, the same rows); up again gives the same answers."""
-    upgrade(empty_engine, "0003")
-    before_cols = _columns(empty_engine)
+    upgrade(empty_engine)  # today's code writes the rows, then the schema steps back to 0003
     repo = Repository(empty_engine, LocalBlobStore(tmp_path / "blobs"), KEY)
     repo.ensure_room("a", Georeference(8.5417, 47.3769), site="campus", building="north")
     repo.ensure_room("b")
@@ -188,6 +188,8 @@ def test_0004_adds_place_first_version_and_contributors_and_goes_back(
     repo.save_plan(
         "b", box_plan(n_doors=2, furniture=False), walk_ids=[ingest_walk(repo, "b")], param_hash="p"
     )
+    downgrade(empty_engine, "0003")
+    before_cols = _columns(empty_engine)
     with empty_engine.begin() as c:
         for plan_id, gj, lonlat in c.execute(
             text("SELECT id, footprint_geojson, footprint_lonlat_geojson FROM floor_plans")
@@ -204,7 +206,7 @@ def test_0004_adds_place_first_version_and_contributors_and_goes_back(
             )
         rows_before = c.execute(text("SELECT * FROM current_floor_plans ORDER BY room_key")).all()
 
-    upgrade(empty_engine)
+    upgrade(empty_engine, "0004")
     assert current_revision(empty_engine) == "0004"
     after_cols = _columns(empty_engine)
     for view, cols in before_cols.items():
@@ -241,7 +243,7 @@ def test_0004_adds_place_first_version_and_contributors_and_goes_back(
             assert shapely.from_geojson(lonlat).exterior.is_ccw
             assert all(round(v, 7) == v for xy in json.loads(lonlat)["coordinates"][0] for v in xy)
 
-    downgrade(empty_engine)
+    downgrade(empty_engine, "0003")
     assert current_revision(empty_engine) == "0003"
     assert _columns(empty_engine) == before_cols
     with empty_engine.connect() as c:
