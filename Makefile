@@ -31,9 +31,10 @@ typecheck: $(STAMP)
 
 # The storage tests run on SQLite always and on a local PostgreSQL + PostGIS server that
 # deploy/dev-postgres.sh prepares (installing PostGIS when it can); without one they are skipped.
+# The viewer's browser test drives Debian's Chromium, which deploy/dev-browser.sh installs when missing.
 pytest: $(STAMP)
-	url=$$(bash deploy/dev-postgres.sh); \
-	W2M_TEST_POSTGRES_URL="$$url" $(BIN)/python -m pytest -n $(JOBS) tests w2m_core
+	url=$$(bash deploy/dev-postgres.sh); browser=$$(bash deploy/dev-browser.sh); \
+	W2M_TEST_POSTGRES_URL="$$url" W2M_TEST_BROWSER="$$browser" $(BIN)/python -m pytest -n $(JOBS) tests w2m_core
 
 test: lint typecheck pytest
 

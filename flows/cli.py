@@ -55,6 +55,14 @@ def _register_db_commands() -> None:
     app.command("nightly")(nightly_cmd)
     app.add_typer(plans_app, name="plans")
 
+    from flows.cli_serve import serve_cmd
+
+    app.command("serve")(serve_cmd)
+
+    from flows.cli_export import export_app
+
+    app.add_typer(export_app, name="export")
+
 
 _register_db_commands()
 

@@ -7,6 +7,7 @@ extra        what needs it                           installs
              (``W2M_DATABASE_URL=postgresql+...``)
 ``dask``     ``--executor dask`` (a local cluster    dask.distributed, prefect-dask
              or ``W2M_DASK_ADDRESS``)
+``gis``      ``w2m export gpkg`` (a GeoPackage)      pyogrio (GDAL)
 ============ ======================================= ==========================================
 
 A SQLite-only installation (``pip install walk2map``) needs neither.
@@ -22,11 +23,12 @@ from w2m_core.errors import W2MError
 
 __all__ = ["EXTRAS", "MissingExtraError", "import_extra"]
 
-Extra = Literal["postgres", "dask"]
+Extra = Literal["postgres", "dask", "gis"]
 
 EXTRAS: dict[Extra, str] = {
     "postgres": "a PostgreSQL database (W2M_DATABASE_URL=postgresql+psycopg://...)",
     "dask": "--executor dask",
+    "gis": "w2m export gpkg (a GeoPackage)",
 }
 """What each extra is for, as the error message says it."""
 
