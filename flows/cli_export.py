@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from flows.cli_common import console, err_console, fail
+from flows.cli_common import console, err_console, fail, user_errors
 from w2m_core.errors import W2MError
 
 if TYPE_CHECKING:
@@ -37,7 +37,8 @@ SiteOption = Annotated[
 
 def _export(building: str, site: str | None, what: str, write: Writer) -> None:
     """Load the building, ``write`` it and report; a W2MError exits 2 with its message."""
-    from storage.imdf import database_path, load_building
+    from storage.export_files import database_path
+    from storage.imdf import load_building
     from storage.repository import Repository
 
     try:
@@ -71,14 +72,44 @@ def export_imdf(
     venue_category: Annotated[
         str, typer.Option(help="the IMDF category of the venue (the site), e.g. university, businesscampus")
     ] = "businesscampus",
+    address: Annotated[
+        str | None, typer.Option(help="the venue's street address, e.g. 'Rämistrasse 101'")
+    ] = None,
+    locality: Annotated[str | None, typer.Option(help="the venue's city or town")] = None,
+    country: Annotated[
+        str | None, typer.Option(help="the venue's country, ISO 3166-1 alpha-2 (CH, US)")
+    ] = None,
+    province: Annotated[str | None, typer.Option(help="ISO 3166-2 subdivision (CH-ZH), optional")] = None,
+    postal_code: Annotated[str | None, typer.Option(help="postal code, optional")] = None,
 ) -> None:
-    """An IMDF archive (manifest.json, venue, building, footprint, level, unit, opening, fixture, anchor)."""
+    """An IMDF archive (manifest.json, address, venue, building, footprint, level, unit, opening, fixture, anchor).
+
+    IMDF wants the venue's postal address (--address, --locality, --country); without them the archive
+    has no address and the venue's address_id is null, as the command then warns.
+    """
     from storage.imdf import write_imdf
+    from storage.imdf_address import VenueAddress
+
+    given = [v for v in (address, locality, country) if v is not None]
+    venue_address = None
+    if given:
+        if len(given) < 3:
+            fail("--address, --locality and --country go together: give all three (IMDF needs each)")
+        with user_errors("--address"):
+            venue_address = VenueAddress(address or "", locality or "", country or "", province, postal_code)
 
     def write(export: BuildingExport, db: Path | None) -> ExportSummary:
-        return write_imdf(export, out, venue_category=venue_category, protected=[db])
+        return write_imdf(export, out, venue_category=venue_category, protected=[db], address=venue_address)
 
     _export(building, site, "IMDF 1.0.0", write)
+    if venue_address is None:
+        err_console.print(
+            "w2m: warning: no venue address (--address, --locality, --country): the archive's venue has a "
+            "null address_id, which IMDF does not allow; add them before submitting it",
+            markup=False,
+            highlight=False,
+            soft_wrap=True,
+        )
 
 
 @export_app.command("gpkg")

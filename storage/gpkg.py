@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 import shapely
 
+from storage.export_files import check_out_path, write_atomic
 from storage.extras import import_extra
-from storage.imdf import BuildingExport, ExportSummary, check_out_path, feature_id, write_atomic
+from storage.imdf import BuildingExport, ExportSummary, feature_id
 
 __all__ = ["LAYERS", "gpkg_layers", "write_gpkg"]
 
@@ -97,7 +98,7 @@ def write_gpkg(export: BuildingExport, out: Path, protected: Iterable[Path | Non
     Raises
     ------
     InvalidInputError
-        ``out`` is a folder, not a ``.gpkg`` or a ``protected`` file (:func:`storage.imdf.check_out_path`).
+        ``out`` is a folder, not a ``.gpkg`` or a ``protected`` file (:func:`storage.export_files.check_out_path`).
     MissingExtraError
         pyogrio is not installed: ``pip install 'walk2map[gis]'``.
     """

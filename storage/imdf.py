@@ -20,8 +20,10 @@ Ids are UUIDs (version 5) of the site, building, room key, IMDF feature type and
 keeps them, and the same database exports to the same bytes (the manifest's ``created`` is the time of
 the newest plan, the ZIP entries carry a fixed date).
 
-Known gaps: walk2map stores no postal address, so there is no ``address.geojson`` and the venue's
-``address_id`` is null (Apple's Indoor Maps Program needs one added before submission).
+The venue's postal address comes from the operator (:class:`storage.imdf_address.VenueAddress`,
+``w2m export imdf --address ... --locality ... --country ...``): walk2map learns none from walks.
+Without it there is no ``address.geojson`` and the venue's ``address_id`` is null, which IMDF does
+not allow.
 """
 
 from __future__ import annotations
@@ -29,10 +31,9 @@ from __future__ import annotations
 import datetime as dt
 import io
 import json
-import os
 import uuid
 import zipfile
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -42,7 +43,9 @@ import shapely
 from shapely.geometry import Polygon, shape
 from shapely.geometry.base import BaseGeometry
 
+from storage.export_files import check_out_path, write_atomic
 from storage.exports import plan_geojson
+from storage.imdf_address import VenueAddress
 from storage.records import BuildingInfo, RoomInfo, StoredPlan
 from w2m_core.errors import InvalidInputError
 from w2m_core.planfile import WGS84_DIGITS, geojson_geometry
@@ -61,14 +64,11 @@ __all__ = [
     "ExportSummary",
     "LeftOutRoom",
     "NothingToExportError",
-    "check_out_path",
-    "database_path",
     "feature_id",
     "imdf_files",
     "imdf_zip_bytes",
     "load_building",
     "resolve_building",
-    "write_atomic",
     "write_imdf",
 ]
 
@@ -208,54 +208,6 @@ def load_building(repo: Repository, building: str, site: str | None = None) -> B
     return BuildingExport(info.site, info.building, tuple(rooms), tuple(left))
 
 
-# ---------------------------------------------------------------- files
-def database_path(repo: Repository) -> Path | None:
-    """The file of a SQLite plan database (an export must never overwrite it), else ``None``."""
-    url = repo.engine.url
-    if url.get_backend_name() != "sqlite" or not url.database or url.database == ":memory:":
-        return None
-    return Path(url.database)
-
-
-def check_out_path(out: Path, suffix: str, protected: Iterable[Path | None] = ()) -> Path:
-    """``out`` when an export may be written there.
-
-    Raises
-    ------
-    InvalidInputError
-        ``out`` is a folder, does not end in ``suffix`` or is one of the ``protected`` files (the input).
-    """
-    if out.is_dir():
-        raise InvalidInputError(
-            f"--out {out} is a folder; name the file to write, e.g. {out / ('export' + suffix)}"
-        )
-    if not out.name.lower().endswith(suffix):
-        raise InvalidInputError(f"--out {out}: the file name must end in {suffix}")
-    target = out.resolve()
-    for p in protected:
-        if p is not None and target == p.resolve():
-            raise InvalidInputError(
-                f"--out {out} is the plan database itself; write the export to another file"
-            )
-    return out
-
-
-def write_atomic(out: Path, write: Callable[[Path], None], tmp_suffix: str = "") -> Path:
-    """Run ``write`` on a temporary file beside ``out``, then rename it to ``out``; returns ``out``.
-
-    A failed ``write`` leaves ``out`` as it was (and no temporary file behind).
-    """
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}{tmp_suffix}")
-    try:
-        write(tmp)
-        os.replace(tmp, out)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return out
-
-
 def feature_id(export: BuildingExport, room_key: str, kind: str, index: int) -> str:
     """The UUID of one exported feature: version 5 of the site, building, room key, kind and index.
 
@@ -368,8 +320,13 @@ def _created(export: BuildingExport) -> str:
     return newest.astimezone(dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
-def imdf_files(export: BuildingExport, venue_category: str = "businesscampus") -> dict[str, dict[str, Any]]:
+def imdf_files(
+    export: BuildingExport, venue_category: str = "businesscampus", address: VenueAddress | None = None
+) -> dict[str, dict[str, Any]]:
     """The archive's files as JSON objects: ``manifest.json``, then ``<feature_type>.geojson`` of :data:`FEATURE_TYPES`.
+
+    With the venue's ``address``, also ``address.geojson``, which the venue names; without it the
+    venue's ``address_id`` is null (the one rule such an archive breaks).
 
     Raises
     ------
@@ -381,6 +338,7 @@ def imdf_files(export: BuildingExport, venue_category: str = "businesscampus") -
             f"venue category {venue_category!r}: use one of {', '.join(VENUE_CATEGORIES)}"
         )
     out: dict[str, list[dict[str, Any]]] = {t: [] for t in FEATURE_TYPES}
+    address_id = None if address is None else feature_id(export, "", "address", 0)
     building_id = feature_id(export, "", "building", 0)
     level_id = feature_id(export, "", "level", 0)
     units = [_room_features(export, room, level_id, out) for room in export.rooms]
@@ -400,7 +358,7 @@ def imdf_files(export: BuildingExport, venue_category: str = "businesscampus") -
                 "phone": None,
                 "website": None,
                 "display_point": inside,
-                "address_id": None,  # walk2map knows no postal address
+                "address_id": address_id,  # walk2map learns no address: the operator gives it
             },
         )
     )
@@ -447,6 +405,9 @@ def imdf_files(export: BuildingExport, venue_category: str = "businesscampus") -
         f"{EXT}not_exported": "walls: IMDF has no wall feature type (the unit boundaries are the walls)",
     }
     files: dict[str, dict[str, Any]] = {"manifest.json": manifest}
+    if address is not None and address_id is not None:
+        feature = _feature(address_id, "address", None, address.properties())
+        files["address.geojson"] = {"type": "FeatureCollection", "features": [feature]}
     for t in FEATURE_TYPES:
         files[f"{t}.geojson"] = {"type": "FeatureCollection", "features": out[t]}
     return files
@@ -474,17 +435,18 @@ def write_imdf(
     out: Path,
     venue_category: str = "businesscampus",
     protected: Iterable[Path | None] = (),
+    address: VenueAddress | None = None,
 ) -> ExportSummary:
     """Write the IMDF archive of ``export`` to ``out`` (``.zip``), atomically.
 
     Raises
     ------
     InvalidInputError
-        ``out`` is a folder, not a ``.zip`` or a ``protected`` file (:func:`check_out_path`), or the
+        ``out`` is a folder, not a ``.zip`` or a ``protected`` file (:func:`storage.export_files.check_out_path`), or the
         venue category is unknown (:func:`imdf_files`).
     """
     check_out_path(out, ".zip", protected)
-    files = imdf_files(export, venue_category)
+    files = imdf_files(export, venue_category, address)
     data = imdf_zip_bytes(files)
     write_atomic(out, lambda tmp: _write_bytes(tmp, data))
     counts = {t: len(files[f"{t}.geojson"]["features"]) for t in FEATURE_TYPES}

@@ -49,7 +49,37 @@ def test_imdf_writes_a_valid_archive_and_lists_the_rooms_left_out(tmp_path: Path
     assert "2 unit, 3 opening, 2 fixture" in r.stdout and "2 room(s) left out" in r.stdout
     assert "w2m: left out room c: no georeference" in r.stderr
     assert "w2m: left out room d: no plan yet" in r.stderr
-    assert [v.file for v in check_archive(out)] == ["venue.geojson"]  # only the known gap: no postal address
+    assert [v.file for v in check_archive(out)] == ["venue.geojson"]  # no postal address was given
+    assert "no venue address" in r.stderr and "IMDF does not allow" in r.stderr
+
+    full = tmp_path / "HB-with-address.imdf.zip"
+    args = ["--address", "Rämistrasse 101", "--locality", "Zürich", "--country", "CH", "--province", "CH-ZH"]
+    r = runner.invoke(
+        app, ["export", "imdf", "--building", "HB", "--site", "campus", "--out", str(full), *args]
+    )
+    assert r.exit_code == 0, r.output
+    assert check_archive(full) == [] and "no venue address" not in r.stderr
+
+
+@pytest.mark.usefixtures("stocked")
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--address", "Rämistrasse 101", "--country", "CH"], "go together"),
+        (["--address", "Rämistrasse 101", "--locality", "Zürich", "--country", "ch"], "ISO 3166-1"),
+    ],
+    ids=["partial", "bad-country"],
+)
+def test_a_partial_or_malformed_venue_address_is_bad_input(
+    tmp_path: Path, args: list[str], message: str
+) -> None:
+    out = tmp_path / "HB.imdf.zip"
+    r = runner.invoke(
+        app, ["export", "imdf", "--building", "HB", "--site", "campus", "--out", str(out), *args]
+    )
+    assert r.exit_code == 2, r.output
+    _one_line_error(r.stderr, message)
+    assert not out.exists()
 
 
 @pytest.mark.usefixtures("stocked")

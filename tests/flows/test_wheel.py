@@ -13,9 +13,12 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import sysconfig
+import time
+import urllib.request
 import zipfile
 from email.parser import Parser
 from pathlib import Path
@@ -142,6 +145,8 @@ def test_wheel_holds_migrations_and_shipped_models(wheel: Path) -> None:
         assert shipped and (ROOT / "w2m_core" / "weights" / model_dir / "card.json").is_file()
         for f in (*shipped, ROOT / "w2m_core" / "weights" / model_dir / "card.json"):
             assert f"w2m_core/weights/{model_dir}/{f.name}" in names, f.name
+    for f in sorted((ROOT / "flows" / "viewer" / "static").iterdir()):  # the viewer's page
+        assert f"flows/viewer/static/{f.name}" in names, f.name
     assert not any(n.endswith("alembic.ini") for n in names)  # not needed at run time
     (meta_name,) = [n for n in names if n.endswith(".dist-info/METADATA")]
     meta = Parser().parsestr(zipfile.ZipFile(wheel).read(meta_name).decode())
@@ -192,3 +197,33 @@ def test_installed_wheel_runs_outside_the_checkout(venv: Path, tmp_path: Path) -
     assert "current plans" in listed.stdout
     for room in rooms:
         assert room in listed.stdout, listed.stdout
+
+    # the viewer serves its page and the plans from the installed package
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    server = subprocess.Popen(
+        [str(w2m), "serve", "--port", str(port)],
+        cwd=work,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2) as r:
+                    page = r.read().decode()
+                break
+            except OSError:
+                if server.poll() is not None or time.monotonic() > deadline:
+                    raise
+                time.sleep(0.3)
+        assert "walk2map" in page
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/rooms", timeout=10) as r:
+            served = [room["room_key"] for room in json.loads(r.read())["rooms"]]
+        assert served == rooms
+    finally:
+        server.terminate()
+        server.wait(timeout=30)

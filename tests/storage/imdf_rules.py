@@ -182,6 +182,12 @@ _PROPS: dict[str, tuple[list[str] | None, dict[str, Any]]] = {
         "anchor_id": _null(_ID), "level_id": _ID, "display_point": _null(_POINT),
     }),
     "anchor": (["Point"], {"address_id": _null(_ID), "unit_id": _ID}),
+    "address": (None, {
+        "address": {"type": "string", "minLength": 1}, "unit": _STR, "locality": {"type": "string", "minLength": 1},
+        "province": _null({"type": "string", "pattern": r"^[A-Z]{2}-[A-Z0-9]{1,3}$"}),
+        "country": {"type": "string", "pattern": r"^[A-Z]{2}$"}, "postal_code": _STR, "postal_code_ext": _STR,
+        "postal_code_vanity": _STR,
+    }),
 }  # fmt: skip
 
 

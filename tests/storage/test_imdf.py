@@ -17,14 +17,13 @@ from shapely.geometry import shape
 
 from storage.blobs import LocalBlobStore
 from storage.engine import make_engine
+from storage.export_files import check_out_path, write_atomic
 from storage.exports import plan_geojson
 from storage.imdf import (
     BuildingNotFoundError,
     NothingToExportError,
-    check_out_path,
     load_building,
     resolve_building,
-    write_atomic,
     write_imdf,
 )
 from storage.records import BuildingInfo
@@ -323,3 +322,34 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path: Path) -> 
     with pytest.raises(OSError, match="disk full"):
         write_atomic(out, broken)
     assert out.read_bytes() == b"old" and [p.name for p in tmp_path.iterdir()] == ["x.zip"]
+
+
+def test_with_the_venue_address_the_archive_breaks_no_rule(building: Repository, tmp_path: Path) -> None:
+    from storage.imdf_address import VenueAddress
+
+    path = tmp_path / "HB.imdf.zip"
+    address = VenueAddress("Rämistrasse 101", "Zürich", "CH", province="CH-ZH", postal_code="8092")
+    write_imdf(load_building(building, "HB"), path, address=address)
+    assert check_archive(path) == []
+    files = read_archive(path)
+    ((feature,),) = [files["address.geojson"]["features"]]
+    (venue,) = files["venue.geojson"]["features"]
+    assert venue["properties"]["address_id"] == feature["id"] and feature["geometry"] is None
+    assert feature["properties"]["locality"] == "Zürich" and feature["properties"]["country"] == "CH"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"country": "Switzerland"}, "ISO 3166-1"),
+        ({"province": "ZH"}, "ISO 3166-2"),
+        ({"province": "US-NY"}, "ISO 3166-2 code of CH"),
+        ({"locality": " "}, "locality is empty"),
+    ],
+)
+def test_a_malformed_venue_address_is_refused(kwargs: dict[str, str], message: str) -> None:
+    from storage.imdf_address import VenueAddress
+
+    given = {"address": "Rämistrasse 101", "locality": "Zürich", "country": "CH", **kwargs}
+    with pytest.raises(InvalidInputError, match=message):
+        VenueAddress(**given)
