@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import typer
 from rich.console import Console
 
-from w2m_core.errors import W2MError
+from w2m_core.errors import StorageError, W2MError
 
 if TYPE_CHECKING:
     from rich.progress import Progress
@@ -30,14 +30,19 @@ def fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
+def exit_code(exc: W2MError) -> int:
+    """The exit status of one of our errors: 2 for bad input, 1 when storage failed (a database away)."""
+    return 1 if isinstance(exc, StorageError) else 2
+
+
 @contextmanager
 def user_errors(what: str = "") -> Iterator[None]:
-    """Turn the project's errors into a one-line message and exit status 2."""
+    """Turn the project's errors into a one-line message: exit status 2 (bad input) or 1 (storage)."""
     try:
         yield
     except W2MError as exc:
         prefix = f"{what}: " if what and what not in str(exc) else ""
-        fail(f"{prefix}{exc}")
+        fail(f"{prefix}{exc}", exit_code(exc))
 
 
 def progress_bar() -> Progress:

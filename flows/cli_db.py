@@ -15,6 +15,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
+from flows.cli_common import exit_code
 from w2m_core.errors import W2MError
 
 db_app = typer.Typer(
@@ -24,9 +25,9 @@ _err = Console(stderr=True)
 _out = Console(width=None if sys.stdout.isatty() else 120)
 
 
-def _fail(message: str) -> None:
+def _fail(message: str, code: int = 2) -> None:
     _err.print(f"w2m: error: {message}", markup=False, highlight=False, soft_wrap=True)
-    raise typer.Exit(2)
+    raise typer.Exit(code)
 
 
 @db_app.command("upgrade")
@@ -49,7 +50,7 @@ def db_upgrade(
         finally:
             engine.dispose()
     except W2MError as exc:
-        _fail(str(exc))
+        _fail(str(exc), exit_code(exc))
     except Exception as exc:  # alembic and driver errors: one line, status 2
         _fail(f"cannot upgrade {url}: {exc}")
     _out.print(f"database at schema {after} (was {before or 'empty'})", markup=False, highlight=False)
@@ -85,7 +86,7 @@ def forget_cmd(
         with Repository.open() as repo:
             report = repo.forget_contributor(contributor, pseudonymous=pseudonymous)
     except W2MError as exc:
-        _fail(str(exc))
+        _fail(str(exc), exit_code(exc))
     rooms = ", ".join(report.rooms) if report.rooms else "none"
     _out.print(
         f"erased {report.n_recordings} recording(s), {report.n_walks} walk(s), {report.n_blobs} blob(s); "
@@ -117,7 +118,7 @@ def db_check(
             revision = current_revision(repo.engine)
             sweep = repo.sweep_blobs(grace_s, dry_run=dry_run)
     except W2MError as exc:
-        _fail(str(exc))
+        _fail(str(exc), exit_code(exc))
     _out.print(f"schema {revision} (this walk2map: {head_revision()})", markup=False, highlight=False)
     due = len(sweep.orphans) - len(sweep.young_orphans)
     what = f"would remove {due}" if dry_run else f"removed {len(sweep.removed)}"

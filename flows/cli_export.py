@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from flows.cli_common import console, err_console, fail, user_errors
+from flows.cli_common import console, err_console, exit_code, fail, user_errors
 from w2m_core.errors import W2MError
 
 if TYPE_CHECKING:
@@ -46,7 +46,7 @@ def _export(building: str, site: str | None, what: str, write: Writer) -> None:
             export = load_building(repo, building, site)
             summary = write(export, database_path(repo))
     except W2MError as exc:
-        fail(str(exc))
+        fail(str(exc), exit_code(exc))
     for room in summary.left_out:
         err_console.print(
             f"w2m: left out room {room.room_key}: {room.reason}",

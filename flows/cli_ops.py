@@ -20,8 +20,8 @@ from rich.text import Text
 
 from flows.batches import DEFAULT_WORKERS
 from flows.cli_common import console as _out
+from flows.cli_common import exit_code, progress_bar
 from flows.cli_common import fail as _fail
-from flows.cli_common import progress_bar
 from w2m_core.errors import PlanNotFoundError, W2MError
 
 plans_app = typer.Typer(
@@ -70,7 +70,7 @@ def _run(fn: Any, *args: Any, bars: Sequence[tuple[str, Callable[[], Counter]]] 
     try:
         counters = [(label, make()) for label, make in bars]
     except W2MError as exc:
-        _fail(str(exc))
+        _fail(str(exc), exit_code(exc))
     worker = threading.Thread(target=target, name=f"w2m-{fn.name}", daemon=True)
     with progress_bar() as bar:
         tasks = [bar.add_task(label, total=None) for label, _ in counters]
@@ -82,8 +82,13 @@ def _run(fn: Any, *args: Any, bars: Sequence[tuple[str, Callable[[], Counter]]] 
                     done, total = count()
                     bar.update(t, completed=done, total=None if total is None else max(total, done))
     err = box.get("error")
+    from flows.nightly import NightlyFailedError  # loaded already: the flows ran
+
+    if isinstance(err, NightlyFailedError):  # its summary was published: print it too, then exit 1
+        _print_nightly(err.summary)
+        _fail(str(err), code=1)
     if isinstance(err, W2MError):
-        _fail(str(err))
+        _fail(str(err), exit_code(err))
     if err is not None:
         _fail(f"{fn.name} failed: {type(err).__name__}: {err}", code=1)
     return box["result"]
@@ -184,9 +189,16 @@ def nightly_cmd(
 
     bars = [("storing new recordings", _ingest_counter), ("re-planning rooms", _reconstruct_counter)]
     s = _run_planning(nightly, inbox, batch_size=batch_size, executor=executor, workers=workers, bars=bars)
+    _print_nightly(s)
+
+
+def _print_nightly(s: Any) -> None:
+    """A nightly run's two summaries and its problems (also when the run failed)."""
+    if s is None:
+        return
     _out.print(ingest_summary_table(s.ingest))
     _out.print(reconstruct_summary_table(s.reconstruct))
-    print_problems(s.ingest.quarantined, s.reconstruct.rejected, {})
+    print_problems(s.ingest.quarantined, s.reconstruct.rejected, {**s.ingest.failed, **s.reconstruct.failed})
 
 
 @plans_app.command("list")
@@ -201,7 +213,7 @@ def plans_list(
             rows = repo.plan_history(history) if history else repo.current_plans()
             fused = repo.fused_walk_counts([r.plan_id for r in rows])
     except W2MError as exc:
-        _fail(str(exc))
+        _fail(str(exc), exit_code(exc))
     t = Table(title="plan versions" if history else "current plans")
     labels = [Text(r.room_key + (" (erased inputs)" if r.has_erased_inputs else "")) for r in rows]
     for col in (
@@ -256,7 +268,7 @@ def plans_show(
     try:
         info, stored, _ = _load(room, version)
     except W2MError as exc:
-        _fail(str(exc))
+        _fail(str(exc), exit_code(exc))
     s, plan = stored.summary, stored.plan
     _out.print(
         f"{room} version {s.version} ({s.model_version}), {s.n_walks} walk(s), created {s.created_at:%Y-%m-%d %H:%M} UTC"
@@ -302,7 +314,7 @@ def plans_export(
         if png is not None:
             write_plan_png(stored, walks, png)
     except W2MError as exc:
-        _fail(str(exc))
+        _fail(str(exc), exit_code(exc))
     frame = (
         "WGS84 lon/lat, EPSG:4326"
         if target == "EPSG:4326"

@@ -14,6 +14,7 @@ import typer
 
 from flows.cli_common import console as _out
 from flows.cli_common import err_console as _err
+from flows.cli_common import exit_code
 from flows.cli_common import fail as _fail
 from w2m_core.errors import W2MError
 
@@ -105,7 +106,7 @@ def serve_cmd(
         repo = open_repository_read_only()
         app = create_app(repo, tiles_url=tiles or None, allowed_hosts=allowed_hosts(host))
     except W2MError as exc:
-        _fail(str(exc))
+        _fail(str(exc), exit_code(exc))
     shown = f"[{host}]" if ":" in host else host
     _out.print(
         f"w2m viewer on http://{shown}:{port}/ (read-only); Ctrl-C stops it", markup=False, highlight=False

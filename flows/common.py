@@ -52,10 +52,11 @@ def settings_for(database_url: str | None, blob_root: str | None) -> StorageSett
 @functools.lru_cache(maxsize=8)
 def _repository(database_url: str, blob_root: str, key: bytes) -> Repository:
     from storage.blobs import LocalBlobStore
-    from storage.engine import make_engine
+    from storage.engine import check_connection, make_engine
     from storage.migrate import ensure_schema
 
     engine = make_engine(database_url)
+    check_connection(engine, delays_s=())  # the task around it retries; a failure names the database
     ensure_schema(engine)
     return Repository(engine, LocalBlobStore(blob_root), key)
 

@@ -22,7 +22,14 @@ from flows.reports import ingest_lines, publish_quarantine, publish_summary, rec
 
 
 class NightlyFailedError(RuntimeError):
-    """Some files or rooms failed for reasons other than bad data (see the summary)."""
+    """Some files or rooms failed for reasons other than bad data; ``summary`` says what did land."""
+
+    def __init__(self, message: str, summary: NightlySummary | None = None) -> None:
+        super().__init__(message)
+        self.summary = summary
+
+    def __reduce__(self) -> tuple[type[NightlyFailedError], tuple[str, NightlySummary | None]]:
+        return (type(self), (str(self), self.summary))
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,6 +87,7 @@ def nightly(
     if got.n_failed or done.n_failed:
         raise NightlyFailedError(
             f"{got.n_failed} files and {done.n_failed} rooms failed: "
-            + "; ".join([*got.failed.values(), *done.failed.values()])[:2000]
+            + "; ".join([*got.failed.values(), *done.failed.values()])[:2000],
+            summary,
         )
     return summary

@@ -11,17 +11,19 @@ flows' retries take over, instead of hanging it forever.
 from __future__ import annotations
 
 import sqlite3
+import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Engine, create_engine, event
 from sqlalchemy.engine import URL, Connection, make_url
-from sqlalchemy.exc import ArgumentError
+from sqlalchemy.exc import ArgumentError, InterfaceError, OperationalError
 
 from storage.extras import import_extra
-from w2m_core.errors import StorageError
+from w2m_core.errors import DatabaseUnavailableError, StorageError
 
-__all__ = ["WRITE", "make_engine", "normalise_url"]
+__all__ = ["CONNECT_RETRY_DELAYS_S", "WRITE", "check_connection", "make_engine", "normalise_url"]
 
 WRITE = {"w2m_write": True}
 """Execution options of a connection that writes (``BEGIN IMMEDIATE`` on SQLite)."""
@@ -104,3 +106,34 @@ def make_engine(url: str | URL, **kwargs: Any) -> Engine:
     kwargs.setdefault("pool_pre_ping", True)
     kwargs.setdefault("connect_args", dict(POSTGRES_CONNECT_ARGS))
     return create_engine(u, **kwargs)
+
+
+CONNECT_RETRY_DELAYS_S = (1.0, 2.0, 4.0)
+"""Waits between the attempts to reach the database before a command gives up (seven seconds in all)."""
+
+
+def check_connection(engine: Engine, delays_s: Sequence[float] | None = None) -> None:
+    """Reach the database of ``engine``, retrying after each of ``delays_s``.
+
+    ``delays_s`` are seconds; the default is :data:`CONNECT_RETRY_DELAYS_S`.
+
+    Raises
+    ------
+    DatabaseUnavailableError
+        Every attempt failed; the message names the URL (its password hidden) and the last reason.
+    """
+    delays_s = CONNECT_RETRY_DELAYS_S if delays_s is None else delays_s
+    last: OperationalError | InterfaceError | None = None
+    for k in range(len(delays_s) + 1):
+        try:
+            with engine.connect():
+                return
+        except (OperationalError, InterfaceError) as exc:
+            last = exc
+            if k < len(delays_s):
+                time.sleep(delays_s[k])
+    reason = str(getattr(last, "orig", None) or last).strip().splitlines()[0] if last is not None else ""
+    raise DatabaseUnavailableError(
+        f"cannot reach the database {engine.url.render_as_string(hide_password=True)} after "
+        f"{len(delays_s) + 1} attempts ({reason}); check W2M_DATABASE_URL and that the server is running"
+    ) from last

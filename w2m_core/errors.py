@@ -48,5 +48,9 @@ class StorageError(W2MError):
     """The database or the blob store failed."""
 
 
+class DatabaseUnavailableError(StorageError, ConnectionError):
+    """The plan database could not be reached, through every retry (the message names it, password hidden)."""
+
+
 class ErasedDataError(W2MError, PermissionError):
     """The bytes or the contributor of an upload were erased on request (``w2m forget``); they are taken in no more."""

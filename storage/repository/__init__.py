@@ -26,7 +26,7 @@ geometry (see :mod:`storage.geo`).
 from __future__ import annotations
 
 from storage.blobs import LocalBlobStore
-from storage.engine import make_engine
+from storage.engine import check_connection, make_engine
 from storage.migrate import ensure_schema
 from storage.repository._catalogue import Catalogue
 from storage.repository._erasure import Erasure
@@ -56,10 +56,13 @@ class Repository(Rooms, Catalogue, Recordings, PlanWriter, PlanReader, Erasure):
         """The repository of the settings (default: from the environment), its schema checked.
 
         An empty database is upgraded to the newest schema (``upgrade_empty``); one that is behind
-        raises :class:`~w2m_core.errors.StorageError` asking for ``w2m db upgrade``.
+        raises :class:`~w2m_core.errors.StorageError` asking for ``w2m db upgrade``; one that cannot be
+        reached through the retries (:func:`storage.engine.check_connection`) raises
+        :class:`~w2m_core.errors.DatabaseUnavailableError`.
         """
         s = settings or get_settings()
         engine = make_engine(s.resolved_database_url())
+        check_connection(engine)  # a database that stays away: one clear error after the retries
         if upgrade_empty:
             ensure_schema(engine)
         return cls(engine, LocalBlobStore(s.resolved_blob_root()), s.contributor_key_bytes())
