@@ -17,7 +17,7 @@ from typing import Annotated, Any, TypeVar
 import typer
 
 from flows.batches import DEFAULT_WORKERS, map_batches, network_threads
-from flows.cli_common import METHOD_HELP
+from flows.cli_common import METHOD_HELP, check_input_file, check_output_file
 from flows.cli_common import console as console
 from flows.cli_common import err_console as err_console
 from flows.cli_common import fail as _fail
@@ -161,8 +161,10 @@ def plan_cmd(
 ) -> None:
     """One room's floor plan from its walk(s)."""
     for p in walks:
-        if not p.exists():
-            _fail(f"{p}: no such file")
+        check_input_file(p)
+    check_output_file(out, walks)
+    if png is not None:
+        check_output_file(png, [*walks, out], "--png")
     loaded = _read_walks(walks)
     with _user_errors(str(walks[0])):
         plan = _plan(loaded, _method(method, models))
@@ -286,8 +288,8 @@ def odometry_cmd(
     from w2m_core.odometry import PdrParams, pdr_walk
     from w2m_core.recordings import read_android_log, write_walk_csv
 
-    if not recording.exists():
-        _fail(f"{recording}: no such file")
+    check_input_file(recording)
+    check_output_file(out, [recording])
     with _user_errors(str(recording)):
         walk = pdr_walk(read_android_log(recording), PdrParams(manhattan=manhattan))
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -6,8 +6,9 @@ Exit status 0 on success; on bad input a one-line error on stderr naming the inp
 
 from __future__ import annotations
 
+import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -87,3 +88,23 @@ def method_option(name: str, models: Path | None = None) -> tuple[Any, str]:
     if name not in METHODS:
         fail(f"--method {name!r}: use {', '.join(METHODS)}")
     return select_method(name, models)
+
+
+def check_input_file(path: Path) -> None:
+    """Exit with status 2 unless ``path`` is a regular file (a FIFO or a device would hang or never end)."""
+    if not path.exists():
+        fail(f"{path}: no such file")
+    if not path.is_file():
+        kind = "a folder" if path.is_dir() else "not a regular file (a pipe or a device)"
+        fail(f"{path} is {kind}; give a recording file")
+
+
+def check_output_file(path: Path, inputs: Sequence[Path] = (), option: str = "--out") -> None:
+    """Exit with status 2 when writing ``path`` would clobber an input, a folder, a pipe or a device."""
+    if path.is_dir():
+        fail(f"{option} {path} is a folder; name the file to write, e.g. {path / 'plan.geojson'}")
+    if path.exists() and not path.is_file():
+        fail(f"{option} {path} is not a regular file (a pipe or a device); name a file to write")
+    for p in inputs:
+        if path.exists() and p.exists() and os.path.samefile(path, p):
+            fail(f"{option} {path} is one of the inputs; write the output to another file")

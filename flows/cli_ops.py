@@ -19,8 +19,8 @@ from rich.table import Table
 from rich.text import Text
 
 from flows.batches import DEFAULT_WORKERS
+from flows.cli_common import check_output_file, exit_code, progress_bar
 from flows.cli_common import console as _out
-from flows.cli_common import exit_code, progress_bar
 from flows.cli_common import fail as _fail
 from w2m_core.errors import PlanNotFoundError, W2MError
 
@@ -293,7 +293,7 @@ def plans_show(
 
 @plans_app.command("export")
 def plans_export(
-    room: Annotated[str, typer.Argument(help="room key")],
+    room: Annotated[str, typer.Argument(metavar="ROOM", help="room key")],
     out: Annotated[Path, typer.Option(help="plan GeoJSON to write")],
     version: Annotated[int | None, typer.Option(help="plan version (default: the current one)")] = None,
     crs: Annotated[
@@ -307,12 +307,15 @@ def plans_export(
     """Write a stored plan as GeoJSON (WGS84, or room metres marked as a local CRS) and, optionally, a PNG."""
     from storage.exports import export_crs, write_plan_png, write_stored_geojson
 
+    check_output_file(out)
+    if png is not None:
+        check_output_file(png, [out], "--png")
     try:
         info, stored, walks = _load(room, version)
         target = export_crs(info, crs)
         write_stored_geojson(stored, info, out, target)
         if png is not None:
-            write_plan_png(stored, walks, png)
+            write_plan_png(stored, walks, png, room=info)
     except W2MError as exc:
         _fail(str(exc), exit_code(exc))
     frame = (

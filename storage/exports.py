@@ -82,10 +82,15 @@ def write_stored_geojson(
 ) -> Path:
     """Write :func:`plan_geojson` to ``path`` (atomically); returns the path."""
     out = Path(path)
+    text = json.dumps(plan_geojson(stored, room, crs), allow_nan=False)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(plan_geojson(stored, room, crs), allow_nan=False))
-    os.replace(tmp, out)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, out)
+    finally:  # a failed write leaves no temporary file behind
+        if tmp.exists():
+            tmp.unlink()
     return out
 
 

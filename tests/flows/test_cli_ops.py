@@ -75,3 +75,20 @@ def test_plans_list_shows_room_keys_whole_and_as_typed(tmp_path: Path, w2m_env: 
     assert long_key in r.output  # not elided by a narrow table
     assert "[red]x" in r.output  # a key is text, never rich markup
     assert re.search(r"\b[12] / 2\b", r.output) and re.search(r"\b1 / 1\b", r.output)  # walks fused / total
+
+
+def test_plans_export_refuses_a_folder_and_leaves_no_temporary_file(tmp_path: Path, w2m_env: Path) -> None:
+    inbox = make_inbox(tmp_path / "inbox", {"room-a": 1})
+    assert runner.invoke(app, ["nightly", str(inbox)]).exit_code == 0
+    out_dir = tmp_path / "exports"
+    out_dir.mkdir()
+    r = runner.invoke(app, ["plans", "export", "room-a", "--out", str(out_dir)])
+    assert r.exit_code == 2 and "is a folder" in r.stderr, r.output
+    r = runner.invoke(
+        app, ["plans", "export", "room-a", "--out", str(out_dir / "a.geojson"), "--crs", "EPSG:4326"]
+    )
+    assert r.exit_code == 2 and "no georeference" in r.stderr, r.output  # refused: no file, no temporary file
+    assert list(out_dir.iterdir()) == []
+    r = runner.invoke(app, ["plans", "export", "room-a", "--out", str(out_dir / "a.geojson")])
+    assert r.exit_code == 0, r.output
+    assert [p.name for p in out_dir.iterdir()] == ["a.geojson"]
