@@ -131,8 +131,15 @@ def reconstruct_summary_table(s: Any) -> Table:
     return _counts_table(f"reconstruct ({s.executor})", columns, counts, s.seconds)
 
 
-def print_problems(quarantined: dict[str, str], rejected: dict[str, str], failed: dict[str, str]) -> None:
-    """One line per quarantined file, rejected room and failure, with its reason."""
+def print_problems(
+    quarantined: dict[str, str],
+    rejected: dict[str, str],
+    failed: dict[str, str],
+    warnings: dict[str, str] | None = None,
+) -> None:
+    """One line per quarantined file, rejected room, failure and warning, with its reason."""
+    for key, why in (warnings or {}).items():
+        _out.print(f"warning, room {key}: {why}", markup=False, highlight=False, soft_wrap=True)
     for url, why in quarantined.items():
         _out.print(f"quarantined {url}: {why}", markup=False, highlight=False, soft_wrap=True)
     for key, why in rejected.items():
@@ -151,7 +158,7 @@ def ingest_cmd(
 
     s = _run(ingest, inbox, bars=[("storing new recordings", _ingest_counter)])
     _out.print(ingest_summary_table(s))
-    print_problems(s.quarantined, {}, s.failed)
+    print_problems(s.quarantined, {}, s.failed, s.warnings)
     if s.n_failed:
         raise typer.Exit(1)
 
@@ -198,7 +205,12 @@ def _print_nightly(s: Any) -> None:
         return
     _out.print(ingest_summary_table(s.ingest))
     _out.print(reconstruct_summary_table(s.reconstruct))
-    print_problems(s.ingest.quarantined, s.reconstruct.rejected, {**s.ingest.failed, **s.reconstruct.failed})
+    print_problems(
+        s.ingest.quarantined,
+        s.reconstruct.rejected,
+        {**s.ingest.failed, **s.reconstruct.failed},
+        s.ingest.warnings,
+    )
 
 
 @plans_app.command("list")

@@ -10,7 +10,7 @@ from typing import Any, ParamSpec, TypeVar
 
 from prefect import Task, task
 from prefect.client.schemas.objects import State, TaskRun
-from sqlalchemy.exc import DBAPIError
+from sqlalchemy.exc import DataError, DBAPIError, IntegrityError, NotSupportedError, ProgrammingError
 
 from storage.repository import Repository
 from storage.settings import StorageSettings
@@ -72,10 +72,15 @@ def is_transient(exc: BaseException | None) -> bool:
     """Whether a failure is worth another attempt: the database or the file system, not the data.
 
     Our own errors say what they are: only :class:`StorageError` is transient; a walk2map error that
-    also is an ``OSError`` (a recording file that is not there, erased data) is not.
+    also is an ``OSError`` (a recording file that is not there, erased data) is not. A database error
+    about the data or the statement (``DataError``: a NUL byte or a value too long for PostgreSQL;
+    ``IntegrityError``; ``ProgrammingError``; ``NotSupportedError``) fails the same way every time, so
+    it is not transient either; the others (a connection lost, a lock, a serialization failure) are.
     """
     if isinstance(exc, W2MError):
         return isinstance(exc, StorageError)
+    if isinstance(exc, (DataError, IntegrityError, ProgrammingError, NotSupportedError)):
+        return False
     return isinstance(exc, (DBAPIError, OSError, TimeoutError))
 
 

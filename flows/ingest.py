@@ -6,12 +6,20 @@ reckoning for IMU logs), and store the raw bytes, the recording and its walk in 
 file that cannot be read is stored *quarantined* with its error (its bytes are kept); it never stops
 the batch. A file seen before (same bytes) is skipped. Transient failures (the database busy or away,
 I/O) are retried; bad data is not.
+
+Every file is read within :class:`~w2m_core.recordings.ReadLimits` (bytes after decompression, rows,
+duration, side-car size and nesting), checked while streaming it, before it is parsed; a file over a
+limit is quarantined naming the limit. A file whose folder or name cannot be stored (not UTF-8, a
+room key over 200 characters) is quarantined too, in a room of its own (:func:`storage.inbox.stored_room_key`).
+A ``room.json`` that cannot be used is ignored with a warning (``IngestSummary.warnings``): the
+room's recordings still land, without its site, building or anchor. docs/operations.md, "Limits and
+error classes", lists them.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
 from prefect import flow, get_run_logger
@@ -21,25 +29,41 @@ from flows.common import repository, resolve_inbox, retrying_task, settings_for
 from flows.reports import ingest_lines, log_ingest, publish_quarantine, publish_summary
 from storage.blobs import sha256_hex
 from storage.inbox import (
+    ANONYMOUS,
     InboxFile,
+    RoomMeta,
+    clean_text,
     local_copy,
+    name_problem,
     read_bytes,
     read_contributor,
     read_room_meta,
+    room_key_problem,
     scan_inbox,
+    stored_room_key,
 )
 from storage.repository import Repository
 from storage.settings import StorageSettings
-from w2m_core.errors import ErasedDataError, StorageError, W2MError
+from w2m_core.errors import ErasedDataError, RecordingError, StorageError, W2MError
 from w2m_core.odometry import read_recording
-from w2m_core.recordings import TrimParams
+from w2m_core.recordings import (
+    DEFAULT_READ_LIMITS,
+    ReadLimits,
+    TrimParams,
+    check_recording_limits,
+    check_walk_limits,
+)
 
 Outcome = Literal["ingested", "quarantined", "skipped", "erased", "failed"]
 
 
 @dataclass(frozen=True, slots=True)
 class FileResult:
-    """What became of one inbox file."""
+    """What became of one inbox file.
+
+    ``url`` and ``room_key`` are printable (:func:`storage.inbox.clean_text`); ``warning`` says why
+    the room's ``room.json`` was ignored.
+    """
 
     url: str
     room_key: str
@@ -48,6 +72,7 @@ class FileResult:
     walk_id: int | None = None
     error: str | None = None
     trimmed_s: float | None = None
+    warning: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,7 +80,8 @@ class IngestSummary:
     """One ingest run: counts, the quarantined and failed files with their reasons, and time.
 
     ``erased`` are the files not taken in because their bytes or their contributor were erased on
-    request (``w2m forget``); they are counted apart from the files seen before.
+    request (``w2m forget``); they are counted apart from the files seen before. ``warnings`` are the
+    ``room.json`` files that were ignored (their room's recordings landed without them), by room.
     """
 
     inbox: str
@@ -70,10 +96,16 @@ class IngestSummary:
     rooms: tuple[str, ...] = ()
     n_erased: int = 0
     erased: tuple[str, ...] = ()
+    warnings: dict[str, str] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         """A JSON-able copy."""
         return asdict(self)
+
+
+def _label(room_key: str) -> str:
+    """The room key as reports show it: itself when it is usable, else made printable."""
+    return room_key if room_key_problem(room_key) is None else clean_text(room_key)
 
 
 def _format(fmt: str, name: str) -> str:
@@ -91,42 +123,86 @@ def _guess_format(name: str) -> str:
     return "walk-csv" if low.endswith((".csv", ".csv.gz")) else "unknown"
 
 
-@retrying_task("ingest-room", "ingest {room_key} ({n_files} files)")
+@retrying_task("ingest-room", "ingest {label} ({n_files} files)")
 def ingest_room(
-    room_key: str, files: list[InboxFile], settings: StorageSettings, trim_imu: bool = True, n_files: int = 0
+    room_key: str,
+    files: list[InboxFile],
+    settings: StorageSettings,
+    trim_imu: bool = True,
+    n_files: int = 0,
+    limits: ReadLimits = DEFAULT_READ_LIMITS,
+    label: str = "",
 ) -> list[FileResult]:
     """Ingest one room's new files in name order (so its walks are numbered the same on every run).
 
     A retry after a transient failure starts the room again; the files already stored come back as
-    they are (:meth:`~storage.repository.Repository.ingest_recording` is idempotent).
+    they are (:meth:`~storage.repository.Repository.ingest_recording` is idempotent). ``label`` is
+    the room key as the run's task names show it (printable).
     """
-    return [ingest_file(f, settings, trim_imu) for f in files]
+    return [ingest_file(f, settings, trim_imu, limits) for f in files]
 
 
-def ingest_file(file: InboxFile, settings: StorageSettings, trim_imu: bool = True) -> FileResult:
-    """Read, validate, trim and convert one file, and store it (quarantined when it is bad)."""
+def _read(
+    repo: Repository, file: InboxFile, data: bytes, trim_imu: bool, limits: ReadLimits, url: str
+) -> tuple[str, Any, str | None]:
+    """The file's contributor, its read recording, and why its room.json was ignored (or None).
+
+    Raises
+    ------
+    W2MError
+        The file is bad (it is quarantined); :class:`StorageError` and other errors are not caught.
+    """
+    contributor = read_contributor(file, limits)
+    if repo.is_erased_contributor(contributor):
+        return contributor, None, None
+    why = room_key_problem(file.room_key) or name_problem(file.name)
+    if why is not None:
+        raise RecordingError(f"{url}: {why}; the file is kept quarantined")
+    warning = None
+    try:
+        meta = read_room_meta(file, limits)
+    except StorageError:
+        raise
+    except RecordingError as exc:  # the room's recordings still land, without what room.json says
+        warning, meta = clean_text(f"ignored: {exc}"), RoomMeta()
+    repo.ensure_room(file.room_key, meta.georef, site=meta.site, building=meta.building)
+    with local_copy(file, data) as path:
+        check_recording_limits(path, limits)
+        rec = read_recording(path, trim=TrimParams() if trim_imu else None, trim_trajectory=False)
+        check_walk_limits(rec.walk, path, limits)
+    return contributor, rec, warning
+
+
+def ingest_file(
+    file: InboxFile,
+    settings: StorageSettings,
+    trim_imu: bool = True,
+    limits: ReadLimits = DEFAULT_READ_LIMITS,
+) -> FileResult:
+    """Read, validate, trim and convert one file within ``limits``, and store it (quarantined when it is bad)."""
     repo = repository(settings)
     data = read_bytes(file)
+    url, label = clean_text(file.url), _label(file.room_key)
     error: str | None = None
-    contributor = "anonymous"
+    warning: str | None = None
+    contributor = ANONYMOUS
     rec: Any = None
     try:
-        contributor = read_contributor(file)
-        if repo.is_erased_contributor(contributor):
-            return FileResult(file.url, file.room_key, "erased", error="its contributor was erased")
-        meta = read_room_meta(file)
-        repo.ensure_room(file.room_key, meta.georef, site=meta.site, building=meta.building)
-        with local_copy(file, data) as path:
-            rec = read_recording(path, trim=TrimParams() if trim_imu else None, trim_trajectory=False)
+        contributor, rec, warning = _read(repo, file, data, trim_imu, limits, url)
+        if rec is None:
+            return FileResult(url, label, "erased", error="its contributor was erased")
     except StorageError:
         raise
     except W2MError as exc:
-        msg = str(exc)
-        error = f"{type(exc).__name__}: {msg if file.name in msg else f'{file.url}: {msg}'}"
+        msg = clean_text(str(exc))
+        error = clean_text(
+            f"{type(exc).__name__}: {msg if clean_text(file.name) in msg else f'{url}: {msg}'}"
+        )
     try:
-        return _store(repo, file, data, contributor, rec, error)
+        result = _store(repo, file, data, contributor, rec, error)
     except ErasedDataError as exc:  # a forget committed while this file was read
-        return FileResult(file.url, file.room_key, "erased", error=str(exc))
+        return FileResult(url, label, "erased", error=str(exc))
+    return replace(result, url=url, room_key=label, warning=warning)
 
 
 def _store(
@@ -134,9 +210,10 @@ def _store(
 ) -> FileResult:
     """Store a read file with its walk, or quarantined with its error."""
     if error is not None:
-        repo.ensure_room(file.room_key)
+        room_key = stored_room_key(file.room_key)
+        repo.ensure_room(room_key)
         info, _ = repo.ingest_recording(
-            file.room_key, data, format=_guess_format(file.name), contributor=contributor, error=error
+            room_key, data, format=_guess_format(file.name), contributor=contributor, error=error
         )
         return FileResult(file.url, file.room_key, "quarantined", info.recording_id, error=error)
     cut = rec.trim
@@ -204,13 +281,15 @@ def ingest(
     database_url: str | None = None,
     blob_root: str | None = None,
     trim_imu: bool = True,
+    limits: ReadLimits | None = None,
 ) -> IngestSummary:
     """Ingest the new recordings of ``inbox`` (a folder or fsspec URL; see :mod:`storage.inbox`).
 
     ``inbox`` defaults to ``W2M_INBOX``.
     ``database_url`` and ``blob_root`` default to ``W2M_DATABASE_URL`` and ``W2M_BLOB_ROOT``. Phone
     logs are trimmed to their walking part (``trim_imu``); trajectories are kept whole (trimming by
-    speed cut the approach to doors in our measurements, docs/benchmarks.md).
+    speed cut the approach to doors in our measurements, docs/benchmarks.md). A file over ``limits``
+    (default :data:`~w2m_core.recordings.DEFAULT_READ_LIMITS`) is quarantined naming the limit.
     """
     t0 = time.perf_counter()
     inbox = resolve_inbox(inbox)
@@ -222,17 +301,28 @@ def ingest(
     by_room: dict[str, list[InboxFile]] = {}
     for f in new:
         by_room.setdefault(f.room_key, []).append(f)
-    futures = {k: ingest_room.submit(k, fs, settings, trim_imu, len(fs)) for k, fs in by_room.items()}
-    results = [FileResult(f.url, f.room_key, "skipped") for f in seen]
-    results += [FileResult(f.url, f.room_key, "erased", error="its bytes were erased") for f in gone]
+    lim = limits or DEFAULT_READ_LIMITS
+    futures = {
+        k: ingest_room.submit(k, fs, settings, trim_imu, len(fs), lim, _label(k)) for k, fs in by_room.items()
+    }
+    results = [FileResult(clean_text(f.url), _label(f.room_key), "skipped") for f in seen]
+    results += [
+        FileResult(clean_text(f.url), _label(f.room_key), "erased", error="its bytes were erased")
+        for f in gone
+    ]
     for key, fut in futures.items():
         fut.wait()
         if fut.state.is_completed():
             results.extend(fut.result())
         else:  # the room's task failed after its retries: report its files and go on
             exc = fut.state.result(raise_on_failure=False)
-            why = f"{type(exc).__name__}: {exc}"
-            results.extend(FileResult(f.url, key, "failed", error=why) for f in by_room[key])
+            why = clean_text(f"{type(exc).__name__}: {exc}")
+            results.extend(
+                FileResult(clean_text(f.url), _label(key), "failed", error=why) for f in by_room[key]
+            )
+    warnings = {r.room_key: r.warning for r in results if r.warning is not None}
+    for key, why in warnings.items():
+        get_run_logger().warning("room %s: %s", key, why)
     summary = IngestSummary(
         inbox=inbox,
         n_files=len(results),
@@ -246,6 +336,7 @@ def ingest(
         rooms=tuple(sorted({r.room_key for r in results if r.outcome == "ingested"})),
         n_erased=sum(r.outcome == "erased" for r in results),
         erased=tuple(r.url for r in results if r.outcome == "erased"),
+        warnings=warnings,
     )
     log_ingest(summary)
     publish_summary("ingest-summary", "walk2map ingest run", ingest_lines(summary))

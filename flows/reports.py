@@ -55,6 +55,9 @@ def ingest_lines(s: IngestSummary, heading: str = "##") -> list[str]:
     if s.failed:
         lines += ["", f"{heading} Failed files (not bad data; re-run after fixing the cause)", ""]
         lines += [f"- {_code(url)}: {_cell(why)}" for url, why in s.failed.items()]
+    if s.warnings:
+        lines += ["", f"{heading} Warnings (the files landed)", ""]
+        lines += [f"- room {_code(key)}: {_cell(why)}" for key, why in s.warnings.items()]
     return lines
 
 

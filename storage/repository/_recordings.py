@@ -10,6 +10,7 @@ from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.orm import Session
 
 from storage.blobs import sha256_hex
+from storage.inbox import clean_text
 from storage.records import RecordingInfo, RecordingStatus, StoredWalk
 from storage.repository._erasure import erased_contributor, erased_hashes, pseudonym
 from storage.repository._rooms import find_room, rows_of_room
@@ -51,7 +52,9 @@ class Recordings(Sessions):
         ``walk`` for a recording that was read (stored as walk 0 with ``frame``, what the recording says
         of its frame: north-up, geo anchor; its ``to_room`` is kept until
         :meth:`~storage.repository.Repository.save_plan` places it), or ``error`` for
-        one that could not be (it is kept quarantined with the error; its bytes are kept too). Bytes
+        one that could not be (it is kept quarantined with the error, made one printable line of at
+        most 1000 characters that every database stores: :func:`storage.inbox.clean_text`; its bytes
+        are kept too). Bytes
         seen before return the first recording (``created=False``) and its walk; an accepted
         recording whose walk is missing (an interrupted older run) gets ``walk`` now.
 
@@ -64,6 +67,7 @@ class Recordings(Sessions):
         """
         if (walk is None) == (error is None):
             raise InvalidInputError("give either the walk of the recording or the error that stopped it")
+        error = None if error is None else clean_text(error)
         pseudonym_id = pseudonym(self._key, contributor)
         sha = sha256_hex(data)
         with self._read() as s:  # erased bytes or contributors never reach the blob store again
@@ -113,7 +117,8 @@ class Recordings(Sessions):
             raise
 
     def quarantine_recording(self, recording_id: int, error: str) -> None:
-        """Mark a recording quarantined with the error that put it there."""
+        """Mark a recording quarantined with the error that put it there (made storable: :func:`storage.inbox.clean_text`)."""
+        error = clean_text(error)
         with self._write() as s:
             n = s.execute(
                 update(RecordingRow)

@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -22,18 +21,6 @@ from w2m_core.recordings import write_walk_csv
 
 pytestmark = pytest.mark.usefixtures("prefect_api")
 runner = CliRunner()
-
-
-@pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
-def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
-    if request.param == "sqlite":
-        yield f"sqlite:///{tmp_path / 'plans.db'}"
-        return
-    from tests.storage.helpers import create_pg_database
-
-    url, drop = create_pg_database("w2m_erasure")
-    yield url
-    drop()
 
 
 def test_forget_then_nightly_takes_nothing_of_the_erased_contributor_in_again(

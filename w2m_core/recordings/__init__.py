@@ -10,6 +10,13 @@ from w2m_core.recordings._android import is_android_log_path, read_android_log
 from w2m_core.recordings._imu_schema import IMU_COLUMNS, IMU_REQUIRED_COLUMNS, ImuTableReport
 from w2m_core.recordings._imu_table import read_imu_table
 from w2m_core.recordings._imu_write import write_imu_table
+from w2m_core.recordings._limits import (
+    DEFAULT_READ_LIMITS,
+    ReadLimits,
+    RecordingTooLargeError,
+    check_recording_limits,
+    check_walk_limits,
+)
 from w2m_core.recordings._sniff import is_imu_table, sniff_recording_kind
 from w2m_core.recordings._trim import TrimParams, TrimReport, trim_imu, trim_walk
 from w2m_core.recordings._validate import ValidationParams, ValidationReport, validate_imu, validate_walk
@@ -21,6 +28,7 @@ from w2m_core.recordings._walk_write import write_walk_csv, write_walk_parquet
 from w2m_core.types import AndroidLogReport, ImuLog, SensorSeries, Waypoints
 
 __all__ = [
+    "DEFAULT_READ_LIMITS",
     "GEO_WALK_COLUMNS",
     "IMU_COLUMNS",
     "IMU_REQUIRED_COLUMNS",
@@ -28,7 +36,9 @@ __all__ = [
     "AndroidLogReport",
     "ImuLog",
     "ImuTableReport",
+    "ReadLimits",
     "RecordingNotFoundError",
+    "RecordingTooLargeError",
     "SensorSeries",
     "TrimParams",
     "TrimReport",
@@ -36,6 +46,8 @@ __all__ = [
     "ValidationReport",
     "WalkReadReport",
     "Waypoints",
+    "check_recording_limits",
+    "check_walk_limits",
     "is_android_log_path",
     "is_imu_table",
     "read_android_log",

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import gzip
 import os
-import zlib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Literal
@@ -17,6 +16,7 @@ import pyarrow as pa
 import pyarrow.csv as pa_csv
 
 from w2m_core.errors import RecordingError, RecordingNotFoundError
+from w2m_core.recordings._limits import DEFAULT_READ_LIMITS, gunzip_limited
 
 _CSV_SUFFIXES = (".csv", ".csv.gz")
 _PARQUET_SUFFIXES = (".parquet", ".pq")
@@ -41,14 +41,13 @@ def _check_file(path: Path, noun: str, article: str) -> None:
 
 
 def _gunzip_if_needed(path: Path, raw: bytes | memoryview) -> bytes | memoryview:
-    """``raw`` gunzipped when it starts with the gzip magic number; raises when a ``.gz`` file is not gzip."""
+    """``raw`` gunzipped when it starts with the gzip magic number; raises when a ``.gz`` file is not gzip.
+
+    Decompression is streamed and stops at ``DEFAULT_READ_LIMITS.max_decompressed_bytes`` (a gzip
+    bomb raises :class:`~w2m_core.recordings._limits.RecordingTooLargeError` there).
+    """
     if raw[:2] == b"\x1f\x8b":
-        try:
-            return gzip.decompress(raw)
-        except (OSError, EOFError, zlib.error) as exc:
-            raise RecordingError(
-                f"{path}: not a valid gzip file ({exc}); re-download or re-compress it"
-            ) from exc
+        return gunzip_limited(path, raw, DEFAULT_READ_LIMITS.max_decompressed_bytes)
     if path.name.lower().endswith(".gz") and raw:
         raise RecordingError(
             f"{path}: the name ends in .gz but the file is not gzipped; rename or re-compress it"
