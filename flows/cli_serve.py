@@ -48,15 +48,17 @@ def open_repository_read_only() -> Any:
 
     Raises
     ------
+    DataNotFoundError
+        No database file, or an empty database (bad input: the settings name the wrong one).
     StorageError
-        No database file, an empty database, or one whose schema is not this walk2map's.
+        A database whose schema is not this walk2map's.
     """
     from sqlalchemy.engine import make_url
 
     from storage.migrate import current_revision, head_revision
     from storage.repository import Repository
     from storage.settings import get_settings
-    from w2m_core.errors import StorageError
+    from w2m_core.errors import DataNotFoundError, StorageError
 
     url = get_settings().resolved_database_url()
     u = make_url(url)
@@ -64,7 +66,7 @@ def open_repository_read_only() -> Any:
         from pathlib import Path
 
         if not Path(u.database).expanduser().exists():
-            raise StorageError(
+            raise DataNotFoundError(
                 f"no plan database at {u.database}; set W2M_DATA_DIR or W2M_DATABASE_URL, "
                 "or fill one first (w2m demo, w2m nightly INBOX)"
             )
@@ -74,7 +76,7 @@ def open_repository_read_only() -> Any:
         repo.close()
         safe = u.render_as_string(hide_password=True)
         if rev is None:
-            raise StorageError(f"{safe} holds no walk2map schema; fill it first (w2m nightly INBOX)")
+            raise DataNotFoundError(f"{safe} holds no walk2map schema; fill it first (w2m nightly INBOX)")
         raise StorageError(
             f"{safe} is at schema revision {rev}, not {head}; run `w2m db upgrade` or upgrade walk2map"
         )

@@ -97,6 +97,7 @@ class IngestSummary:
     n_erased: int = 0
     erased: tuple[str, ...] = ()
     warnings: dict[str, str] = field(default_factory=dict)
+    rooms_updated: tuple[str, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         """A JSON-able copy."""
@@ -250,6 +251,51 @@ def _store(
     )
 
 
+@retrying_task("refresh-room-meta")
+def refresh_room_meta(
+    files: list[InboxFile], settings: StorageSettings, limits: ReadLimits = DEFAULT_READ_LIMITS
+) -> tuple[tuple[str, ...], dict[str, str]]:
+    """Apply a changed ``room.json`` to its stored room even when no new file arrived with it.
+
+    ``files`` are inbox files of rooms with nothing new this run (one per room is read). A room whose
+    ``room.json`` names another site, building or anchor than the stored room is updated (a new
+    anchor marks it for re-planning, so its WGS84 geometry follows). Returns the rooms updated and,
+    per room, why its ``room.json`` was ignored.
+    """
+    repo = repository(settings)
+    updated: list[str] = []
+    ignored: dict[str, str] = {}
+    known = {r.room_key: r for r in repo.rooms()} if files else {}  # one query
+    for file in {f.room_key: f for f in files}.values():
+        if room_key_problem(file.room_key) is not None:
+            continue
+        stored = known.get(file.room_key)
+        if stored is None:
+            continue
+        try:
+            meta = read_room_meta(file, limits)
+        except StorageError:
+            raise
+        except RecordingError as exc:
+            ignored[_label(file.room_key)] = clean_text(f"ignored: {exc}")
+            continue
+        now = (stored.site, stored.building, stored.anchor_lon_deg, stored.anchor_lat_deg, stored.heading_deg)
+        geo = meta.georef
+        wanted = (
+            meta.site if meta.site is not None else stored.site,
+            meta.building if meta.building is not None else stored.building,
+            *(
+                (geo.anchor_lon_deg, geo.anchor_lat_deg, geo.heading_deg)
+                if geo is not None
+                else (stored.anchor_lon_deg, stored.anchor_lat_deg, stored.heading_deg)
+            ),
+        )
+        if wanted != now:
+            repo.ensure_room(file.room_key, geo, site=meta.site, building=meta.building)
+            updated.append(_label(file.room_key))
+    return tuple(sorted(updated)), ignored
+
+
 @retrying_task("find-new-files")
 def find_new_files(
     inbox: str, settings: StorageSettings
@@ -302,6 +348,10 @@ def ingest(
     for f in new:
         by_room.setdefault(f.room_key, []).append(f)
     lim = limits or DEFAULT_READ_LIMITS
+    unchanged_rooms = [f for f in [*seen, *gone] if f.room_key not in by_room]
+    rooms_updated, meta_ignored = refresh_room_meta(unchanged_rooms, settings, lim)
+    for key in rooms_updated:
+        get_run_logger().info("room %s: its changed room.json was applied", key)
     futures = {
         k: ingest_room.submit(k, fs, settings, trim_imu, len(fs), lim, _label(k)) for k, fs in by_room.items()
     }
@@ -320,7 +370,7 @@ def ingest(
             results.extend(
                 FileResult(clean_text(f.url), _label(key), "failed", error=why) for f in by_room[key]
             )
-    warnings = {r.room_key: r.warning for r in results if r.warning is not None}
+    warnings = {**meta_ignored, **{r.room_key: r.warning for r in results if r.warning is not None}}
     for key, why in warnings.items():
         get_run_logger().warning("room %s: %s", key, why)
     summary = IngestSummary(
@@ -337,6 +387,7 @@ def ingest(
         n_erased=sum(r.outcome == "erased" for r in results),
         erased=tuple(r.url for r in results if r.outcome == "erased"),
         warnings=warnings,
+        rooms_updated=rooms_updated,
     )
     log_ingest(summary)
     publish_summary("ingest-summary", "walk2map ingest run", ingest_lines(summary))

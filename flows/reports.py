@@ -47,7 +47,8 @@ def ingest_lines(s: IngestSummary, heading: str = "##") -> list[str]:
         f"| {s.n_files} | {s.n_ingested} | {s.n_skipped} | {s.n_quarantined} | {s.n_erased} | {s.n_failed} "
         f"| {s.seconds:.1f} |",
         "",
-        f"Inbox {_code(s.inbox)}; rooms with new walks: {len(s.rooms)}.",
+        f"Inbox {_code(s.inbox)}; rooms with new walks: {len(s.rooms)}; rooms whose changed room.json was "
+        f"applied: {len(s.rooms_updated)}.",
     ]
     if s.quarantined:
         lines += ["", f"{heading} Quarantined files (bad data, kept with the reason)", ""]

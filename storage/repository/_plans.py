@@ -72,12 +72,17 @@ def mean_confidence(plan: Plan) -> float:
     return float(np.mean(confs))
 
 
-def _inputs_hash(walk_ids: Sequence[int], model_version: str, param_hash: str) -> str:
-    """The sha256 of a plan's inputs: its set of walks, model version and parameter hash."""
-    text = json.dumps(
-        {"walks": sorted(walk_ids), "model": model_version, "params": param_hash}, sort_keys=True
-    )
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+def _inputs_hash(
+    walk_ids: Sequence[int], model_version: str, param_hash: str, georef: Georeference | None = None
+) -> str:
+    """The sha256 of a plan's inputs: its walks, model version, parameters and the room's anchor.
+
+    The anchor counts for a georeferenced room only: a new one gives the same plan new WGS84 geometry.
+    """
+    inputs: dict[str, Any] = {"walks": sorted(walk_ids), "model": model_version, "params": param_hash}
+    if georef is not None:  # rooms in a local frame keep the hashes they always had
+        inputs["georef"] = [georef.anchor_lon_deg, georef.anchor_lat_deg, georef.heading_deg]
+    return hashlib.sha256(json.dumps(inputs, sort_keys=True).encode("utf-8")).hexdigest()
 
 
 def _is_version_clash(exc: IntegrityError) -> bool:
@@ -337,9 +342,9 @@ class PlanWriter(Sessions):
             raise InvalidInputError(
                 f"the plan says it used {plan.n_walks} walks but {len(ids)} walk ids were given"
             )
-        h = _inputs_hash(ids, plan.model_version, param_hash)
         room = find_room(s, room_key)
         georef = georef_of(room)
+        h = _inputs_hash(ids, plan.model_version, param_hash, georef)
         found = {
             r.id: r
             for r in s.execute(
