@@ -48,9 +48,10 @@ def _register_db_commands() -> None:
     app.add_typer(db_app, name="db")
     app.command("forget")(forget_cmd)
 
-    from flows.cli_ops import ingest_cmd, nightly_cmd, plans_app, reconstruct_cmd
+    from flows.cli_ops import ingest_cmd, nightly_cmd, plans_app, reconstruct_cmd, requeue_cmd
 
     app.command("ingest")(ingest_cmd)
+    app.command("requeue")(requeue_cmd)
     app.command("reconstruct")(reconstruct_cmd)
     app.command("nightly")(nightly_cmd)
     app.add_typer(plans_app, name="plans")

@@ -163,6 +163,54 @@ def ingest_cmd(
         raise typer.Exit(1)
 
 
+def requeue_cmd(
+    inbox: Annotated[
+        str, typer.Argument(metavar="INBOX", help="the inbox that holds the files (or fsspec URL)")
+    ],
+    room: Annotated[str | None, typer.Option(help="only this room's quarantined files")] = None,
+    file: Annotated[str | None, typer.Option(help="only files whose name (or path) contains this")] = None,
+    reason: Annotated[
+        str | None, typer.Option(help="only files quarantined for a reason containing this")
+    ] = None,
+    all_: Annotated[
+        bool, typer.Option("--all", help="every quarantined file (when no filter is given)")
+    ] = False,
+) -> None:
+    """Read quarantined files again (after a fix in walk2map or in the file's room.json), then ingest INBOX.
+
+    The files must still be in the inbox with the same bytes; a file fixed by hand has new bytes and
+    is simply new to the next ingest. Quarantined files that are not in the inbox stay quarantined.
+    """
+    from flows.ingest import ingest
+    from storage.repository import Repository
+
+    if room is None and file is None and reason is None and not all_:
+        _fail("say which quarantined files to read again: --room, --file, --reason, or --all")
+    try:
+        with Repository.open() as repo:
+            sent = repo.requeue_quarantined(room, file, reason)
+    except W2MError as exc:
+        _fail(str(exc), exit_code(exc))
+    _out.print(
+        f"{len(sent)} quarantined recording(s) sent back to be read again", markup=False, highlight=False
+    )
+    if not sent:
+        return
+    s = _run(ingest, inbox, bars=[("storing new recordings", _ingest_counter)])
+    _out.print(ingest_summary_table(s))
+    print_problems(s.quarantined, {}, s.failed, s.warnings)
+    with Repository.open() as repo:
+        still = sum(1 for rec in sent if repo.get_recording(rec.recording_id).status == "quarantined")
+    _out.print(
+        f"read again: {len(sent) - still} now accepted, {still} still quarantined "
+        "(bad again, or not in the inbox: they are read when the file comes back)",
+        markup=False,
+        highlight=False,
+    )
+    if s.n_failed:
+        raise typer.Exit(1)
+
+
 def reconstruct_cmd(
     batch_size: Annotated[int, typer.Option(help="rooms per cascade batch")] = 16,
     executor: Annotated[

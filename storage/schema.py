@@ -108,7 +108,11 @@ class RoomRow(Base):
 
 
 class RecordingRow(Base):
-    """A raw upload, kept content-addressed in the blob store under its sha256."""
+    """A raw upload, kept content-addressed in the blob store under its sha256.
+
+    ``requeued_at`` is set on a quarantined recording that ``w2m requeue`` sent back: the next ingest
+    reads its file again and stores the new outcome in this row.
+    """
 
     __tablename__ = "recordings"
     __table_args__ = (
@@ -125,6 +129,7 @@ class RecordingRow(Base):
     contributor_id: Mapped[str] = mapped_column(String(64))
     status: Mapped[str] = mapped_column(String(16), default="accepted")
     error: Mapped[str | None] = mapped_column(Text)
+    requeued_at: Mapped[dt.datetime | None] = mapped_column(UTCDateTime())
 
 
 class WalkRow(Base):

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import datetime as dt
 from collections.abc import Sequence
 from typing import Any
 
-from sqlalchemy import exists, or_, select, update
+from sqlalchemy import and_, exists, or_, select, update
 from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.orm import Session
 
@@ -92,6 +93,11 @@ class Recordings(Sessions):
                 )
                 s.add(rec)
                 s.flush()
+            if rec.requeued_at is not None:  # sent back by w2m requeue: this reading is its outcome
+                rec.status = "accepted" if walk is not None else "quarantined"
+                rec.error = error
+                rec.requeued_at = None
+                s.flush()
             key = s.scalar(select(RoomRow.room_key).where(RoomRow.id == rec.room_id)) or room_key
             info = recording_info(rec, key, created=created)
             if rec.status != "accepted":
@@ -131,9 +137,9 @@ class Recordings(Sessions):
     def processed_recordings(self, sha256s: Sequence[str]) -> dict[str, RecordingStatus]:
         """Of the given content hashes, those whose recording is fully processed, with its status.
 
-        Processed means quarantined, or accepted with at least one stored walk. A recording that was
-        stored but whose walk was not (a run killed between the two) is not processed, so a re-run
-        finishes it.
+        Processed means quarantined (and not requeued), or accepted with at least one stored walk. A
+        recording that was stored but whose walk was not (a run killed between the two) is not
+        processed, so a re-run finishes it; nor is a requeued one (:meth:`requeue_quarantined`).
         """
         out: dict[str, RecordingStatus] = {}
         has_walk = exists().where(WalkRow.recording_id == RecordingRow.id)
@@ -144,12 +150,42 @@ class Recordings(Sessions):
                 rows = s.execute(
                     select(RecordingRow.sha256, RecordingRow.status).where(
                         RecordingRow.sha256.in_(chunk),
-                        or_(RecordingRow.status == "quarantined", has_walk),
+                        or_(
+                            and_(RecordingRow.status == "quarantined", RecordingRow.requeued_at.is_(None)),
+                            has_walk,
+                        ),
                     )
                 ).all()
                 for sha, status in rows:
                     out[sha] = "quarantined" if status == "quarantined" else "accepted"
         return out
+
+    def requeue_quarantined(
+        self, room_key: str | None = None, name: str | None = None, reason: str | None = None
+    ) -> list[RecordingInfo]:
+        """Send quarantined recordings back to be read again by the next ingest; returns them.
+
+        Selects the quarantined recordings of ``room_key`` (all rooms when ``None``) whose error
+        contains ``name`` (a file name: the error names the file) and ``reason`` (any part of the
+        reason), each a plain substring. Their rows and bytes stay; the next ingest of an inbox that
+        still holds a file with the same bytes reads it again and stores the outcome in the same row.
+        """
+        q = (
+            select(RecordingRow, RoomRow.room_key)
+            .join(RoomRow, RoomRow.id == RecordingRow.room_id)
+            .where(RecordingRow.status == "quarantined")
+        )
+        if room_key is not None:
+            q = q.where(RoomRow.room_key == room_key)
+        for text in (name, reason):
+            if text:
+                q = q.where(RecordingRow.error.contains(text, autoescape=True))
+        with self._write() as s:
+            rows = s.execute(q.order_by(RecordingRow.id)).all()
+            now = dt.datetime.now(dt.UTC)
+            for rec, _ in rows:
+                rec.requeued_at = now
+            return [recording_info(rec, key) for rec, key in rows]
 
     def quarantined_recordings(self) -> list[RecordingInfo]:
         """Every quarantined recording with its error, oldest first."""
