@@ -36,7 +36,7 @@ SiteOption = Annotated[
 
 
 def _export(building: str, site: str | None, what: str, write: Writer) -> None:
-    """Load the building, ``write`` it and report; a W2MError exits 2 with its message."""
+    """Load the building, ``write`` it and report; a W2MError exits with its message (2: bad input)."""
     from storage.export_files import database_path
     from storage.imdf import load_building
     from storage.repository import Repository

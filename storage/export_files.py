@@ -5,9 +5,12 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from storage.repository import Repository
 from w2m_core.errors import InvalidInputError
+
+if TYPE_CHECKING:
+    from storage.repository import Repository
 
 __all__ = ["check_out_path", "database_path", "write_atomic"]
 

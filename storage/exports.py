@@ -9,6 +9,7 @@ from typing import Any, Literal
 
 from shapely.geometry import shape
 
+from storage.export_files import write_atomic
 from storage.records import RoomInfo, StoredPlan, StoredWalk
 from w2m_core.errors import InvalidInputError
 from w2m_core.frames import walks_on_plan_grid
@@ -81,17 +82,12 @@ def write_stored_geojson(
     stored: StoredPlan, room: RoomInfo, path: str | os.PathLike[str], crs: ExportCrs = "auto"
 ) -> Path:
     """Write :func:`plan_geojson` to ``path`` (atomically); returns the path."""
-    out = Path(path)
     text = json.dumps(plan_geojson(stored, room, crs), allow_nan=False)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
-    try:
+
+    def write(tmp: Path) -> None:
         tmp.write_text(text)
-        os.replace(tmp, out)
-    finally:  # a failed write leaves no temporary file behind
-        if tmp.exists():
-            tmp.unlink()
-    return out
+
+    return write_atomic(Path(path), write)
 
 
 def write_plan_png(

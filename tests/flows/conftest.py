@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from storage.settings import get_settings
+from storage.settings import StorageSettings, get_settings
 
 
 @pytest.fixture(scope="session")
@@ -43,6 +43,18 @@ def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str
     url, drop = create_pg_database("w2m_flows")
     yield url
     drop()
+
+
+@pytest.fixture
+def run_settings(
+    database_url: str, tmp_path: Path, w2m_env: Path, monkeypatch: pytest.MonkeyPatch
+) -> StorageSettings:
+    """``W2M_DATABASE_URL`` (each backend of :func:`database_url`) and ``W2M_BLOB_ROOT`` set, as an operator's runs see them."""
+    blobs = tmp_path / "blobs"
+    monkeypatch.setenv("W2M_DATABASE_URL", database_url)
+    monkeypatch.setenv("W2M_BLOB_ROOT", str(blobs))
+    get_settings.cache_clear()
+    return StorageSettings(database_url=database_url, blob_root=blobs)
 
 
 def sqlite_url(data_dir: Path) -> str:

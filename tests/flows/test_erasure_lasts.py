@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from flows.cli import app
 from storage.repository import Repository
-from storage.settings import StorageSettings, get_settings
+from storage.settings import StorageSettings
 from tests.flows.helpers import make_inbox, room_walks
 from w2m_core.recordings import write_walk_csv
 
@@ -24,19 +24,15 @@ runner = CliRunner()
 
 
 def test_forget_then_nightly_takes_nothing_of_the_erased_contributor_in_again(
-    tmp_path: Path, w2m_env: Path, database_url: str, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, w2m_env: Path, run_settings: StorageSettings
 ) -> None:
-    blobs = tmp_path / "blobs"
-    monkeypatch.setenv("W2M_DATABASE_URL", database_url)
-    monkeypatch.setenv("W2M_BLOB_ROOT", str(blobs))
-    get_settings.cache_clear()
     inbox = make_inbox(tmp_path / "inbox", {"room-a": 2, "room-b": 1})
     for walk in sorted((inbox / "room-a").glob("*.csv")) + sorted((inbox / "room-b").glob("*.csv")):
         who = "phone-0" if walk.name == "walk-1.csv" else "phone-1"  # phone-0 walked both rooms
         walk.with_name(walk.name + ".meta.json").write_text(json.dumps({"contributor": who}))
     r = runner.invoke(app, ["nightly", str(inbox)])
     assert r.exit_code == 0, r.output
-    settings = StorageSettings(database_url=database_url, blob_root=blobs)
+    settings = run_settings
     with Repository.open(settings) as repo:
         assert repo.counts()["recordings"] == 3 and repo.counts()["plan_versions"] == 2
 
@@ -67,15 +63,11 @@ def test_forget_then_nightly_takes_nothing_of_the_erased_contributor_in_again(
 
 
 def test_db_check_sweeps_an_orphan_blob_left_by_a_killed_run(
-    tmp_path: Path, w2m_env: Path, database_url: str, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, w2m_env: Path, run_settings: StorageSettings
 ) -> None:
-    blobs = tmp_path / "blobs"
-    monkeypatch.setenv("W2M_DATABASE_URL", database_url)
-    monkeypatch.setenv("W2M_BLOB_ROOT", str(blobs))
-    get_settings.cache_clear()
     inbox = make_inbox(tmp_path / "inbox", {"room-a": 1})
     assert runner.invoke(app, ["nightly", str(inbox)]).exit_code == 0
-    with Repository.open(StorageSettings(database_url=database_url, blob_root=blobs)) as repo:
+    with Repository.open(run_settings) as repo:
         orphan = repo.blobs.put(b"the bytes of an ingest killed between its blob and its commit")
         past = time.time() - 2 * 3600
         os.utime(repo.blobs.path_of(orphan), (past, past))

@@ -25,7 +25,7 @@ from flows.common import is_transient
 from storage.blobs import sha256_hex
 from storage.inbox import InboxFile, clean_text, read_contributor, read_room_meta
 from storage.repository import Repository
-from storage.settings import StorageSettings, get_settings
+from storage.settings import StorageSettings
 from tests.flows.helpers import room_walks
 from w2m_core.errors import RecordingError
 from w2m_core.recordings import (
@@ -144,22 +144,14 @@ def hostile_inbox(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[
 
 @pytest.mark.usefixtures("prefect_api")
 def test_nightly_quarantines_every_hostile_file_and_lands_the_good_ones(
-    hostile_inbox: tuple[Path, list[Case], dict[str, str]],
-    database_url: str,
-    tmp_path: Path,
-    w2m_env: Path,
-    monkeypatch: pytest.MonkeyPatch,
+    hostile_inbox: tuple[Path, list[Case], dict[str, str]], run_settings: StorageSettings
 ) -> None:
     inbox, cases, good = hostile_inbox
-    blobs = tmp_path / "blobs"
-    monkeypatch.setenv("W2M_DATABASE_URL", database_url)
-    monkeypatch.setenv("W2M_BLOB_ROOT", str(blobs))
-    get_settings.cache_clear()
     r = runner.invoke(app, ["nightly", str(inbox)])
     assert r.exit_code == 0, r.output
     quarantined_lines = [line for line in r.output.splitlines() if line.startswith("quarantined ")]
     assert len(quarantined_lines) == len(cases), r.output
-    with Repository.open(StorageSettings(database_url=database_url, blob_root=blobs)) as repo:
+    with Repository.open(run_settings) as repo:
         held = {q.sha256: q for q in repo.quarantined_recordings()}
         assert len(held) == len(cases)
         for case in cases:

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from flows.cli import app
 from flows.ingest import ingest
 from storage.repository import Repository
-from storage.settings import StorageSettings, get_settings
+from storage.settings import StorageSettings
 from tests.flows.helpers import make_inbox
 from w2m_core.recordings import ReadLimits
 
@@ -19,17 +19,13 @@ runner = CliRunner()
 
 
 def test_requeue_reads_quarantined_files_again_and_keeps_their_rows(
-    tmp_path: Path, w2m_env: Path, database_url: str, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, w2m_env: Path, run_settings: StorageSettings
 ) -> None:
-    blobs = tmp_path / "blobs"
-    monkeypatch.setenv("W2M_DATABASE_URL", database_url)
-    monkeypatch.setenv("W2M_BLOB_ROOT", str(blobs))
-    get_settings.cache_clear()
     inbox = make_inbox(tmp_path / "inbox", {"room-a": 2, "room-b": 1}, broken={"empty.csv": "room-b"})
     # as if an older walk2map had a limit too tight for these walks: they are quarantined
     first = ingest(str(inbox), limits=ReadLimits(max_rows=10))
     assert (first.n_ingested, first.n_quarantined) == (0, 4)
-    settings = StorageSettings(database_url=database_url, blob_root=blobs)
+    settings = run_settings
     with Repository.open(settings) as repo:
         before = {r.sha256: r.recording_id for r in repo.quarantined_recordings()}
     assert runner.invoke(app, ["ingest", str(inbox)]).output.count("seen before") >= 1  # not read again
