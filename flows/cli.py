@@ -244,6 +244,7 @@ def _plan_room_batch(
     rooms_dir: Path, out: Path, png: bool, chosen: tuple[Any, str], rooms: list[tuple[str, list[Path]]]
 ) -> tuple[int, list[tuple[str, str]]]:
     """Read, plan and write one batch of rooms; the rooms that could not be planned, with why."""
+    from w2m_core.grid import decimate_walk
     from w2m_core.odometry import read_recording
     from w2m_core.params import GridParams
     from w2m_core.pipeline import plan_prepared, prepare_walks
@@ -260,7 +261,7 @@ def _plan_room_batch(
             # several walks of a room are fused; one walk is turned as the method chooses
             angle = None
             if orient is not None and len(recs) == 1:
-                angle = float(orient([recs[0].framed_walk.walk], GridParams())[0])
+                angle = float(orient([decimate_walk(recs[0].framed_walk.walk)], GridParams())[0])
             ready.append((name, prepare_walks([r.framed_walk for r in recs], orientation_rad=angle)))
         except W2MError as exc:
             failed.append((name, str(exc)))

@@ -27,14 +27,17 @@ from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.common import repository, resolve_inbox, retrying_task, settings_for
 from flows.reports import ingest_lines, log_ingest, publish_quarantine, publish_summary
-from storage.blobs import sha256_hex
+from storage.blobs import StoredBlob
 from storage.inbox import (
     ANONYMOUS,
     InboxFile,
     RoomMeta,
     clean_text,
+    file_sha256,
+    file_size,
     local_copy,
     name_problem,
+    open_file,
     read_bytes,
     read_contributor,
     read_room_meta,
@@ -49,9 +52,11 @@ from w2m_core.odometry import read_recording
 from w2m_core.recordings import (
     DEFAULT_READ_LIMITS,
     ReadLimits,
+    RecordingTooLargeError,
     TrimParams,
     check_recording_limits,
     check_walk_limits,
+    size_text,
 )
 
 Outcome = Literal["ingested", "quarantined", "skipped", "erased", "failed"]
@@ -180,10 +185,16 @@ def ingest_file(
     trim_imu: bool = True,
     limits: ReadLimits = DEFAULT_READ_LIMITS,
 ) -> FileResult:
-    """Read, validate, trim and convert one file within ``limits``, and store it (quarantined when it is bad)."""
+    """Read, validate, trim and convert one file within ``limits``, and store it (quarantined when it is bad).
+
+    A file larger than ``limits.max_decompressed_bytes`` on disk is quarantined without being read
+    into memory (its bytes are copied into the blob store a chunk at a time).
+    """
     repo = repository(settings)
-    data = read_bytes(file)
     url, label = clean_text(file.url), _label(file.room_key)
+    if file_size(file) > limits.max_decompressed_bytes:
+        return _store_too_large(repo, file, limits, url, label)
+    data = read_bytes(file)
     error: str | None = None
     warning: str | None = None
     contributor = ANONYMOUS
@@ -206,8 +217,37 @@ def ingest_file(
     return replace(result, url=url, room_key=label, warning=warning)
 
 
+def _store_too_large(
+    repo: Repository, file: InboxFile, limits: ReadLimits, url: str, label: str
+) -> FileResult:
+    """Quarantine a file over the size limit, its bytes streamed into the blob store."""
+    try:
+        contributor = read_contributor(file, limits)
+    except RecordingError:  # the file is quarantined anyway; its side-car cannot name anyone
+        contributor = ANONYMOUS
+    if repo.is_erased_contributor(contributor):
+        return FileResult(url, label, "erased", error="its contributor was erased")
+    limit = limits.max_decompressed_bytes
+    exc = RecordingTooLargeError(
+        f"{url}: {file_size(file)} bytes, more than {size_text(limit)} (ReadLimits.max_decompressed_bytes); "
+        "split the recording into shorter walks (one visit of the room each) and upload them again"
+    )
+    with open_file(file) as fh:
+        blob = repo.blobs.put_stream(fh)
+    try:
+        result = _store(repo, file, blob, contributor, None, f"{type(exc).__name__}: {exc}")
+    except ErasedDataError as err:
+        return FileResult(url, label, "erased", error=str(err))
+    return replace(result, url=url, room_key=label)
+
+
 def _store(
-    repo: Repository, file: InboxFile, data: bytes, contributor: str, rec: Any, error: str | None
+    repo: Repository,
+    file: InboxFile,
+    data: bytes | StoredBlob,
+    contributor: str,
+    rec: Any,
+    error: str | None,
 ) -> FileResult:
     """Store a read file with its walk, or quarantined with its error."""
     if error is not None:
@@ -307,7 +347,7 @@ def find_new_files(
     are never taken in again.
     """
     files = scan_inbox(inbox)
-    hashes = {f.url: sha256_hex(read_bytes(f)) for f in files}
+    hashes = {f.url: file_sha256(f) for f in files}
     repo = repository(settings)
     done = set(repo.processed_recordings(list(hashes.values())))
     erased = repo.erased_recordings(list(hashes.values()))

@@ -10,14 +10,26 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+import uuid
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 from w2m_core.errors import StorageError
 
-__all__ = ["LocalBlobStore", "sha256_hex"]
+__all__ = ["LocalBlobStore", "StoredBlob", "sha256_hex"]
 
 _HEX64 = re.compile(r"^[0-9a-f]{64}$")
+_CHUNK_BYTES = 4 << 20
+
+
+@dataclass(frozen=True, slots=True)
+class StoredBlob:
+    """Bytes already in the blob store (:meth:`LocalBlobStore.put_stream`): their sha256 and size."""
+
+    sha256: str
+    size_bytes: int
 
 
 def sha256_hex(data: bytes) -> str:
@@ -64,6 +76,35 @@ class LocalBlobStore:
             if tmp.exists():
                 tmp.unlink()
         return sha
+
+    def put_stream(self, fh: BinaryIO) -> StoredBlob:
+        """Store what ``fh`` reads, a chunk at a time (never the whole in memory); idempotent.
+
+        The bytes go to a temporary file under the root while they are hashed, then it is renamed to
+        its sha256 (or removed, when those bytes were stored before).
+        """
+        digest, n = hashlib.sha256(), 0
+        tmp = self.root / f".incoming-{os.getpid()}-{uuid.uuid4().hex}"
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            with open(tmp, "wb") as out:
+                while chunk := fh.read(_CHUNK_BYTES):
+                    digest.update(chunk)
+                    out.write(chunk)
+                    n += len(chunk)
+                out.flush()
+                os.fsync(out.fileno())
+            sha = digest.hexdigest()
+            path = self.path_of(sha)
+            if not path.exists():
+                path.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(tmp, path)
+        except OSError as exc:
+            raise StorageError(f"cannot write a blob under {self.root} ({exc}); check W2M_BLOB_ROOT") from exc
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return StoredBlob(sha, n)
 
     def get(self, sha256: str) -> bytes:
         """The bytes of blob ``sha256``.

@@ -33,14 +33,13 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
-from typing import Any
+from typing import Any, BinaryIO
 
 import fsspec
 
 from w2m_core.errors import InvalidInputError, RecordingError, StorageError
 from w2m_core.geo import Georeference
-from w2m_core.recordings import DEFAULT_READ_LIMITS, ReadLimits, RecordingTooLargeError
-from w2m_core.recordings._limits import size_text
+from w2m_core.recordings import DEFAULT_READ_LIMITS, ReadLimits, RecordingTooLargeError, size_text
 
 __all__ = [
     "ANONYMOUS",
@@ -49,8 +48,11 @@ __all__ = [
     "InboxFile",
     "RoomMeta",
     "clean_text",
+    "file_sha256",
+    "file_size",
     "local_copy",
     "name_problem",
+    "open_file",
     "read_bytes",
     "read_contributor",
     "read_room_meta",
@@ -63,6 +65,7 @@ ANONYMOUS = "anonymous"
 """The contributor of a recording without a ``.meta.json`` side-car."""
 
 _ROOM_META = "room.json"
+_CHUNK_BYTES = 4 << 20
 
 MAX_NAME_CHARS = 200
 """The longest room key, site or building name (the database's ``VARCHAR(200)``)."""
@@ -230,6 +233,57 @@ def read_bytes(file: InboxFile) -> bytes:
     except OSError as exc:
         raise StorageError(f"{file.url}: cannot read it ({exc})") from exc
     return data
+
+
+def file_size(file: InboxFile) -> int:
+    """The size of an inbox file in bytes, without reading it.
+
+    Raises
+    ------
+    StorageError
+        It cannot be reached (gone, permissions, the file system failed); worth a retry.
+    """
+    fs, path = _fs(file.url)
+    try:
+        return int(fs.size(path))
+    except OSError as exc:
+        raise StorageError(f"{file.url}: cannot read it ({exc})") from exc
+
+
+@contextmanager
+def open_file(file: InboxFile) -> Iterator[BinaryIO]:
+    """An inbox file opened for reading bytes (read it a chunk at a time).
+
+    Raises
+    ------
+    StorageError
+        It cannot be opened or read; worth a retry.
+    """
+    fs, path = _fs(file.url)
+    try:
+        fh = fs.open(path, "rb")
+    except OSError as exc:
+        raise StorageError(f"{file.url}: cannot read it ({exc})") from exc
+    with fh:
+        yield fh
+
+
+def file_sha256(file: InboxFile) -> str:
+    """The sha256 of an inbox file (lowercase hex), read a chunk at a time.
+
+    Raises
+    ------
+    StorageError
+        It cannot be read; worth a retry.
+    """
+    digest = hashlib.sha256()
+    with open_file(file) as fh:
+        try:
+            while chunk := fh.read(_CHUNK_BYTES):
+                digest.update(chunk)
+        except OSError as exc:
+            raise StorageError(f"{file.url}: cannot read it ({exc})") from exc
+    return digest.hexdigest()
 
 
 @contextmanager

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from w2m_core.baseline import BASELINE_VERSION, heuristic_method
 from w2m_core.errors import InvalidInputError
 from w2m_core.fusion import MIN_MARGIN, FusedWalks, fuse_walks
-from w2m_core.grid import align_walk, walk_idm
+from w2m_core.grid import MAX_PLAN_SAMPLES, align_walk, bounded_walk, walk_idm
 from w2m_core.params import GridParams
 from w2m_core.types import (
     FramedWalk,
@@ -71,6 +71,9 @@ def prepare_walks(
     orientation_rad : a one-walk room's orientation (the walk is turned by minus it); ``None``: the
         walk's dominant orientation. Rooms of several walks are aligned by their first walk's.
 
+    A walk of more than :data:`~w2m_core.grid.MAX_PLAN_SAMPLES` samples is planned from an evenly
+    thinned copy (:func:`w2m_core.grid.decimate_walk`), so that planning time stays bounded.
+
     Raises
     ------
     InvalidInputError
@@ -80,6 +83,7 @@ def prepare_walks(
     """
     if len(walks) == 0:
         raise InvalidInputError("no walk given; pass at least one walk of the room")
+    walks = [bounded_walk(w) for w in walks]
     if len(walks) == 1:
         rotation = None if orientation_rad is None else -float(orientation_rad)
         return prepare_walk(framed(walks[0]).walk, params, rotation)
@@ -164,7 +168,8 @@ def plan_many(
 
     One-walk rooms are turned by ``orient`` (by default the method's own,
     :func:`w2m_core.types.method_orient`; without one, the walk's dominant orientation), called once
-    on all of them.
+    on all of them. Walks of more than :data:`~w2m_core.grid.MAX_PLAN_SAMPLES` samples are thinned
+    first (:func:`w2m_core.grid.decimate_walk`).
 
     Raises
     ------
@@ -176,6 +181,7 @@ def plan_many(
     for k, walks in enumerate(rooms):
         if len(walks) == 0:
             raise InvalidInputError(f"room {k}: no walk given; pass at least one walk of every room")
+    rooms = [[bounded_walk(w, MAX_PLAN_SAMPLES) for w in walks] for walks in rooms]
     orient = orient if orient is not None else method_orient(method)
     angles: dict[int, float] = {}
     singles = [k for k, walks in enumerate(rooms) if len(walks) == 1]

@@ -10,7 +10,7 @@ from sqlalchemy import and_, exists, or_, select, update
 from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.orm import Session
 
-from storage.blobs import sha256_hex
+from storage.blobs import StoredBlob, sha256_hex
 from storage.inbox import clean_text
 from storage.records import RecordingInfo, RecordingStatus, StoredWalk
 from storage.repository._erasure import erased_contributor, erased_hashes, pseudonym
@@ -35,7 +35,7 @@ class Recordings(Sessions):
     def ingest_recording(
         self,
         room_key: str,
-        data: bytes,
+        data: bytes | StoredBlob,
         *,
         format: str,
         contributor: str,
@@ -48,7 +48,8 @@ class Recordings(Sessions):
     ) -> tuple[RecordingInfo, StoredWalk | None]:
         """Keep an upload and its walk together, in one transaction: both or neither.
 
-        The bytes go to the blob store under their sha256 and a row to ``recordings``;
+        The bytes go to the blob store under their sha256 and a row to ``recordings`` (``data`` may
+        be a :class:`~storage.blobs.StoredBlob` already put there, for bytes too large to hold);
         ``contributor`` is the raw device id or name, of which only the keyed hash is stored. Give
         ``walk`` for a recording that was read (stored as walk 0 with ``frame``, what the recording says
         of its frame: north-up, geo anchor; its ``to_room`` is kept until
@@ -70,10 +71,19 @@ class Recordings(Sessions):
             raise InvalidInputError("give either the walk of the recording or the error that stopped it")
         error = None if error is None else clean_text(error)
         pseudonym_id = pseudonym(self._key, contributor)
-        sha = sha256_hex(data)
-        with self._read() as s:  # erased bytes or contributors never reach the blob store again
-            _refuse_erased(s, sha, pseudonym_id)
-        self.blobs.put(data)
+        if isinstance(data, StoredBlob):
+            sha, size_bytes = data.sha256, data.size_bytes
+        else:
+            sha, size_bytes = sha256_hex(data), len(data)
+        try:
+            with self._read() as s:  # erased bytes or contributors never reach the blob store again
+                _refuse_erased(s, sha, pseudonym_id)
+        except ErasedDataError:
+            if isinstance(data, StoredBlob):
+                self._drop_unnamed_blob(sha)
+            raise
+        if not isinstance(data, StoredBlob):
+            self.blobs.put(data)
         odo = jsonable_extra(odometry or {})
 
         def write(s: Session) -> tuple[RecordingInfo, StoredWalk | None]:
@@ -86,7 +96,7 @@ class Recordings(Sessions):
                     sha256=sha,
                     room_id=room.id,
                     format=format,
-                    size_bytes=len(data),
+                    size_bytes=size_bytes,
                     contributor_id=pseudonym_id,
                     status="accepted" if walk is not None else "quarantined",
                     error=error,
@@ -115,12 +125,16 @@ class Recordings(Sessions):
             return self._run_in_transaction(
                 write, retry_if=_retry_duplicate_upload, gave_up="could not store the recording"
             )
-        except ErasedDataError:
-            with self._read() as s:
-                named = s.scalar(select(RecordingRow.id).where(RecordingRow.sha256 == sha)) is not None
-            if not named:  # the bytes were put just before a forget committed: take them out again
-                self.blobs.delete(sha)
+        except ErasedDataError:  # the bytes were put just before a forget committed
+            self._drop_unnamed_blob(sha)
             raise
+
+    def _drop_unnamed_blob(self, sha: str) -> None:
+        """Remove blob ``sha`` unless a recording row names it."""
+        with self._read() as s:
+            named = s.scalar(select(RecordingRow.id).where(RecordingRow.sha256 == sha)) is not None
+        if not named:
+            self.blobs.delete(sha)
 
     def quarantine_recording(self, recording_id: int, error: str) -> None:
         """Mark a recording quarantined with the error that put it there (made storable: :func:`storage.inbox.clean_text`)."""

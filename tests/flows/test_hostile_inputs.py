@@ -190,6 +190,35 @@ def test_the_flow_takes_its_limits_as_a_parameter(tmp_path: Path, w2m_env: Path)
     assert "more than 20 rows (ReadLimits.max_rows" in s.quarantined[str(d / "a.csv")]
 
 
+@pytest.mark.usefixtures("prefect_api")
+def test_a_file_over_the_size_limit_is_quarantined_without_loading_it(
+    tmp_path: Path, w2m_env: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import flows.ingest as ingest_module
+    from storage.blobs import LocalBlobStore, sha256_hex
+
+    d = tmp_path / "inbox" / "room-a"
+    d.mkdir(parents=True)
+    write_walk_csv(_long_walk(50.0), d / "a.csv")  # about 2 KiB
+    big = d / "b.csv"
+    big.write_bytes(b"t_s,x_m,y_m\n" + b"".join(b"%d,0,0\n" % i for i in range(20_000)))
+    loaded: list[str] = []
+    real = ingest_module.read_bytes
+    monkeypatch.setattr(ingest_module, "read_bytes", lambda f: loaded.append(f.name) or real(f))
+    url, blobs = f"sqlite:///{tmp_path / 'plans.db'}", tmp_path / "blobs"
+    limits = ReadLimits(max_decompressed_bytes=64 << 10)
+    s = ingest_module.ingest(str(tmp_path / "inbox"), url, str(blobs), limits=limits)
+    assert (s.n_ingested, s.n_quarantined, s.n_failed) == (1, 1, 0)
+    why = s.quarantined[str(big)]
+    assert why.startswith("RecordingTooLargeError: ") and "more than 64 KiB" in why
+    assert f"{big.stat().st_size} bytes" in why
+    assert loaded == ["a.csv"]  # the large file was streamed into the blob store, never read whole
+    assert LocalBlobStore(blobs).get(sha256_hex(big.read_bytes())) == big.read_bytes()
+    again = ingest_module.ingest(str(tmp_path / "inbox"), url, str(blobs), limits=limits)
+    assert (again.n_skipped, again.n_ingested, again.n_quarantined) == (2, 0, 0)
+    assert sum(1 for p in blobs.rglob("*") if p.is_file()) == 2
+
+
 def test_the_gzip_bomb_is_stopped_while_decompressing(tmp_path: Path) -> None:
     p = tmp_path / "bomb.txt.gz"
     _write_gzip_zeros(p, 64 << 20)

@@ -1,5 +1,6 @@
 """The discrete floor-plan grid (DFPG): labels, geometry conversions, boundary loop, walk input."""
 
+from w2m_core.grid._bound import MAX_PLAN_SAMPLES, bounded_walk, decimate_walk
 from w2m_core.grid._boundary import HORIZONTAL, VERTICAL, BoundaryLoop, extract_boundary_loop
 from w2m_core.grid._dfpg import (
     cell_centres_m,
@@ -35,11 +36,14 @@ from w2m_core.grid._walk import (
 __all__ = [
     "FOUR_CONNECTED",
     "HORIZONTAL",
+    "MAX_PLAN_SAMPLES",
     "VERTICAL",
     "BoundaryLoop",
     "align_walk",
+    "bounded_walk",
     "bounds_of_mask",
     "cell_centres_m",
+    "decimate_walk",
     "dominant_orientation_rad",
     "door_segments",
     "empty_grid",

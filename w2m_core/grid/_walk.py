@@ -46,6 +46,10 @@ def resample_polyline(xy_m: NDArray[np.float64], step_m: float) -> NDArray[np.fl
     return out
 
 
+_MAX_EXACT_VOTES = 20_000
+_VOTE_BINS = 14_400
+
+
 def dominant_orientation_rad(
     xy_m: NDArray[np.float64],
     stretch_m: float = 1.0,
@@ -57,7 +61,8 @@ def dominant_orientation_rad(
     The polyline is resampled every 0.1 m; chords of length ``stretch_m`` whose arc is at most
     ``1 / straightness`` times longer are straight stretches. Their directions, folded modulo 90
     degrees (angle times four), vote with a von Mises kernel of concentration ``kappa``; the peak,
-    refined by a local circular mean, is the answer.
+    refined by a local circular mean, is the answer. Past 20 000 stretches (a walk of 2 km) the
+    votes are binned at 0.025 degrees of the 4-theta circle first, so the cost stays bounded.
 
     Parameters
     ----------
@@ -86,7 +91,13 @@ def dominant_orientation_rad(
     theta4 = 4.0 * np.arctan2(chord[ok, 1], chord[ok, 0])
     wts = chord_len[ok]
     phi = np.linspace(-np.pi, np.pi, 720, endpoint=False)
-    score = (wts[None, :] * np.exp(kappa * (np.cos(theta4[None, :] - phi[:, None]) - 1.0))).sum(axis=1)
+    if theta4.shape[0] > _MAX_EXACT_VOTES:  # a walk of kilometres: the votes binned at 0.00625 degrees
+        bins = np.arange(_VOTE_BINS) * (2 * np.pi / _VOTE_BINS) - np.pi
+        k = np.floor((theta4 + np.pi) / (2 * np.pi) * _VOTE_BINS).astype(np.int64) % _VOTE_BINS
+        theta_v, wts_v = bins + np.pi / _VOTE_BINS, np.bincount(k, weights=wts, minlength=_VOTE_BINS)
+    else:
+        theta_v, wts_v = theta4, wts
+    score = (wts_v[None, :] * np.exp(kappa * (np.cos(theta_v[None, :] - phi[:, None]) - 1.0))).sum(axis=1)
     peak = phi[int(np.argmax(score))]
     near = np.cos(theta4 - peak) > np.cos(np.pi / 4)  # votes within 22.5 deg of the peak in theta
     ref = np.angle(np.sum(wts[near] * np.exp(1j * theta4[near]))) if np.any(near) else peak

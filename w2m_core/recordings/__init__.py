@@ -16,6 +16,7 @@ from w2m_core.recordings._limits import (
     RecordingTooLargeError,
     check_recording_limits,
     check_walk_limits,
+    size_text,
 )
 from w2m_core.recordings._sniff import is_imu_table, sniff_recording_kind
 from w2m_core.recordings._trim import TrimParams, TrimReport, trim_imu, trim_walk
@@ -55,6 +56,7 @@ __all__ = [
     "read_walk",
     "read_walk_csv",
     "read_walk_parquet",
+    "size_text",
     "sniff_recording_kind",
     "trim_imu",
     "trim_walk",
