@@ -19,6 +19,7 @@ error classes", lists them.
 from __future__ import annotations
 
 import time
+import uuid
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
@@ -138,14 +139,15 @@ def ingest_room(
     n_files: int = 0,
     limits: ReadLimits = DEFAULT_READ_LIMITS,
     label: str = "",
+    run_token: str | None = None,
 ) -> list[FileResult]:
     """Ingest one room's new files in name order (so its walks are numbered the same on every run).
 
     A retry after a transient failure starts the room again; the files already stored come back as
-    they are (:meth:`~storage.repository.Repository.ingest_recording` is idempotent). ``label`` is
-    the room key as the run's task names show it (printable).
+    they are (:meth:`~storage.repository.Repository.ingest_recording` is idempotent) and still count
+    as this run's (``run_token``). ``label`` is the room key as the run's task names show it (printable).
     """
-    return [ingest_file(f, settings, trim_imu, limits) for f in files]
+    return [ingest_file(f, settings, trim_imu, limits, run_token) for f in files]
 
 
 def _read(
@@ -184,8 +186,12 @@ def ingest_file(
     settings: StorageSettings,
     trim_imu: bool = True,
     limits: ReadLimits = DEFAULT_READ_LIMITS,
+    run_token: str | None = None,
 ) -> FileResult:
     """Read, validate, trim and convert one file within ``limits``, and store it (quarantined when it is bad).
+
+    The outcome is this run's (``run_token``, :meth:`~storage.repository.Repository.ingest_recording`):
+    a file another run stored meanwhile is "skipped".
 
     A file larger than ``limits.max_decompressed_bytes`` on disk is quarantined without being read
     into memory (its bytes are copied into the blob store a chunk at a time).
@@ -193,7 +199,7 @@ def ingest_file(
     repo = repository(settings)
     url, label = clean_text(file.url), _label(file.room_key)
     if file_size(file) > limits.max_decompressed_bytes:
-        return _store_too_large(repo, file, limits, url, label)
+        return _store_too_large(repo, file, limits, url, label, run_token)
     data = read_bytes(file)
     error: str | None = None
     warning: str | None = None
@@ -211,14 +217,14 @@ def ingest_file(
             f"{type(exc).__name__}: {msg if clean_text(file.name) in msg else f'{url}: {msg}'}"
         )
     try:
-        result = _store(repo, file, data, contributor, rec, error)
+        result = _store(repo, file, data, contributor, rec, error, run_token)
     except ErasedDataError as exc:  # a forget committed while this file was read
         return FileResult(url, label, "erased", error=str(exc))
     return replace(result, url=url, room_key=label, warning=warning)
 
 
 def _store_too_large(
-    repo: Repository, file: InboxFile, limits: ReadLimits, url: str, label: str
+    repo: Repository, file: InboxFile, limits: ReadLimits, url: str, label: str, run_token: str | None
 ) -> FileResult:
     """Quarantine a file over the size limit, its bytes streamed into the blob store."""
     try:
@@ -235,7 +241,7 @@ def _store_too_large(
     with open_file(file) as fh:
         blob = repo.blobs.put_stream(fh)
     try:
-        result = _store(repo, file, blob, contributor, None, f"{type(exc).__name__}: {exc}")
+        result = _store(repo, file, blob, contributor, None, f"{type(exc).__name__}: {exc}", run_token)
     except ErasedDataError as err:
         return FileResult(url, label, "erased", error=str(err))
     return replace(result, url=url, room_key=label)
@@ -248,15 +254,23 @@ def _store(
     contributor: str,
     rec: Any,
     error: str | None,
+    run_token: str | None = None,
 ) -> FileResult:
-    """Store a read file with its walk, or quarantined with its error."""
+    """Store a read file with its walk, or quarantined with its error ("skipped": another run did)."""
     if error is not None:
         room_key = stored_room_key(file.room_key)
         repo.ensure_room(room_key)
         info, _ = repo.ingest_recording(
-            room_key, data, format=_guess_format(file.name), contributor=contributor, error=error
+            room_key,
+            data,
+            format=_guess_format(file.name),
+            contributor=contributor,
+            error=error,
+            run_token=run_token,
         )
-        return FileResult(file.url, file.room_key, "quarantined", info.recording_id, error=error)
+        if not info.created:
+            return FileResult(file.url, file.room_key, "skipped", info.recording_id)
+        return FileResult(file.url, file.room_key, "quarantined", info.recording_id, error=info.error)
     cut = rec.trim
     odometry: dict[str, Any] = {
         "kind": rec.kind,
@@ -277,10 +291,13 @@ def _store(
         trim_start_s=None if cut is None else cut.t_start_s,
         trim_end_s=None if cut is None else cut.t_end_s,
         odometry=odometry,
+        run_token=run_token,
     )
+    if not info.created:  # another run stored these bytes meanwhile
+        return FileResult(file.url, file.room_key, "skipped", info.recording_id)
     if info.status == "quarantined":  # the same bytes were quarantined under another name
         return FileResult(file.url, file.room_key, "quarantined", info.recording_id, error=info.error)
-    # "ingested" also when an earlier attempt of this task committed before its connection broke
+    # "ingested" also when an earlier attempt of this run's task committed before its connection broke
     return FileResult(
         file.url,
         file.room_key,
@@ -392,8 +409,10 @@ def ingest(
     rooms_updated, meta_ignored = refresh_room_meta(unchanged_rooms, settings, lim)
     for key in rooms_updated:
         get_run_logger().info("room %s: its changed room.json was applied", key)
+    token = uuid.uuid4().hex  # what this run stores carries it: the summary counts only this run's work
     futures = {
-        k: ingest_room.submit(k, fs, settings, trim_imu, len(fs), lim, _label(k)) for k, fs in by_room.items()
+        k: ingest_room.submit(k, fs, settings, trim_imu, len(fs), lim, _label(k), token)
+        for k, fs in by_room.items()
     }
     results = [FileResult(clean_text(f.url), _label(f.room_key), "skipped") for f in seen]
     results += [

@@ -60,7 +60,7 @@ class LocalBlobStore:
         path = self.path_of(sha)
         if path.exists():
             return sha
-        tmp = path.with_name(f".{sha}.tmp-{os.getpid()}")
+        tmp = path.with_name(f".{sha}.tmp-{os.getpid()}-{uuid.uuid4().hex}")  # threads put the same bytes too
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             with open(tmp, "wb") as f:

@@ -58,7 +58,8 @@ class RoomInfo:
 class RecordingInfo:
     """A raw upload. ``contributor_id`` is the pseudonym (keyed hash), never the raw device id.
 
-    ``created`` is False when the same bytes had been uploaded before (the earlier record is returned).
+    ``created`` is False when the same bytes had been stored before, by another run (the earlier
+    record is returned); see :meth:`~storage.repository.Repository.ingest_recording`.
     """
 
     recording_id: int

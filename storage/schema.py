@@ -111,7 +111,8 @@ class RecordingRow(Base):
     """A raw upload, kept content-addressed in the blob store under its sha256.
 
     ``requeued_at`` is set on a quarantined recording that ``w2m requeue`` sent back: the next ingest
-    reads its file again and stores the new outcome in this row.
+    reads its file again and stores the new outcome in this row. ``ingest_run`` names the ingest run
+    that stored the row's outcome (a token of the run), so that a run counts only what it did itself.
     """
 
     __tablename__ = "recordings"
@@ -130,6 +131,7 @@ class RecordingRow(Base):
     status: Mapped[str] = mapped_column(String(16), default="accepted")
     error: Mapped[str | None] = mapped_column(Text)
     requeued_at: Mapped[dt.datetime | None] = mapped_column(UTCDateTime())
+    ingest_run: Mapped[str | None] = mapped_column(String(32))
 
 
 class WalkRow(Base):

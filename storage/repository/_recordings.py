@@ -45,6 +45,7 @@ class Recordings(Sessions):
         trim_end_s: float | None = None,
         odometry: dict[str, Any] | None = None,
         frame: WalkFrame = WalkFrame(),
+        run_token: str | None = None,
     ) -> tuple[RecordingInfo, StoredWalk | None]:
         """Keep an upload and its walk together, in one transaction: both or neither.
 
@@ -58,7 +59,10 @@ class Recordings(Sessions):
         most 1000 characters that every database stores: :func:`storage.inbox.clean_text`; its bytes
         are kept too). Bytes
         seen before return the first recording (``created=False``) and its walk; an accepted
-        recording whose walk is missing (an interrupted older run) gets ``walk`` now.
+        recording whose walk is missing (an interrupted older run) gets ``walk`` now. ``run_token``
+        (at most 32 characters) names the calling run: a row this run stored before (a retry of its
+        own task), or a requeued row whose new outcome it stores, also comes back ``created=True``,
+        so that two runs at once each count only their own.
 
         Raises
         ------
@@ -90,7 +94,7 @@ class Recordings(Sessions):
             _refuse_erased(s, sha, pseudonym_id)  # again: a forget may have committed meanwhile
             room = find_room(s, room_key)
             rec = s.scalars(select(RecordingRow).where(RecordingRow.sha256 == sha)).one_or_none()
-            created = rec is None
+            created = rec is None or (run_token is not None and rec.ingest_run == run_token)
             if rec is None:
                 rec = RecordingRow(
                     sha256=sha,
@@ -100,6 +104,7 @@ class Recordings(Sessions):
                     contributor_id=pseudonym_id,
                     status="accepted" if walk is not None else "quarantined",
                     error=error,
+                    ingest_run=run_token,
                 )
                 s.add(rec)
                 s.flush()
@@ -107,6 +112,7 @@ class Recordings(Sessions):
                 rec.status = "accepted" if walk is not None else "quarantined"
                 rec.error = error
                 rec.requeued_at = None
+                rec.ingest_run, created = run_token, True
                 s.flush()
             key = s.scalar(select(RoomRow.room_key).where(RoomRow.id == rec.room_id)) or room_key
             info = recording_info(rec, key, created=created)
@@ -115,10 +121,12 @@ class Recordings(Sessions):
             row = s.scalars(
                 select(WalkRow).where(WalkRow.recording_id == rec.id).order_by(WalkRow.walk_index)
             ).first()
-            if row is None and walk is not None:
+            if row is None and walk is not None:  # this run completes what an interrupted one began
                 row = walk_row(rec, 0, walk, trim_start_s, trim_end_s, odo, frame)
+                rec.ingest_run = run_token
                 s.add(row)
                 s.flush()
+                info = recording_info(rec, key, created=True)
             return info, None if row is None else stored_walk(row, key)
 
         try:

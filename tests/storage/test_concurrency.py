@@ -51,3 +51,47 @@ def test_concurrent_writers_with_the_same_inputs_write_one_version(
     assert sum(r.created for r in results) == 1
     assert {r.version for r in results} == {1}
     assert len(repo.plan_history("r1")) == 1
+
+
+def test_concurrent_ingests_of_the_same_bytes_store_one_row_and_credit_one_run(
+    repo: Repository, db_url: str, tmp_path: Path
+) -> None:
+    from tests.common import rectangle_loop
+
+    repo.ensure_room("r1")
+    barrier = threading.Barrier(N_WRITERS)
+
+    def ingest(k: int) -> bool:
+        mine = Repository(make_engine(db_url), LocalBlobStore(tmp_path / "blobs"), KEY)
+        try:
+            barrier.wait(timeout=30)
+            info, walk = mine.ingest_recording(
+                "r1",
+                b"the same upload",
+                format="csv",
+                contributor="d",
+                walk=rectangle_loop(),
+                run_token=f"run-{k}",
+            )
+            assert walk is not None
+            return info.created
+        finally:
+            mine.close()
+
+    with ThreadPoolExecutor(N_WRITERS) as pool:
+        created = list(pool.map(ingest, range(N_WRITERS)))
+    assert sum(created) == 1
+    assert repo.counts()["recordings"] == 1 and repo.counts()["walks"] == 1
+
+
+def test_a_run_that_stored_a_recording_still_counts_it_on_a_retry(repo: Repository) -> None:
+    from tests.common import rectangle_loop
+
+    repo.ensure_room("r1")
+    kw = {"format": "csv", "contributor": "d", "walk": rectangle_loop()}
+    first, _ = repo.ingest_recording("r1", b"upload", run_token="run-a", **kw)  # type: ignore[arg-type]
+    retry, _ = repo.ingest_recording("r1", b"upload", run_token="run-a", **kw)  # type: ignore[arg-type]
+    other, _ = repo.ingest_recording("r1", b"upload", run_token="run-b", **kw)  # type: ignore[arg-type]
+    untold, _ = repo.ingest_recording("r1", b"upload", **kw)  # type: ignore[arg-type]
+    assert (first.created, retry.created, other.created, untold.created) == (True, True, False, False)
+    assert first.recording_id == retry.recording_id == other.recording_id

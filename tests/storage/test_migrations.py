@@ -50,6 +50,9 @@ def test_upgrade_from_empty_to_head_and_no_drift(empty_engine: Engine) -> None:
 def test_downgrade_one_step_and_upgrade_again(empty_engine: Engine) -> None:
     upgrade(empty_engine)
     downgrade(empty_engine)
+    assert current_revision(empty_engine) == "0006"
+    assert "ingest_run" not in {c["name"] for c in inspect(empty_engine).get_columns("recordings")}
+    downgrade(empty_engine)
     assert current_revision(empty_engine) == "0005"
     assert "requeued_at" not in {c["name"] for c in inspect(empty_engine).get_columns("recordings")}
     downgrade(empty_engine)
