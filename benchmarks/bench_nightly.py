@@ -64,6 +64,7 @@ def main() -> None:
         for r in range(a.repeats):
             for executor, workers in modes:
                 db = Path(tmp) / f"run-{r}-{executor}-{workers}"
+                db.mkdir(parents=True)
                 url, blobs = f"sqlite:///{db / 'w2m.db'}", str(db / "blobs")
                 got = ingest(str(inbox), url, blobs)
                 assert got.n_ingested + got.n_quarantined == n_rec and got.n_failed == 0, got

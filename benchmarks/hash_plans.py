@@ -137,6 +137,7 @@ def main() -> None:
         files = sorted(out.glob("*.geojson")) + sorted(out.glob("failed.json"))
         lines.append((f"plan-many-{name}-{k}-rooms", hash_files(files, out)))
     demo = work / "demo"
+    demo.mkdir(parents=True, exist_ok=True)
     env = {"W2M_DATABASE_URL": f"sqlite:///{demo / 'w2m.db'}", "W2M_BLOB_ROOT": str(demo / "blobs")}
     w2m("demo", "--out", str(demo), env=env)
     exports = demo / "exports"

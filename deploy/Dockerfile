@@ -38,6 +38,7 @@ RUN apt-get update && apt-get install -y --no-install-recommends gcc libc6-dev \
 WORKDIR /opt/walk2map
 COPY deploy ./deploy
 RUN cd / && w2m --help >/dev/null \
+    && mkdir -p /tmp/w2m-check \
     && W2M_DATA_DIR=/tmp/w2m-check W2M_DATABASE_URL=sqlite:////tmp/w2m-check/walk2map.db w2m db upgrade \
     && rm -rf /tmp/w2m-check
 

@@ -42,7 +42,7 @@ def db_upgrade(
     url = "the database"
     try:
         url = get_settings().resolved_database_url()
-        engine = make_engine(url)
+        engine = make_engine(url, create_folder=get_settings().uses_default_database)
         try:
             before = current_revision(engine)
             upgrade(engine, revision)
@@ -63,7 +63,8 @@ def db_current() -> None:
     from storage.migrate import current_revision
     from storage.settings import get_settings
 
-    engine = make_engine(get_settings().resolved_database_url())
+    s = get_settings()
+    engine = make_engine(s.resolved_database_url(), create_folder=s.uses_default_database)
     try:
         _out.print(current_revision(engine) or "empty", markup=False, highlight=False)
     finally:

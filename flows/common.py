@@ -14,7 +14,7 @@ from sqlalchemy.exc import DataError, DBAPIError, IntegrityError, NotSupportedEr
 
 from storage.repository import Repository
 from storage.settings import StorageSettings
-from w2m_core.errors import InvalidInputError, StorageError, W2MError
+from w2m_core.errors import InvalidInputError, StorageError, StorageSettingsError, W2MError
 
 log = logging.getLogger(__name__)
 
@@ -50,12 +50,12 @@ def settings_for(database_url: str | None, blob_root: str | None) -> StorageSett
 
 
 @functools.lru_cache(maxsize=8)
-def _repository(database_url: str, blob_root: str, key: bytes) -> Repository:
+def _repository(database_url: str, blob_root: str, key: bytes, create_folder: bool) -> Repository:
     from storage.blobs import LocalBlobStore
     from storage.engine import check_connection, make_engine
     from storage.migrate import ensure_schema
 
-    engine = make_engine(database_url)
+    engine = make_engine(database_url, create_folder=create_folder)
     check_connection(engine, delays_s=())  # the task around it retries; a failure names the database
     ensure_schema(engine)
     return Repository(engine, LocalBlobStore(blob_root), key)
@@ -64,21 +64,25 @@ def _repository(database_url: str, blob_root: str, key: bytes) -> Repository:
 def repository(settings: StorageSettings) -> Repository:
     """One repository (engine and pool) per process and database, shared by the tasks it runs."""
     return _repository(
-        settings.resolved_database_url(), str(settings.resolved_blob_root()), settings.contributor_key_bytes()
+        settings.resolved_database_url(),
+        str(settings.resolved_blob_root()),
+        settings.contributor_key_bytes(),
+        settings.uses_default_database,
     )
 
 
 def is_transient(exc: BaseException | None) -> bool:
     """Whether a failure is worth another attempt: the database or the file system, not the data.
 
-    Our own errors say what they are: only :class:`StorageError` is transient; a walk2map error that
-    also is an ``OSError`` (a recording file that is not there, erased data) is not. A database error
+    Our own errors say what they are: only :class:`StorageError` is transient, but not its
+    :class:`~w2m_core.errors.StorageSettingsError` (settings that name storage that is not there); a
+    walk2map error that also is an ``OSError`` (a recording file that is not there, erased data) is not. A database error
     about the data or the statement (``DataError``: a NUL byte or a value too long for PostgreSQL;
     ``IntegrityError``; ``ProgrammingError``; ``NotSupportedError``) fails the same way every time, so
     it is not transient either; the others (a connection lost, a lock, a serialization failure) are.
     """
     if isinstance(exc, W2MError):
-        return isinstance(exc, StorageError)
+        return isinstance(exc, StorageError) and not isinstance(exc, StorageSettingsError)
     if isinstance(exc, (DataError, IntegrityError, ProgrammingError, NotSupportedError)):
         return False
     return isinstance(exc, (DBAPIError, OSError, TimeoutError))

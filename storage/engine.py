@@ -21,7 +21,7 @@ from sqlalchemy.engine import URL, Connection, make_url
 from sqlalchemy.exc import ArgumentError, InterfaceError, OperationalError
 
 from storage.extras import import_extra
-from w2m_core.errors import DatabaseUnavailableError, StorageError
+from w2m_core.errors import DatabaseUnavailableError, StorageError, StorageSettingsError
 
 __all__ = ["CONNECT_RETRY_DELAYS_S", "WRITE", "check_connection", "make_engine", "normalise_url"]
 
@@ -78,23 +78,39 @@ def _sqlite_begin(conn: Connection) -> None:
     conn.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
 
 
-def make_engine(url: str | URL, **kwargs: Any) -> Engine:
+def make_engine(url: str | URL, *, create_folder: bool = False, **kwargs: Any) -> Engine:
     """An engine for ``url`` with the backend's settings (see the module docstring).
 
-    A SQLite file's folder is created when missing. Extra keyword arguments go to
+    A SQLite file's folder is created when missing only with ``create_folder`` (the default database
+    in the data directory); a URL someone wrote that names a missing folder is refused, since a typo
+    would otherwise start an empty database beside the real one. Extra keyword arguments go to
     :func:`sqlalchemy.create_engine`.
 
     Raises
     ------
     StorageError
         The URL cannot be parsed or names an unsupported backend.
+    StorageSettingsError
+        The URL names a SQLite file in a folder that does not exist (without ``create_folder``).
     storage.extras.MissingExtraError
         A PostgreSQL URL without psycopg installed (``pip install 'walk2map[postgres]'``).
     """
     u = normalise_url(url)
     if u.get_backend_name() == "sqlite":
         if u.database and u.database != ":memory:":
-            Path(u.database).expanduser().parent.mkdir(parents=True, exist_ok=True)
+            folder = Path(u.database).expanduser().parent
+            if create_folder:
+                try:
+                    folder.mkdir(parents=True, exist_ok=True)
+                except OSError as exc:
+                    raise StorageError(
+                        f"cannot create the database folder {folder} ({exc}); set W2M_DATA_DIR"
+                    ) from exc
+            elif not folder.is_dir():
+                raise StorageSettingsError(
+                    f"the folder {folder} of the SQLite database {u.database} does not exist; create it "
+                    "(mkdir -p) or correct W2M_DATABASE_URL"
+                )
         kwargs.setdefault(
             "connect_args", {"check_same_thread": False, "timeout": SQLITE_BUSY_TIMEOUT_MS / 1000}
         )

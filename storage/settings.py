@@ -59,6 +59,11 @@ class StorageSettings(BaseSettings):
             return Path(self.data_dir).expanduser()
         return Path(platformdirs.user_data_dir("walk2map", appauthor=False))
 
+    @property
+    def uses_default_database(self) -> bool:
+        """Whether the database is the default SQLite file of the data directory (its folder is ours to create)."""
+        return not self.database_url
+
     def resolved_database_url(self) -> str:
         """``database_url``, or ``sqlite:///<data dir>/walk2map.db``."""
         if self.database_url:

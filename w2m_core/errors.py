@@ -48,6 +48,10 @@ class StorageError(W2MError):
     """The database or the blob store failed."""
 
 
+class StorageSettingsError(StorageError):
+    """The settings name storage that is not there (a database in a missing folder); fix them, retrying cannot help."""
+
+
 class DatabaseUnavailableError(StorageError, ConnectionError):
     """The plan database could not be reached, through every retry (the message names it, password hidden)."""
 

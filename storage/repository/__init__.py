@@ -61,7 +61,7 @@ class Repository(Rooms, Catalogue, Recordings, PlanWriter, PlanReader, Erasure):
         :class:`~w2m_core.errors.DatabaseUnavailableError`.
         """
         s = settings or get_settings()
-        engine = make_engine(s.resolved_database_url())
+        engine = make_engine(s.resolved_database_url(), create_folder=s.uses_default_database)
         check_connection(engine)  # a database that stays away: one clear error after the retries
         if upgrade_empty:
             ensure_schema(engine)

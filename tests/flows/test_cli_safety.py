@@ -50,3 +50,27 @@ def test_a_pipe_as_input_or_output_is_refused_without_hanging(walk: Path, tmp_pa
     _refused(["plan", str(walk), "--out", str(fifo)], "not a regular file")
     _refused(["odometry", str(fifo), "--out", str(tmp_path / "w.csv")], "not a regular file")
     _refused(["plan", str(tmp_path / "missing.csv"), "--out", str(tmp_path / "p.geojson")], "no such file")
+
+
+def test_a_database_url_naming_a_missing_folder_is_refused_not_created(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from storage.settings import get_settings
+
+    typo = tmp_path / "dta" / "walk2map.db"  # the operator meant data/
+    monkeypatch.setenv("W2M_DATABASE_URL", f"sqlite:///{typo}")
+    monkeypatch.setenv("W2M_DATA_DIR", str(tmp_path / "data"))
+    get_settings.cache_clear()
+    try:
+        for args in (["plans", "list"], ["db", "upgrade"]):
+            r = runner.invoke(app, args)
+            assert r.exit_code == 1, r.output
+            assert f"the folder {typo.parent} of the SQLite database" in r.stderr
+            assert "W2M_DATABASE_URL" in r.stderr and "\n" not in r.stderr.strip()
+        assert not typo.parent.exists()
+        monkeypatch.delenv("W2M_DATABASE_URL")  # the default database's folder is created
+        get_settings.cache_clear()
+        assert runner.invoke(app, ["db", "upgrade"]).exit_code == 0
+        assert (tmp_path / "data" / "walk2map.db").is_file()
+    finally:
+        get_settings.cache_clear()

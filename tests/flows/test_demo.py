@@ -19,6 +19,7 @@ def test_demo_runs_and_reruns_deterministically(
 ) -> None:
     db = tmp_path / "elsewhere" / "plans.db"
     blobs = tmp_path / "elsewhere" / "blobs"
+    db.parent.mkdir()  # a database URL someone wrote names a folder that exists (test_cli_safety)
     monkeypatch.setenv("W2M_DATABASE_URL", f"sqlite:///{db}")
     monkeypatch.setenv("W2M_BLOB_ROOT", str(blobs))
     from storage.settings import get_settings

@@ -331,3 +331,6 @@ def test_database_data_and_integrity_errors_are_not_transient() -> None:
     assert not is_transient(IntegrityError("INSERT", {}, Exception("dup")))
     assert is_transient(OperationalError("SELECT", {}, Exception("connection refused")))
     assert not is_transient(RecordingTooLargeError("x"))
+    from w2m_core.errors import StorageError, StorageSettingsError
+
+    assert is_transient(StorageError("blob store full")) and not is_transient(StorageSettingsError("no folder"))

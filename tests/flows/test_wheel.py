@@ -120,6 +120,7 @@ def _env(home: Path) -> dict[str, str]:
         for k, v in os.environ.items()
         if not k.startswith(("W2M_", "PREFECT_", "PYTHON", "VIRTUAL_ENV")) and k != "PYTEST_XDIST_WORKER"
     }
+    (home / "db").mkdir(parents=True, exist_ok=True)  # an operator's database URL names a folder that exists
     env.update(
         W2M_DATABASE_URL=f"sqlite:///{home / 'db' / 'walk2map.db'}",
         W2M_BLOB_ROOT=str(home / "blobs"),
