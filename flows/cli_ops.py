@@ -226,7 +226,7 @@ def reconstruct_cmd(
     bars = [("re-planning rooms", _reconstruct_counter)]
     s = _run_planning(reconstruct, batch_size=batch_size, executor=executor, workers=workers, bars=bars)
     _out.print(reconstruct_summary_table(s))
-    print_problems({}, s.rejected, s.failed)
+    print_problems(s.quarantined, s.rejected, s.failed)
     if s.n_failed:
         raise typer.Exit(1)
 
@@ -254,7 +254,7 @@ def _print_nightly(s: Any) -> None:
     _out.print(ingest_summary_table(s.ingest))
     _out.print(reconstruct_summary_table(s.reconstruct))
     print_problems(
-        s.ingest.quarantined,
+        {**s.ingest.quarantined, **s.reconstruct.quarantined},
         s.reconstruct.rejected,
         {**s.ingest.failed, **s.reconstruct.failed},
         s.ingest.warnings,

@@ -28,6 +28,7 @@ from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.common import repository, resolve_inbox, retrying_task, settings_for
 from flows.reports import ingest_lines, log_ingest, publish_quarantine, publish_summary
+from flows.run_health import record_and_sweep
 from storage.blobs import StoredBlob
 from storage.inbox import (
     ANONYMOUS,
@@ -39,7 +40,6 @@ from storage.inbox import (
     local_copy,
     name_problem,
     open_file,
-    read_bytes,
     read_contributor,
     read_room_meta,
     room_key_problem,
@@ -151,9 +151,11 @@ def ingest_room(
 
 
 def _read(
-    repo: Repository, file: InboxFile, data: bytes, trim_imu: bool, limits: ReadLimits, url: str
+    repo: Repository, file: InboxFile, trim_imu: bool, limits: ReadLimits, url: str
 ) -> tuple[str, Any, str | None]:
     """The file's contributor, its read recording, and why its room.json was ignored (or None).
+
+    A file larger than ``limits.max_decompressed_bytes`` on disk is refused before it is opened.
 
     Raises
     ------
@@ -166,6 +168,12 @@ def _read(
     why = room_key_problem(file.room_key) or name_problem(file.name)
     if why is not None:
         raise RecordingError(f"{url}: {why}; the file is kept quarantined")
+    n_bytes, limit = file_size(file), limits.max_decompressed_bytes
+    if n_bytes > limit:
+        raise RecordingTooLargeError(
+            f"{url}: {n_bytes} bytes, more than {size_text(limit)} (ReadLimits.max_decompressed_bytes); "
+            "split the recording into shorter walks (one visit of the room each) and upload them again"
+        )
     warning = None
     try:
         meta = read_room_meta(file, limits)
@@ -174,7 +182,7 @@ def _read(
     except RecordingError as exc:  # the room's recordings still land, without what room.json says
         warning, meta = clean_text(f"ignored: {exc}"), RoomMeta()
     repo.ensure_room(file.room_key, meta.georef, site=meta.site, building=meta.building)
-    with local_copy(file, data) as path:
+    with local_copy(file) as path:
         check_recording_limits(path, limits)
         rec = read_recording(path, trim=TrimParams() if trim_imu else None, trim_trajectory=False)
         check_walk_limits(rec.walk, path, limits)
@@ -191,22 +199,17 @@ def ingest_file(
     """Read, validate, trim and convert one file within ``limits``, and store it (quarantined when it is bad).
 
     The outcome is this run's (``run_token``, :meth:`~storage.repository.Repository.ingest_recording`):
-    a file another run stored meanwhile is "skipped".
-
-    A file larger than ``limits.max_decompressed_bytes`` on disk is quarantined without being read
-    into memory (its bytes are copied into the blob store a chunk at a time).
+    a file another run stored meanwhile is "skipped". The file is never held whole in memory: it is
+    parsed from its path (a local copy, streamed, for a remote inbox) and streamed into the blob store.
     """
     repo = repository(settings)
     url, label = clean_text(file.url), _label(file.room_key)
-    if file_size(file) > limits.max_decompressed_bytes:
-        return _store_too_large(repo, file, limits, url, label, run_token)
-    data = read_bytes(file)
     error: str | None = None
     warning: str | None = None
     contributor = ANONYMOUS
     rec: Any = None
     try:
-        contributor, rec, warning = _read(repo, file, data, trim_imu, limits, url)
+        contributor, rec, warning = _read(repo, file, trim_imu, limits, url)
         if rec is None:
             return FileResult(url, label, "erased", error="its contributor was erased")
     except StorageError:
@@ -216,41 +219,19 @@ def ingest_file(
         error = clean_text(
             f"{type(exc).__name__}: {msg if clean_text(file.name) in msg else f'{url}: {msg}'}"
         )
+    with open_file(file) as fh:  # the bytes, a chunk at a time; a forget meanwhile takes them out again
+        blob = repo.blobs.put_stream(fh)
     try:
-        result = _store(repo, file, data, contributor, rec, error, run_token)
+        result = _store(repo, file, blob, contributor, rec, error, run_token)
     except ErasedDataError as exc:  # a forget committed while this file was read
         return FileResult(url, label, "erased", error=str(exc))
     return replace(result, url=url, room_key=label, warning=warning)
 
 
-def _store_too_large(
-    repo: Repository, file: InboxFile, limits: ReadLimits, url: str, label: str, run_token: str | None
-) -> FileResult:
-    """Quarantine a file over the size limit, its bytes streamed into the blob store."""
-    try:
-        contributor = read_contributor(file, limits)
-    except RecordingError:  # the file is quarantined anyway; its side-car cannot name anyone
-        contributor = ANONYMOUS
-    if repo.is_erased_contributor(contributor):
-        return FileResult(url, label, "erased", error="its contributor was erased")
-    limit = limits.max_decompressed_bytes
-    exc = RecordingTooLargeError(
-        f"{url}: {file_size(file)} bytes, more than {size_text(limit)} (ReadLimits.max_decompressed_bytes); "
-        "split the recording into shorter walks (one visit of the room each) and upload them again"
-    )
-    with open_file(file) as fh:
-        blob = repo.blobs.put_stream(fh)
-    try:
-        result = _store(repo, file, blob, contributor, None, f"{type(exc).__name__}: {exc}", run_token)
-    except ErasedDataError as err:
-        return FileResult(url, label, "erased", error=str(err))
-    return replace(result, url=url, room_key=label)
-
-
 def _store(
     repo: Repository,
     file: InboxFile,
-    data: bytes | StoredBlob,
+    data: StoredBlob,
     contributor: str,
     rec: Any,
     error: str | None,
@@ -394,6 +375,7 @@ def ingest(
     speed cut the approach to doors in our measurements, docs/benchmarks.md). A file over ``limits``
     (default :data:`~w2m_core.recordings.DEFAULT_READ_LIMITS`) is quarantined naming the limit.
     """
+    record_and_sweep()  # runs left RUNNING by a killed process: Crashed
     t0 = time.perf_counter()
     inbox = resolve_inbox(inbox)
     settings = settings_for(database_url, blob_root)

@@ -16,7 +16,7 @@ import logging
 import os
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -27,15 +27,18 @@ from flows.batches import DEFAULT_WORKERS, network_threads
 from flows.common import repository, retrying_task, settings_for
 from flows.methods import select_method
 from flows.reports import log_reconstruct, publish_summary, reconstruct_lines
+from flows.run_health import record_and_sweep
 from storage.extras import import_extra
+from storage.inbox import clean_text
 from storage.models import DEFAULT_MODEL_DIR
-from storage.records import PlanToSave
-from storage.repository import hash_params
+from storage.records import PlanToSave, StoredWalk
+from storage.repository import Repository, hash_params
 from storage.settings import StorageSettings
 from w2m_core.cascade import CascadeParams
 from w2m_core.errors import StorageError, W2MError
 from w2m_core.frames import registered_to_first
 from w2m_core.fusion import GEO_TOLERANCE_M, MIN_MARGIN, NORTH_UP_TOLERANCE_DEG
+from w2m_core.grid import walk_fit_problem
 from w2m_core.params import GridParams
 from w2m_core.pipeline import plan_many
 from w2m_core.types import FramedWalk, Method, Plan
@@ -77,6 +80,9 @@ class RoomResult:
 
     ``planned`` (a new version), ``unchanged``, ``rejected`` (its walks cannot make a plan, for example
     they do not fit one grid) or ``failed`` (the run could not finish it; the next run retries).
+    ``quarantined``: the walks of the room that cannot be planned on their own (a walk larger than the
+    grid, say with one far outlying sample), as ``"recording N (walk W)"`` to why; their recordings
+    were quarantined, and the room was planned from its other walks.
     """
 
     room_key: str
@@ -84,6 +90,7 @@ class RoomResult:
     version: int | None = None
     n_walks: int = 0
     error: str | None = None
+    quarantined: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,6 +107,9 @@ class ReconstructSummary:
     versions: dict[str, int] = field(default_factory=dict)
     rejected: dict[str, str] = field(default_factory=dict)
     failed: dict[str, str] = field(default_factory=dict)
+    quarantined: dict[str, str] = field(default_factory=dict)
+    """Walks that cannot be planned on their own, as ``"ROOM: recording N (walk W)"`` to why; their
+    recordings are quarantined (``w2m requeue`` sends them back)."""
 
     def as_dict(self) -> dict[str, Any]:
         """A JSON-able copy."""
@@ -136,8 +146,14 @@ def plan_rooms(
     repo = repository(settings)
     method, version = select_method("cascade", Path(model_dir))  # loaded once per process
     stored = repo.walks_of_rooms(room_keys)
+    left_out: dict[str, tuple[tuple[str, str], ...]] = {}
+    results: list[RoomResult] = []
+    for key in room_keys:
+        stored[key], left_out[key] = _quarantine_unfit(repo, stored[key])
+        if not stored[key] and left_out[key]:  # every walk of the room was unfit
+            results.append(RoomResult(key, "rejected", error=left_out[key][0][1], quarantined=left_out[key]))
     keys = [k for k in room_keys if stored[k]]
-    results = [RoomResult(k, "unchanged") for k in room_keys if not stored[k]]
+    results += [RoomResult(k, "unchanged") for k in room_keys if not stored[k] and not left_out[k]]
     plans = _plan_all(method, version, [[w.framed for w in stored[k]] for k in keys])
     jobs: list[PlanToSave] = []
     for key, plan in zip(keys, plans, strict=True):
@@ -161,7 +177,24 @@ def plan_rooms(
             results.append(RoomResult(job.room_key, "planned", saved.version, n))
         else:
             results.append(RoomResult(job.room_key, "unchanged", saved.version, n))
-    return results
+    return [replace(r, quarantined=left_out.get(r.room_key, ())) for r in results]
+
+
+def _quarantine_unfit(
+    repo: Repository, walks: list[StoredWalk]
+) -> tuple[list[StoredWalk], tuple[tuple[str, str], ...]]:
+    """The walks that fit the grid, and the others (their recordings quarantined, with why)."""
+    fit: list[StoredWalk] = []
+    unfit: list[tuple[str, str]] = []
+    for w in walks:
+        why = walk_fit_problem(w.walk)
+        if why is None:
+            fit.append(w)
+            continue
+        reason = clean_text(f"WalkTooLargeError: {why}")
+        repo.quarantine_recording(w.recording_id, reason)
+        unfit.append((f"recording {w.recording_id} (walk {w.walk_index})", reason))
+    return fit, tuple(unfit)
 
 
 @retrying_task("find-changed-rooms")
@@ -222,6 +255,7 @@ def reconstruct(
     cluster of ``n_workers`` processes, or the scheduler named by ``W2M_DASK_ADDRESS``; the database must then be reachable from every worker
     (PostgreSQL), and so must the model folder.
     """
+    record_and_sweep()  # runs left RUNNING by a killed process: Crashed
     t0 = time.perf_counter()
     if batch_size < 1:
         raise ValueError(f"batch_size={batch_size}; it must be at least 1")
@@ -262,6 +296,7 @@ def reconstruct(
         versions={r.room_key: r.version for r in results if r.outcome == "planned" and r.version is not None},
         rejected={r.room_key: r.error or "" for r in results if r.outcome == "rejected"},
         failed={r.room_key: r.error or "" for r in results if r.outcome == "failed"},
+        quarantined={f"{r.room_key}: {what}": why for r in results for what, why in r.quarantined},
     )
     log_reconstruct(summary)
     publish_summary("reconstruct-summary", "walk2map reconstruct run", reconstruct_lines(summary))

@@ -76,6 +76,9 @@ def reconstruct_lines(s: ReconstructSummary, heading: str = "##") -> list[str]:
     if s.rejected:
         lines += ["", f"{heading} Rooms whose walks gave no plan", ""]
         lines += [f"- {_code(key)}: {_cell(why)}" for key, why in s.rejected.items()]
+    if s.quarantined:
+        lines += ["", f"{heading} Walks left out and quarantined (their rooms planned without them)", ""]
+        lines += [f"- {_code(what)}: {_cell(why)}" for what, why in s.quarantined.items()]
     if s.failed:
         lines += ["", f"{heading} Failed rooms (not bad data; the next run retries them)", ""]
         lines += [f"- {_code(key)}: {_cell(why)}" for key, why in s.failed.items()]
@@ -91,7 +94,9 @@ def publish_quarantine(key: str, quarantined: Mapping[str, str]) -> None:
     """Publish the quarantined files and their reasons as the table artifact ``key`` (if any)."""
     if quarantined:
         rows: list[dict[str, Any]] = [{"file": url, "reason": why} for url, why in quarantined.items()]
-        create_table_artifact(rows, key=key, description="files quarantined by the ingest stage")
+        create_table_artifact(
+            rows, key=key, description="files (ingest) and walks (reconstruct) quarantined, with why"
+        )
 
 
 def log_ingest(s: IngestSummary) -> None:
@@ -116,12 +121,14 @@ def log_ingest(s: IngestSummary) -> None:
 
 
 def log_reconstruct(s: ReconstructSummary) -> None:
-    """The run log of a reconstruct run: each room re-planned, rejected or failed, and the counts."""
+    """The run log of a reconstruct run: each room re-planned, rejected or failed, each walk left out, and the counts."""
     logger = get_run_logger()
     for key, version in sorted(s.versions.items()):
         logger.info("re-planned %s: version %d", key, version)
     for key, why in s.rejected.items():
         logger.warning("rejected %s: %s", key, why)
+    for what, why in s.quarantined.items():
+        logger.warning("quarantined %s, its room planned without it: %s", what, why)
     for key, why in s.failed.items():
         logger.error("failed %s: %s", key, why)
     logger.info(

@@ -27,6 +27,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import tempfile
 import unicodedata
 from collections.abc import Iterator
@@ -53,7 +54,6 @@ __all__ = [
     "local_copy",
     "name_problem",
     "open_file",
-    "read_bytes",
     "read_contributor",
     "read_room_meta",
     "room_key_problem",
@@ -219,22 +219,6 @@ def _url(fs: fsspec.AbstractFileSystem, path: str) -> str:
     return path if protocol in ("file", "local") else f"{protocol}://{path}"
 
 
-def read_bytes(file: InboxFile) -> bytes:
-    """The bytes of an inbox file.
-
-    Raises
-    ------
-    StorageError
-        It cannot be read (gone, permissions, the file system failed); worth a retry.
-    """
-    fs, path = _fs(file.url)
-    try:
-        data: bytes = fs.cat_file(path)
-    except OSError as exc:
-        raise StorageError(f"{file.url}: cannot read it ({exc})") from exc
-    return data
-
-
 def file_size(file: InboxFile) -> int:
     """The size of an inbox file in bytes, without reading it.
 
@@ -287,8 +271,14 @@ def file_sha256(file: InboxFile) -> str:
 
 
 @contextmanager
-def local_copy(file: InboxFile, data: bytes) -> Iterator[Path]:
-    """A local path with the file's name and these bytes (the file itself when it is local)."""
+def local_copy(file: InboxFile) -> Iterator[Path]:
+    """A local path of the file: the file itself when it is local, else a temporary copy (streamed).
+
+    Raises
+    ------
+    StorageError
+        It cannot be read, or the copy cannot be written; worth a retry.
+    """
     fs, path = _fs(file.url)
     protocol = fs.protocol if isinstance(fs.protocol, str) else fs.protocol[0]
     if protocol in ("file", "local"):
@@ -296,7 +286,12 @@ def local_copy(file: InboxFile, data: bytes) -> Iterator[Path]:
         return
     with tempfile.TemporaryDirectory(prefix="w2m-inbox-") as tmp:
         p = Path(tmp) / file.name
-        p.write_bytes(data)
+        with open_file(file) as fh:
+            try:
+                with open(p, "wb") as out:
+                    shutil.copyfileobj(fh, out, _CHUNK_BYTES)
+            except OSError as exc:
+                raise StorageError(f"{file.url}: cannot copy it to {tmp} ({exc})") from exc
         yield p
 
 

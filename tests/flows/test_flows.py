@@ -130,8 +130,10 @@ def test_a_room_too_large_for_the_grid_is_rejected_and_the_batch_goes_on(
     inbox = make_inbox(tmp_path / "inbox", {"room-a": 1, "room-c": 1})
     (inbox / "room-b").mkdir()
     write_walk_csv(straight_walk(40.0), inbox / "room-b" / "corridor.csv")  # 40 m: larger than the 16 m grid
-    # a walk with one finite sample at 1e308 m passes ingest; planning refuses it, the batch goes on
+    # a walk with one finite sample at 1e308 m, let through ingest's limits here; planning refuses it
+    # (its recording is quarantined, tests/flows/test_unfit_walks.py), and the batch goes on
     from tests.common import rectangle_loop
+    from w2m_core.recordings import ReadLimits
     from w2m_core.types import Walk
 
     loop = rectangle_loop(4.0, 3.0)
@@ -139,13 +141,13 @@ def test_a_room_too_large_for_the_grid_is_rejected_and_the_batch_goes_on(
     xy[10] = (1e308, 0.0)
     (inbox / "room-d").mkdir()
     write_walk_csv(Walk(loop.t_s, xy), inbox / "room-d" / "spike.csv")
-    s = nightly(str(inbox), batch_size=8)
+    s = nightly(str(inbox), batch_size=8, limits=ReadLimits(max_extent_m=float("inf")))
     assert s.reconstruct.versions == {"room-a": 1, "room-c": 1}
     assert (
         sorted(s.reconstruct.rejected) == ["room-b", "room-d"] and "grid" in s.reconstruct.rejected["room-b"]
     )
     assert "outlying samples" in s.reconstruct.rejected["room-d"]
-    assert s.reconstruct.n_failed == 0
+    assert s.reconstruct.n_failed == 0 and len(s.reconstruct.quarantined) == 2
 
 
 def test_ingest_reads_an_fsspec_inbox(w2m_env: Path) -> None:

@@ -29,6 +29,7 @@ from w2m_core.grid._walk import (
     fit_rigid_transform,
     inverse_distance_map,
     resample_polyline,
+    walk_fit_problem,
     walk_idm,
     walks_in_first_frame,
 )
@@ -62,6 +63,7 @@ __all__ = [
     "segments_from_cells",
     "shift_grid",
     "transform_grid",
+    "walk_fit_problem",
     "walk_idm",
     "walks_in_first_frame",
     "wall_masks",

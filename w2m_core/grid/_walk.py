@@ -159,6 +159,27 @@ def align_walk(
     return Walk(walk.t_s, transform.apply(walk.xy_m)), transform
 
 
+def walk_fit_problem(walk: Walk, params: GridParams = GridParams()) -> str | None:
+    """Why ``walk`` cannot be planned on the grid on its own (it does not fit), or ``None`` when it fits.
+
+    The reason is :func:`align_walk`'s :class:`~w2m_core.errors.WalkTooLargeError` message, for the
+    walk turned by its dominant orientation as planning turns it (walks of more than
+    :data:`~w2m_core.grid.MAX_PLAN_SAMPLES` samples thinned first). A walk whose bounding-box diagonal
+    fits the grid fits at every turn and is accepted at once.
+    """
+    from w2m_core.grid._bound import decimate_walk
+
+    box = walk.xy_m.max(axis=0) - walk.xy_m.min(axis=0)
+    with np.errstate(over="ignore"):
+        if float(np.hypot(box[0], box[1])) <= params.usable_m:
+            return None
+    try:
+        align_walk(decimate_walk(walk), params)
+    except WalkTooLargeError as exc:
+        return str(exc)
+    return None
+
+
 def inverse_distance_map(
     xy_grid_m: NDArray[np.float64],
     n_cells: int = 64,

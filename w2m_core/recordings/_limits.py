@@ -17,6 +17,7 @@ import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -59,6 +60,10 @@ class ReadLimits:
         4 hours: a room is walked in minutes; longer recordings are several visits, or a phone left on.
     max_json_bytes : bytes of a side-car (``room.json``, ``<recording>.meta.json``); 64 KiB.
     max_json_depth : nesting of arrays and objects in a side-car; 32 (ours nest 1 deep).
+    max_extent_m : the longer side of the walk's bounding box, metres; 200 m. A walk of a room spans
+        metres to tens of metres (the planning grid holds 15 m); a walk wider than a large building
+        is several rooms, or has an outlying sample (a position jump of kilometres, 1e308), which
+        would otherwise cost planning time and memory in proportion to its extent.
     """
 
     max_decompressed_bytes: int = 256 * _MIB
@@ -66,6 +71,7 @@ class ReadLimits:
     max_duration_s: float = 4 * 3600.0
     max_json_bytes: int = 64 * _KIB
     max_json_depth: int = 32
+    max_extent_m: float = 200.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -74,6 +80,7 @@ class ReadLimits:
             "max_duration_s",
             "max_json_bytes",
             "max_json_depth",
+            "max_extent_m",
         ):
             value = getattr(self, name)
             if not value > 0:
@@ -209,19 +216,28 @@ def check_recording_limits(path: str | os.PathLike[str], limits: ReadLimits = DE
 def check_walk_limits(
     walk: Walk, path: str | os.PathLike[str], limits: ReadLimits = DEFAULT_READ_LIMITS
 ) -> None:
-    """Refuse the walk read from ``path`` when it lasts longer than ``limits.max_duration_s``.
+    """Refuse the walk read from ``path`` when it lasts longer than ``limits.max_duration_s`` or spans more than ``limits.max_extent_m``.
 
     Raises
     ------
     RecordingTooLargeError
-        Too long, or more samples than ``limits.max_rows``.
+        Too long, wider than ``max_extent_m``, or more samples than ``limits.max_rows``.
     """
     n = walk.t_s.shape[0]
     duration_s = float(walk.t_s[-1] - walk.t_s[0]) if n else 0.0
     if duration_s > limits.max_duration_s:
         raise RecordingTooLargeError(
-            f"{os.fspath(path)}: the walk lasts more than {limits.max_duration_s / 3600:.1f} h "
-            f"({duration_s / 3600:.1f} h; ReadLimits.max_duration_s); {_SPLIT}"
+            f"{os.fspath(path)}: the walk lasts {duration_s / 60:.1f} min, more than "
+            f"{limits.max_duration_s / 60:g} min (ReadLimits.max_duration_s); {_SPLIT}"
         )
     if n > limits.max_rows:
         raise _too_many_rows(os.fspath(path), limits.max_rows)
+    if n:
+        with np.errstate(over="ignore", invalid="ignore"):
+            box = walk.xy_m.max(axis=0) - walk.xy_m.min(axis=0)
+        if not float(box.max()) <= limits.max_extent_m:
+            raise RecordingTooLargeError(
+                f"{os.fspath(path)}: the walk spans {box[0]:.4g} m x {box[1]:.4g} m, more than "
+                f"{limits.max_extent_m:g} m (ReadLimits.max_extent_m): a walk of one room spans tens of "
+                "metres; remove its outlying samples, or split it into single rooms"
+            )
