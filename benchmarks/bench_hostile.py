@@ -41,9 +41,8 @@ rooms *failed*, not when they were quarantined) and the tail of the output.
 
 After every run the database is checked (``Repository.open`` on the data folder): every good room has
 a current plan; every good file is an accepted recording of its room; every hostile file is a
-quarantined recording whose reason says what its kind expects, a walk with a spike may instead be
-accepted (ingest takes such walks by design and planning refuses them) provided its room still gets
-a plan, and the ``room.json`` is ignored with a warning while its room's walks land; the blob store
+quarantined recording whose reason says what its kind expects (a walk with a spike: wider than
+``ReadLimits.max_extent_m``), and the ``room.json`` is ignored with a warning while its room's walks land; the blob store
 holds exactly one blob per recording row (no orphan, none missing, no stray file). A table of the
 hostile files (kind, file, outcome, reason shortened) follows the first hostile run.
 
@@ -361,8 +360,8 @@ def hostile_cases(hostile_rooms: list[str]) -> list[tuple[Hostile, Callable[[Pat
         lambda d: write_rows_parquet(d / "a-rows-10m.parquet", N_BIG_ROWS, 5e5),
         too_many,
     )
-    case("spike: one sample at x_m = 1e308", "a-spike-1e308.csv", spike(1e308), expect="spike")
-    case("spike: one sample 50 km away", "a-spike-50km.csv", spike(5e4), expect="spike")
+    case("spike: one sample at x_m = 1e308", "a-spike-1e308.csv", spike(1e308), "(ReadLimits.max_extent_m)")
+    case("spike: one sample 50 km away", "a-spike-50km.csv", spike(5e4), "(ReadLimits.max_extent_m)")
     nan = walk_text(circle_walk(100.0), _set(10, 1, "nan"))
     case("NaN in x_m", "a-nan.csv", text("a-nan.csv", nan), "x_m is nan")
     inf = walk_text(circle_walk(110.0), _set(20, 2, "inf"))
@@ -376,7 +375,7 @@ def hostile_cases(hostile_rooms: list[str]) -> list[tuple[Hostile, Callable[[Pat
         f"walk lasting more than {hours:g} h",
         "a-long.csv",
         lambda d: write_walk_csv(circle_walk(lim.max_duration_s + 60), d / "a-long.csv"),
-        f"lasts more than {hours:.1f} h",
+        f"more than {lim.max_duration_s / 60:g} min (ReadLimits.max_duration_s)",
     )
     case(
         "room.json nested 60 000 deep (under 64 KiB)",

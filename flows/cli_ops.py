@@ -136,10 +136,13 @@ def print_problems(
     rejected: dict[str, str],
     failed: dict[str, str],
     warnings: dict[str, str] | None = None,
+    not_read: dict[str, str] | None = None,
 ) -> None:
-    """One line per quarantined file, rejected room, failure and warning, with its reason."""
+    """One line per quarantined file, rejected room, failure, warning and entry not read, with its reason."""
     for key, why in (warnings or {}).items():
         _out.print(f"warning, room {key}: {why}", markup=False, highlight=False, soft_wrap=True)
+    for url, why in (not_read or {}).items():
+        _out.print(f"warning, {url}: {why}", markup=False, highlight=False, soft_wrap=True)
     for url, why in quarantined.items():
         _out.print(f"quarantined {url}: {why}", markup=False, highlight=False, soft_wrap=True)
     for key, why in rejected.items():
@@ -158,7 +161,7 @@ def ingest_cmd(
 
     s = _run(ingest, inbox, bars=[("storing new recordings", _ingest_counter)])
     _out.print(ingest_summary_table(s))
-    print_problems(s.quarantined, {}, s.failed, s.warnings)
+    print_problems(s.quarantined, {}, s.failed, s.warnings, s.not_read)
     if s.n_failed:
         raise typer.Exit(1)
 
@@ -198,7 +201,7 @@ def requeue_cmd(
         return
     s = _run(ingest, inbox, bars=[("storing new recordings", _ingest_counter)])
     _out.print(ingest_summary_table(s))
-    print_problems(s.quarantined, {}, s.failed, s.warnings)
+    print_problems(s.quarantined, {}, s.failed, s.warnings, s.not_read)
     with Repository.open() as repo:
         still = sum(1 for rec in sent if repo.get_recording(rec.recording_id).status == "quarantined")
     _out.print(
@@ -258,6 +261,7 @@ def _print_nightly(s: Any) -> None:
         s.reconstruct.rejected,
         {**s.ingest.failed, **s.reconstruct.failed},
         s.ingest.warnings,
+        s.ingest.not_read,
     )
 
 

@@ -39,6 +39,7 @@ from storage.inbox import (
     file_size,
     local_copy,
     name_problem,
+    not_read,
     open_file,
     read_contributor,
     read_room_meta,
@@ -88,6 +89,7 @@ class IngestSummary:
     ``erased`` are the files not taken in because their bytes or their contributor were erased on
     request (``w2m forget``); they are counted apart from the files seen before. ``warnings`` are the
     ``room.json`` files that were ignored (their room's recordings landed without them), by room.
+    ``not_read`` are inbox entries that are not regular files (symbolic links, pipes), by URL, with why.
     """
 
     inbox: str
@@ -104,6 +106,7 @@ class IngestSummary:
     erased: tuple[str, ...] = ()
     warnings: dict[str, str] = field(default_factory=dict)
     rooms_updated: tuple[str, ...] = ()
+    not_read: dict[str, str] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         """A JSON-able copy."""
@@ -380,9 +383,12 @@ def ingest(
     inbox = resolve_inbox(inbox)
     settings = settings_for(database_url, blob_root)
     new, seen, gone = find_new_files(inbox, settings)
+    strangers = not_read(inbox)
     get_run_logger().info(
         "inbox %s: %d new files, %d seen before, %d erased on request", inbox, len(new), len(seen), len(gone)
     )
+    for url, why in strangers.items():
+        get_run_logger().warning("%s: %s", url, why)
     by_room: dict[str, list[InboxFile]] = {}
     for f in new:
         by_room.setdefault(f.room_key, []).append(f)
@@ -429,6 +435,7 @@ def ingest(
         erased=tuple(r.url for r in results if r.outcome == "erased"),
         warnings=warnings,
         rooms_updated=rooms_updated,
+        not_read=strangers,
     )
     log_ingest(summary)
     publish_summary("ingest-summary", "walk2map ingest run", ingest_lines(summary))

@@ -59,6 +59,9 @@ def ingest_lines(s: IngestSummary, heading: str = "##") -> list[str]:
     if s.warnings:
         lines += ["", f"{heading} Warnings (the files landed)", ""]
         lines += [f"- room {_code(key)}: {_cell(why)}" for key, why in s.warnings.items()]
+    if s.not_read:
+        lines += ["", f"{heading} Inbox entries not read (not regular files)", ""]
+        lines += [f"- {_code(url)}: {_cell(why)}" for url, why in s.not_read.items()]
     return lines
 
 

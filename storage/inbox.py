@@ -53,6 +53,7 @@ __all__ = [
     "file_size",
     "local_copy",
     "name_problem",
+    "not_read",
     "open_file",
     "read_contributor",
     "read_room_meta",
@@ -212,6 +213,45 @@ def scan_inbox(inbox: str | os.PathLike[str]) -> list[InboxFile]:
             stem = name.split(".", 1)[0]
             out.append(InboxFile(_url(fs, path), stem, name, int(info.get("size") or 0)))
     return sorted(out, key=lambda f: (f.room_key, f.name))
+
+
+def not_read(inbox: str | os.PathLike[str]) -> dict[str, str]:
+    """The inbox entries that :func:`scan_inbox` does not read, by URL, with why (printable).
+
+    Only regular files and folders are read: a symbolic link is never followed (it could point
+    anywhere the ingest process may read), and a FIFO, socket or device has no bytes of its own to
+    keep. Ignored names (leading ``.`` or ``_``, side-cars) are not listed.
+
+    Raises
+    ------
+    InvalidInputError
+        The inbox does not exist or is not a folder.
+    """
+    url = os.fspath(inbox)
+    fs, root = _fs(url)
+    if not fs.isdir(root):
+        raise InvalidInputError(f"inbox {url!r} is not a folder; create it or check W2M_INBOX")
+    out: dict[str, str] = {}
+
+    def visit(infos: list[dict[str, Any]]) -> None:
+        for info in infos:
+            path = str(info["name"]).rstrip("/")
+            if _ignored(PurePosixPath(path).name) or info["type"] in ("file", "directory"):
+                continue
+            what = (
+                "a symbolic link" if info.get("islink") else "not a regular file (a pipe, socket or device)"
+            )
+            out[clean_text(_url(fs, path))] = (
+                f"not read: {what}; walk2map reads regular files only and never follows links: "
+                "put the file itself in the inbox"
+            )
+
+    top = fs.ls(root, detail=True)
+    visit(top)
+    for info in top:
+        if info["type"] == "directory" and not _ignored(PurePosixPath(str(info["name"]).rstrip("/")).name):
+            visit(fs.ls(str(info["name"]).rstrip("/"), detail=True))
+    return out
 
 
 def _url(fs: fsspec.AbstractFileSystem, path: str) -> str:

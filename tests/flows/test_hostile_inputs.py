@@ -330,3 +330,28 @@ def test_database_data_and_integrity_errors_are_not_transient() -> None:
     assert is_transient(StorageError("blob store full")) and not is_transient(
         StorageSettingsError("no folder")
     )
+
+
+@pytest.mark.usefixtures("prefect_api")
+def test_links_and_pipes_in_the_inbox_are_reported_and_never_followed(tmp_path: Path, w2m_env: Path) -> None:
+    from flows.ingest import ingest
+
+    inbox = tmp_path / "inbox"
+    (inbox / "room-a").mkdir(parents=True)
+    write_walk_csv(_long_walk(50.0), inbox / "room-a" / "good.csv")
+    secret = tmp_path / "elsewhere.csv"  # a file outside the inbox, readable by the ingest process
+    write_walk_csv(_long_walk(60.0), secret)
+    (inbox / "room-a" / "link.csv").symlink_to(secret)
+    (inbox / "room-a" / "dangling.csv").symlink_to(tmp_path / "missing.csv")
+    os.mkfifo(inbox / "room-a" / "pipe.csv")
+    (inbox / "room-b").symlink_to(inbox / "room-a", target_is_directory=True)
+    url = f"sqlite:///{tmp_path / 'plans.db'}"
+    s = ingest(str(inbox), url, str(tmp_path / "blobs"))
+    assert (s.n_files, s.n_ingested, s.n_quarantined, s.n_failed) == (1, 1, 0, 0)
+    links = [str(inbox / "room-a" / n) for n in ("link.csv", "dangling.csv")] + [str(inbox / "room-b")]
+    assert sorted(s.not_read) == sorted([*links, str(inbox / "room-a" / "pipe.csv")])
+    assert all("a symbolic link" in s.not_read[u] and "never follows links" in s.not_read[u] for u in links)
+    assert "not a regular file" in s.not_read[str(inbox / "room-a" / "pipe.csv")]
+    assert (
+        sum(1 for p in (tmp_path / "blobs").rglob("*") if p.is_file()) == 1
+    )  # the link's target is not kept
