@@ -54,8 +54,8 @@ class ReadLimits:
         256 MiB: 2 million lines of a phone log are about 130 MiB, of an IMU table about 250 MiB.
     max_rows : lines of a text recording (header and comments included) or rows of a Parquet file.
         2 million: a walk file at 100 Hz for 4 hours has 1.44 million; a phone log of every sensor at
-        50 Hz (about 350 lines/s) reaches it after about 95 minutes. Reading and planning time grow
-        with the rows.
+        50 Hz (about 350 lines/s) reaches it after about 95 minutes. Reading time grows with the rows;
+        planning reads at most 20 000 samples of a walk (:data:`w2m_core.grid.MAX_PLAN_SAMPLES`).
     max_duration_s : seconds from the first to the last sample of the walk read from a recording.
         4 hours: a room is walked in minutes; longer recordings are several visits, or a phone left on.
     max_json_bytes : bytes of a side-car (``room.json``, ``<recording>.meta.json``); 64 KiB.
@@ -113,7 +113,7 @@ def _too_many_bytes(path: Path | str, limit: int) -> RecordingTooLargeError:
 
 def _too_many_rows(path: Path | str, limit: int) -> RecordingTooLargeError:
     return RecordingTooLargeError(
-        f"{path}: more than {limit} rows (ReadLimits.max_rows; planning time grows with the rows); {_SPLIT}"
+        f"{path}: more than {limit} rows (ReadLimits.max_rows; reading time grows with the rows); {_SPLIT}"
     )
 
 
