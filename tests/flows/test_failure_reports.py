@@ -53,5 +53,5 @@ def test_a_failed_nightly_still_prints_its_summary_and_problems(
     assert r.exit_code == 1, r.output
     assert "erased on request" in r.stdout  # the ingest table
     assert "reconstruct" in r.stdout
-    assert "failed " in r.stdout and "cannot write blob" in r.stdout  # each failure with its reason
+    assert "failed " in r.stdout and "cannot write a blob" in r.stdout  # each failure with its reason
     assert "w2m: error: 2 files and 0 rooms failed" in r.stderr
