@@ -310,7 +310,8 @@ def validate_walk(walk: Walk, params: ValidationParams = ValidationParams()) -> 
     warnings: list[str] = []
     n_gaps, max_gap = _gaps(walk.t_s, "walk", p, warnings)
     _rate_change(walk.t_s, "walk", p, warnings)
-    speed = np.linalg.norm(np.diff(walk.xy_m, axis=0), axis=1) / np.diff(walk.t_s)
+    with np.errstate(over="ignore"):  # a sample at 1e308 m: an infinite speed, said below
+        speed = np.linalg.norm(np.diff(walk.xy_m, axis=0), axis=1) / np.diff(walk.t_s)
     fast = speed > p.max_speed_mps
     n_fast = int(np.count_nonzero(fast))
     if n_fast:

@@ -53,7 +53,8 @@ class Walk:
     @property
     def length_m(self) -> float:
         """Path length in metres."""
-        return float(np.sum(np.linalg.norm(np.diff(self.xy_m, axis=0), axis=1)))
+        with np.errstate(over="ignore"):  # a far outlying sample: inf, not a warning
+            return float(np.sum(np.linalg.norm(np.diff(self.xy_m, axis=0), axis=1)))
 
     @property
     def duration_s(self) -> float:
