@@ -12,6 +12,7 @@ no ``alembic.ini`` is read (the one in the repository is for the ``alembic`` com
 from __future__ import annotations
 
 import functools
+import threading
 from importlib import resources
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from alembic import command
 from alembic.config import Config
 from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
-from sqlalchemy import Engine, inspect
+from sqlalchemy import Engine, inspect, text
 
 from w2m_core.errors import StorageError
 
@@ -88,9 +89,22 @@ def current_revision(engine: Engine) -> str | None:
         return rev
 
 
+_MIGRATING = threading.Lock()
+"""Alembic's ``context`` is one per process: two threads must not migrate at once."""
+
+_PG_LOCK_KEY = 0x77326D_6D6967  # "w2m mig": the advisory lock that serialises migrations across processes
+
+
 def _run(engine: Engine, fn: str, *args: str) -> None:
+    """Run the alembic command ``fn``, one at a time per process and, on PostgreSQL, per database.
+
+    Two runs that find an empty database at once (two nightly runs on a new installation) migrate it
+    one after the other: the second finds it at head and does nothing.
+    """
     cfg = alembic_config(engine)
-    with engine.connect() as conn:
+    with _MIGRATING, engine.connect() as conn:
+        if conn.dialect.name == "postgresql":  # held to the end of the migration's transaction
+            conn.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": _PG_LOCK_KEY})
         cfg.attributes["connection"] = conn
         getattr(command, fn)(cfg, *args)
         if conn.in_transaction():
@@ -133,7 +147,7 @@ def ensure_schema(engine: Engine) -> None:
         return
     if cur is None:
         tables = set(inspect(engine).get_table_names()) - {"spatial_ref_sys"}
-        if tables:
+        if tables and current_revision(engine) is None:  # not another run's migration, just committed
             raise StorageError(
                 f"the database {engine.url.render_as_string()} holds tables ({', '.join(sorted(tables)[:5])}) "
                 "but no walk2map schema version; point W2M_DATABASE_URL at an empty or a walk2map database"

@@ -81,6 +81,31 @@ def test_ensure_schema_upgrades_only_an_empty_database(empty_engine: Engine) -> 
         ensure_schema(empty_engine)
 
 
+def test_runs_that_find_an_empty_database_at_once_migrate_it_one_after_the_other(empty_url: str) -> None:
+    """Two nightly runs on a new installation: each thread ensures the schema on its own engine."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    n = 4
+    start = threading.Barrier(n)
+
+    def ensure(_: int) -> str | None:
+        eng = make_engine(empty_url)
+        try:
+            start.wait(timeout=30)
+            ensure_schema(eng)
+            return current_revision(eng)
+        finally:
+            eng.dispose()
+
+    pool = ThreadPoolExecutor(n)
+    try:
+        done = [pool.submit(ensure, k) for k in range(n)]
+        assert [f.result(timeout=120) for f in done] == [head_revision()] * n  # before the fix: a hang
+    finally:
+        pool.shutdown(wait=False)
+
+
 def test_ensure_schema_refuses_a_foreign_database(empty_engine: Engine) -> None:
     with empty_engine.begin() as c:
         c.execute(text("CREATE TABLE somebody_elses (id INTEGER PRIMARY KEY)"))
