@@ -101,7 +101,9 @@ def test_runs_that_find_an_empty_database_at_once_migrate_it_one_after_the_other
     pool = ThreadPoolExecutor(n)
     try:
         done = [pool.submit(ensure, k) for k in range(n)]
-        assert [f.result(timeout=120) for f in done] == [head_revision()] * n  # no thread waits on another for good
+        assert [f.result(timeout=120) for f in done] == [
+            head_revision()
+        ] * n  # no thread waits on another for good
     finally:
         pool.shutdown(wait=False)
 
