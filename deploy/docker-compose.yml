@@ -69,7 +69,6 @@ services:
 
   worker:
     image: walk2map-worker
-    hostname: w2m-worker  # fixed, so a run killed in an old container is marked Crashed by the next (docs/operations.md)
     environment: *w2m-env
     volumes:
       - w2m-data:/data
