@@ -39,12 +39,11 @@ from storage.inbox import (
     file_size,
     local_copy,
     name_problem,
-    not_read,
     open_file,
     read_contributor,
     read_room_meta,
     room_key_problem,
-    scan_inbox,
+    scan_inbox_entries,
     stored_room_key,
 )
 from storage.repository import Repository
@@ -340,14 +339,14 @@ def refresh_room_meta(
 @retrying_task("find-new-files")
 def find_new_files(
     inbox: str, settings: StorageSettings
-) -> tuple[list[InboxFile], list[InboxFile], list[InboxFile]]:
-    """The inbox's files split into (new, seen before, erased), by content hash.
+) -> tuple[list[InboxFile], list[InboxFile], list[InboxFile], dict[str, str]]:
+    """The inbox's files split into (new, seen before, erased), by content hash, and the entries not read.
 
     Seen before: processed by an earlier run, or a copy of another file of this inbox (the first
     copy, in room and name order, is the new one). Erased: bytes that ``w2m forget`` erased, which
     are never taken in again.
     """
-    files = scan_inbox(inbox)
+    files, not_read = scan_inbox_entries(inbox)
     hashes = {f.url: file_sha256(f) for f in files}
     repo = repository(settings)
     done = set(repo.processed_recordings(list(hashes.values())))
@@ -359,7 +358,7 @@ def find_new_files(
         h = hashes[f.url]
         (gone if h in erased else seen if h in done else new).append(f)
         done.add(h)
-    return new, seen, gone
+    return new, seen, gone, not_read
 
 
 @flow(name="ingest", task_runner=ThreadPoolTaskRunner(max_workers=4))
@@ -382,8 +381,7 @@ def ingest(
     t0 = time.perf_counter()
     inbox = resolve_inbox(inbox)
     settings = settings_for(database_url, blob_root)
-    new, seen, gone = find_new_files(inbox, settings)
-    strangers = not_read(inbox)
+    new, seen, gone, strangers = find_new_files(inbox, settings)
     get_run_logger().info(
         "inbox %s: %d new files, %d seen before, %d erased on request", inbox, len(new), len(seen), len(gone)
     )

@@ -39,6 +39,18 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
+def _section(heading: str, title: str, items: Mapping[str, str], prefix: str = "") -> list[str]:
+    """A markdown section of ``items`` (name to why), one bullet each; nothing when there are none."""
+    if not items:
+        return []
+    return [
+        "",
+        f"{heading} {title}",
+        "",
+        *(f"- {prefix}{_code(k)}: {_cell(why)}" for k, why in items.items()),
+    ]
+
+
 def ingest_lines(s: IngestSummary, heading: str = "##") -> list[str]:
     """The markdown of an ingest run: its counts, quarantined and failed files (sections at ``heading``)."""
     lines = [
@@ -50,18 +62,10 @@ def ingest_lines(s: IngestSummary, heading: str = "##") -> list[str]:
         f"Inbox {_code(s.inbox)}; rooms with new walks: {len(s.rooms)}; rooms whose changed room.json was "
         f"applied: {len(s.rooms_updated)}.",
     ]
-    if s.quarantined:
-        lines += ["", f"{heading} Quarantined files (bad data, kept with the reason)", ""]
-        lines += [f"- {_code(url)}: {_cell(why)}" for url, why in s.quarantined.items()]
-    if s.failed:
-        lines += ["", f"{heading} Failed files (not bad data; re-run after fixing the cause)", ""]
-        lines += [f"- {_code(url)}: {_cell(why)}" for url, why in s.failed.items()]
-    if s.warnings:
-        lines += ["", f"{heading} Warnings (the files landed)", ""]
-        lines += [f"- room {_code(key)}: {_cell(why)}" for key, why in s.warnings.items()]
-    if s.not_read:
-        lines += ["", f"{heading} Inbox entries not read (not regular files)", ""]
-        lines += [f"- {_code(url)}: {_cell(why)}" for url, why in s.not_read.items()]
+    lines += _section(heading, "Quarantined files (bad data, kept with the reason)", s.quarantined)
+    lines += _section(heading, "Failed files (not bad data; re-run after fixing the cause)", s.failed)
+    lines += _section(heading, "Warnings (the files landed)", s.warnings, "room ")
+    lines += _section(heading, "Inbox entries not read (not regular files)", s.not_read)
     return lines
 
 
@@ -76,15 +80,11 @@ def reconstruct_lines(s: ReconstructSummary, heading: str = "##") -> list[str]:
     if s.versions:
         lines += ["", f"{heading} New plan versions", ""]
         lines += [f"- {_code(key)}: version {v}" for key, v in sorted(s.versions.items())]
-    if s.rejected:
-        lines += ["", f"{heading} Rooms whose walks gave no plan", ""]
-        lines += [f"- {_code(key)}: {_cell(why)}" for key, why in s.rejected.items()]
-    if s.quarantined:
-        lines += ["", f"{heading} Walks left out and quarantined (their rooms planned without them)", ""]
-        lines += [f"- {_code(what)}: {_cell(why)}" for what, why in s.quarantined.items()]
-    if s.failed:
-        lines += ["", f"{heading} Failed rooms (not bad data; the next run retries them)", ""]
-        lines += [f"- {_code(key)}: {_cell(why)}" for key, why in s.failed.items()]
+    lines += _section(heading, "Rooms whose walks gave no plan", s.rejected)
+    lines += _section(
+        heading, "Walks left out and quarantined (their rooms planned without them)", s.quarantined
+    )
+    lines += _section(heading, "Failed rooms (not bad data; the next run retries them)", s.failed)
     return lines
 
 

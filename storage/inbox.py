@@ -53,12 +53,12 @@ __all__ = [
     "file_size",
     "local_copy",
     "name_problem",
-    "not_read",
     "open_file",
     "read_contributor",
     "read_room_meta",
     "room_key_problem",
     "scan_inbox",
+    "scan_inbox_entries",
     "stored_room_key",
 ]
 
@@ -186,7 +186,31 @@ def _ignored(name: str) -> bool:
 
 
 def scan_inbox(inbox: str | os.PathLike[str]) -> list[InboxFile]:
-    """The recordings in ``inbox``, sorted by room key and name.
+    """The recordings in ``inbox``, sorted by room key and name (:func:`scan_inbox_entries`, its files).
+
+    Raises
+    ------
+    InvalidInputError
+        The inbox does not exist or is not a folder.
+    """
+    return scan_inbox_entries(inbox)[0]
+
+
+def _not_regular(info: dict[str, Any]) -> str:
+    what = "a symbolic link" if info.get("islink") else "not a regular file (a pipe, socket or device)"
+    return (
+        f"not read: {what}; walk2map reads regular files only and never follows links: "
+        "put the file itself in the inbox"
+    )
+
+
+def scan_inbox_entries(inbox: str | os.PathLike[str]) -> tuple[list[InboxFile], dict[str, str]]:
+    """The recordings in ``inbox`` (sorted by room key and name), and the entries not read, in one listing.
+
+    Only regular files and folders are read: a symbolic link is never followed (it could point
+    anywhere the ingest process may read), and a FIFO, socket or device has no bytes of its own to
+    keep. Those are returned by URL with why (printable). Ignored names (leading ``.`` or ``_``,
+    side-cars) are in neither.
 
     Raises
     ------
@@ -198,6 +222,7 @@ def scan_inbox(inbox: str | os.PathLike[str]) -> list[InboxFile]:
     if not fs.isdir(root):
         raise InvalidInputError(f"inbox {url!r} is not a folder; create it or check W2M_INBOX")
     out: list[InboxFile] = []
+    skipped: dict[str, str] = {}
     for info in fs.ls(root, detail=True):
         path = str(info["name"]).rstrip("/")
         name = PurePosixPath(path).name
@@ -207,51 +232,18 @@ def scan_inbox(inbox: str | os.PathLike[str]) -> list[InboxFile]:
             for sub in fs.ls(path, detail=True):
                 sub_path = str(sub["name"]).rstrip("/")
                 sub_name = PurePosixPath(sub_path).name
-                if sub["type"] == "file" and not _ignored(sub_name):
+                if _ignored(sub_name) or sub["type"] == "directory":
+                    continue
+                if sub["type"] == "file":
                     out.append(InboxFile(_url(fs, sub_path), name, sub_name, int(sub.get("size") or 0)))
+                else:
+                    skipped[clean_text(_url(fs, sub_path))] = _not_regular(sub)
         elif info["type"] == "file":
             stem = name.split(".", 1)[0]
             out.append(InboxFile(_url(fs, path), stem, name, int(info.get("size") or 0)))
-    return sorted(out, key=lambda f: (f.room_key, f.name))
-
-
-def not_read(inbox: str | os.PathLike[str]) -> dict[str, str]:
-    """The inbox entries that :func:`scan_inbox` does not read, by URL, with why (printable).
-
-    Only regular files and folders are read: a symbolic link is never followed (it could point
-    anywhere the ingest process may read), and a FIFO, socket or device has no bytes of its own to
-    keep. Ignored names (leading ``.`` or ``_``, side-cars) are not listed.
-
-    Raises
-    ------
-    InvalidInputError
-        The inbox does not exist or is not a folder.
-    """
-    url = os.fspath(inbox)
-    fs, root = _fs(url)
-    if not fs.isdir(root):
-        raise InvalidInputError(f"inbox {url!r} is not a folder; create it or check W2M_INBOX")
-    out: dict[str, str] = {}
-
-    def visit(infos: list[dict[str, Any]]) -> None:
-        for info in infos:
-            path = str(info["name"]).rstrip("/")
-            if _ignored(PurePosixPath(path).name) or info["type"] in ("file", "directory"):
-                continue
-            what = (
-                "a symbolic link" if info.get("islink") else "not a regular file (a pipe, socket or device)"
-            )
-            out[clean_text(_url(fs, path))] = (
-                f"not read: {what}; walk2map reads regular files only and never follows links: "
-                "put the file itself in the inbox"
-            )
-
-    top = fs.ls(root, detail=True)
-    visit(top)
-    for info in top:
-        if info["type"] == "directory" and not _ignored(PurePosixPath(str(info["name"]).rstrip("/")).name):
-            visit(fs.ls(str(info["name"]).rstrip("/"), detail=True))
-    return out
+        else:
+            skipped[clean_text(_url(fs, path))] = _not_regular(info)
+    return sorted(out, key=lambda f: (f.room_key, f.name)), skipped
 
 
 def _url(fs: fsspec.AbstractFileSystem, path: str) -> str:

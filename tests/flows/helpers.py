@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import contextlib
 import gzip
+import os
+import signal
 import socket
+import sqlite3
+import subprocess
+import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -133,3 +139,38 @@ def _hang_up(s: socket.socket) -> None:
         s.shutdown(socket.SHUT_RDWR)
     with contextlib.suppress(OSError):
         s.close()
+
+
+W2M = str(Path(sys.executable).with_name("w2m"))
+"""The venv's ``w2m`` command."""
+
+
+def count_rows(db: Path, table: str) -> int:
+    """Rows of ``table`` in the SQLite file ``db``, read-only (0 before the table exists)."""
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as c:
+            return int(c.execute(f"SELECT count(*) FROM {table}").fetchone()[0])
+    except sqlite3.OperationalError:  # not created yet
+        return 0
+
+
+def run_w2m_and_kill(args: list[str], db: Path, table: str, at_least: int) -> int:
+    """Run ``w2m ARGS`` on the session's Prefect server and SIGKILL it (and its children) once ``table`` has ``at_least`` rows; its pid."""
+    from prefect.settings import PREFECT_API_URL
+
+    env = {**os.environ, "PREFECT_API_URL": str(PREFECT_API_URL.value())}  # the session's test server
+    proc = subprocess.Popen(
+        [W2M, *args], env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    try:
+        deadline = time.monotonic() + 300
+        while count_rows(db, table) < at_least:
+            assert proc.poll() is None, "the run ended before it could be killed"
+            assert time.monotonic() < deadline
+            time.sleep(0.005)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+        return proc.pid
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)

@@ -2,11 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import signal
-import sqlite3
-import subprocess
-import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -22,43 +17,11 @@ from flows.nightly import nightly
 from storage.repository import Repository
 from storage.schema import RecordingRow, WalkRow
 from storage.settings import StorageSettings
-from tests.flows.helpers import BROKEN, TcpProxy, make_inbox, room_walks
+from tests.flows.helpers import BROKEN, TcpProxy, count_rows, make_inbox, room_walks, run_w2m_and_kill
 from w2m_core.recordings import write_walk_csv
 from w2m_core.types import Walk
 
 pytestmark = [pytest.mark.usefixtures("prefect_api"), pytest.mark.slow]
-
-W2M = str(Path(sys.executable).with_name("w2m"))
-
-
-def _count(db: Path, table: str) -> int:
-    try:
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as c:
-            return int(c.execute(f"SELECT count(*) FROM {table}").fetchone()[0])
-    except sqlite3.OperationalError:  # not created yet
-        return 0
-
-
-def _run_and_kill(args: list[str], env: dict[str, str], db: Path, table: str, at_least: int) -> int:
-    """Run ``w2m ARGS`` and SIGKILL it (and its children) once ``table`` has ``at_least`` rows."""
-    from prefect.settings import PREFECT_API_URL
-
-    env = {**env, "PREFECT_API_URL": str(PREFECT_API_URL.value())}  # the session's test server
-    proc = subprocess.Popen(
-        [W2M, *args], env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
-    )
-    try:
-        deadline = time.monotonic() + 300
-        while _count(db, table) < at_least:
-            assert proc.poll() is None, "the run ended before it could be killed"
-            assert time.monotonic() < deadline
-            time.sleep(0.005)
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-        return _count(db, table)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
 
 
 def _invariants(repo: Repository, n_rooms: int, n_recordings: int, n_walks: int) -> None:
@@ -74,7 +37,8 @@ def test_killed_mid_ingest_then_rerun(tmp_path: Path, w2m_env: Path) -> None:
     rooms = {f"room-{k:02d}": 3 for k in range(30)}
     inbox = make_inbox(tmp_path / "inbox", rooms, broken={"empty.csv": "room-03"})
     db = w2m_env / "walk2map.db"
-    at_kill = _run_and_kill(["nightly", str(inbox)], dict(os.environ), db, "walks", 1)
+    run_w2m_and_kill(["nightly", str(inbox)], db, "walks", 1)
+    at_kill = count_rows(db, "walks")
     assert 1 <= at_kill < 90, "the kill should land mid-batch"
     s = nightly(str(inbox))
     assert s.ingest.n_ingested + s.ingest.n_quarantined + s.ingest.n_skipped == 91 and s.ingest.n_failed == 0
@@ -88,7 +52,8 @@ def test_killed_mid_reconstruct_then_rerun(tmp_path: Path, w2m_env: Path) -> Non
     inbox = make_inbox(tmp_path / "inbox", {f"room-{k:02d}": 1 for k in range(24)})
     assert ingest(str(inbox)).n_ingested == 24
     db = w2m_env / "walk2map.db"
-    at_kill = _run_and_kill(["reconstruct", "--batch-size", "2"], dict(os.environ), db, "floor_plans", 1)
+    run_w2m_and_kill(["reconstruct", "--batch-size", "2"], db, "floor_plans", 1)
+    at_kill = count_rows(db, "floor_plans")
     assert 1 <= at_kill < 24, "the kill should land mid-batch"
     s = nightly(str(inbox))
     assert s.reconstruct.n_planned == 24 - at_kill  # only the interrupted and unplanned rooms

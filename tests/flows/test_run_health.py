@@ -6,7 +6,6 @@ import logging
 import os
 import signal
 import socket
-import sqlite3
 import subprocess
 import sys
 import time
@@ -21,9 +20,8 @@ from flows import run_health
 from flows.ingest import ingest
 from flows.reconstruct import plan_batches, reconstruct
 from flows.run_health import ProcessRecord, process_start, process_state, record_and_sweep, this_process
-from tests.flows.helpers import make_inbox
+from tests.flows.helpers import count_rows, make_inbox, run_w2m_and_kill
 
-W2M = str(Path(sys.executable).with_name("w2m"))
 HOST = socket.gethostname()
 LINUX = Path("/proc/self/stat").exists()
 
@@ -204,36 +202,6 @@ def test_an_api_failure_is_a_warning_and_the_flow_goes_on(
 # ---------------------------------------------------------------- a real w2m killed with SIGKILL
 
 
-def _count(db: Path, table: str) -> int:
-    try:
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as c:
-            return int(c.execute(f"SELECT count(*) FROM {table}").fetchone()[0])
-    except sqlite3.OperationalError:  # not created yet
-        return 0
-
-
-def _start_and_kill(args: list[str], db: Path, table: str, at_least: int) -> int:
-    """Run ``w2m ARGS`` on the session's server, SIGKILL it once ``table`` has ``at_least`` rows; its pid."""
-    from prefect.settings import PREFECT_API_URL
-
-    env = {**os.environ, "PREFECT_API_URL": str(PREFECT_API_URL.value())}
-    proc = subprocess.Popen(
-        [W2M, *args], env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
-    )
-    try:
-        deadline = time.monotonic() + 300
-        while _count(db, table) < at_least:
-            assert proc.poll() is None, "the run ended before it could be killed"
-            assert time.monotonic() < deadline
-            time.sleep(0.005)
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-        return proc.pid
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-
-
 def _runs_of(pid: int) -> dict[str, Any]:
     """The flow runs of our flows recorded by process ``pid`` of this host, by flow name."""
     from prefect.client.schemas.filters import FlowFilter, FlowFilterName
@@ -294,7 +262,7 @@ def test_a_nightly_killed_mid_ingest_is_marked_crashed_by_the_next_ingest(
     from prefect.logging.handlers import APILogWorker
 
     inbox = make_inbox(tmp_path / "inbox", {f"room-{k:02d}": 3 for k in range(30)})
-    pid = _start_and_kill(["nightly", str(inbox)], w2m_env / "walk2map.db", "walks", 1)
+    pid = run_w2m_and_kill(["nightly", str(inbox)], w2m_env / "walk2map.db", "walks", 1)
     killed = _runs_of(pid)
     assert set(killed) == {"nightly", "ingest"}, killed
     assert all(r.state.type == StateType.RUNNING for r in killed.values())
@@ -330,8 +298,8 @@ def test_a_nightly_killed_mid_reconstruct_is_marked_crashed_with_its_subflows(
     inbox = make_inbox(tmp_path / "inbox", {f"room-{k:02d}": 1 for k in range(24)})
     assert ingest(str(inbox)).n_ingested == 24
     db = w2m_env / "walk2map.db"
-    pid = _start_and_kill(["nightly", str(inbox), "--batch-size", "2"], db, "floor_plans", 1)
-    assert _count(db, "floor_plans") < 24, "the kill should land mid-reconstruct"
+    pid = run_w2m_and_kill(["nightly", str(inbox), "--batch-size", "2"], db, "floor_plans", 1)
+    assert count_rows(db, "floor_plans") < 24, "the kill should land mid-reconstruct"
     killed = _runs_of(pid)
     assert {k: r.state.type for k, r in killed.items()} == {
         "nightly": StateType.RUNNING,

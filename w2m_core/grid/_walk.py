@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 from shapely.geometry import LineString, Point
 
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
+from w2m_core.grid._bound import decimate_walk
 from w2m_core.grid._dfpg import cell_centres_m
 from w2m_core.params import GridParams
 from w2m_core.types import RigidTransform, Walk
@@ -167,8 +168,6 @@ def walk_fit_problem(walk: Walk, params: GridParams = GridParams()) -> str | Non
     :data:`~w2m_core.grid.MAX_PLAN_SAMPLES` samples thinned first). A walk whose bounding-box diagonal
     fits the grid fits at every turn and is accepted at once.
     """
-    from w2m_core.grid._bound import decimate_walk
-
     box = walk.xy_m.max(axis=0) - walk.xy_m.min(axis=0)
     with np.errstate(over="ignore"):
         if float(np.hypot(box[0], box[1])) <= params.usable_m:
