@@ -22,7 +22,6 @@ reader, so files from newer writers still read.
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 import os
@@ -34,7 +33,7 @@ from typing import Any
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from shapely.geometry import LineString, MultiPolygon, Point, Polygon, mapping
+from shapely.geometry import LineString, MultiPolygon, Polygon, mapping
 from shapely.geometry.base import BaseGeometry
 from shapely.validation import explain_validity
 
@@ -47,6 +46,7 @@ __all__ = [
     "PlanFeatures",
     "PlanNotFoundError",
     "footprint_walls",
+    "geojson_geometries",
     "geojson_geometry",
     "local_crs_wkt",
     "plan_features_from_geojson",
@@ -127,8 +127,31 @@ def geojson_geometry(geom: BaseGeometry, digits: int = _DIGITS) -> dict[str, Any
     >>> geojson_geometry(Polygon([(0, 0), (0, 1), (1, 1)]), digits=1)["coordinates"]
     [[[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]]]
     """
-    g = shapely.orient_polygons(shapely.transform(geom, lambda xy: _round(xy, digits)))
+    return geojson_geometries([geom], digits)[0]
+
+
+def geojson_geometries(geoms: Sequence[BaseGeometry], digits: int = _DIGITS) -> list[dict[str, Any]]:
+    """:func:`geojson_geometry` of each of ``geoms``, rounded and oriented in one pass over them all."""
+    if not geoms:
+        return []
+    arr = np.empty(len(geoms), dtype=object)
+    arr[:] = list(geoms)
+    done = shapely.orient_polygons(shapely.transform(arr, lambda xy: _round(xy, digits)))
+    return [_geojson_of(g) for g in done]
+
+
+def _geojson_of(g: BaseGeometry) -> dict[str, Any]:
+    if isinstance(g, Polygon):  # the common kinds directly, as the round trip below gives them
+        rings = [g.exterior, *g.interiors] if not g.is_empty else []
+        return {"type": "Polygon", "coordinates": [_ring_list(r) for r in rings]}
+    if isinstance(g, LineString):
+        return {"type": "LineString", "coordinates": _ring_list(g)}
     out: dict[str, Any] = json.loads(json.dumps(mapping(g)))
+    return out
+
+
+def _ring_list(line: BaseGeometry) -> list[list[float]]:
+    out: list[list[float]] = shapely.get_coordinates(line).tolist()
     return out
 
 
@@ -160,17 +183,29 @@ def footprint_walls(
     [1.0, 2.0, 3.0, 4.0, 3.0]
     """
     poly = shapely.orient_polygons(footprint.simplify(0.0))
-    ends = [(Point(d.coords[0]), Point(d.coords[-1])) for d in doors]
+    end_xy = [np.asarray(d.coords, dtype=np.float64)[[0, -1], :2] for d in doors]
+    ends = shapely.points(np.concatenate(end_xy) if end_xy else np.zeros((0, 2)))
     walls: list[LineString] = []
     for ring in (poly.exterior, *poly.interiors):
-        for a, b in itertools.pairwise(np.asarray(ring.coords)[:, :2]):
-            edge = LineString([a, b])
-            on = [sorted(map(edge.project, e)) for e in ends if max(map(edge.distance, e)) <= tol_m]
+        xy = np.asarray(ring.coords)[:, :2]
+        edges = shapely.linestrings(np.stack([xy[:-1], xy[1:]], axis=1))
+        lengths = shapely.length(edges)
+        # per edge and door end: distance and position along the edge (GEOS, as edge.distance/project)
+        dist = shapely.distance(edges[:, None], ends[None, :]).reshape(len(edges), -1, 2)
+        along = shapely.line_locate_point(edges[:, None], ends[None, :]).reshape(len(edges), -1, 2)
+        pieces: list[tuple[int, float, float]] = []
+        for k, length in enumerate(lengths.tolist()):
+            on = [sorted(a) for a, d in zip(along[k].tolist(), dist[k], strict=True) if d.max() <= tol_m]
             t = 0.0
-            for t0, t1 in [*sorted(on), [edge.length, edge.length]]:
+            for t0, t1 in [*sorted(on), [length, length]]:
                 if t0 - t > tol_m:
-                    walls.append(LineString([edge.interpolate(t), edge.interpolate(t0)]))
+                    pieces.append((k, t, t0))
                 t = max(t, t1)
+        if pieces:
+            k_, a_, b_ = (np.asarray(v) for v in zip(*pieces, strict=True))
+            pa = shapely.get_coordinates(shapely.line_interpolate_point(edges[k_], a_))
+            pb = shapely.get_coordinates(shapely.line_interpolate_point(edges[k_], b_))
+            walls.extend(shapely.linestrings(np.stack([pa, pb], axis=1)).tolist())
     return tuple(walls)
 
 
@@ -267,10 +302,12 @@ def plan_to_geojson(
         xy = _door_coords(door, k)
         line = {"type": "LineString", "coordinates": xy}
         features.append(feature("door", k, conf, line, width_m=math.dist(xy[0], xy[1])))
-    for k, (poly, conf) in enumerate(zip(plan.furniture.geoms, plan.furniture_confidences, strict=True)):
-        features.append(feature("furniture", k, conf, geojson_geometry(poly), area_m2=poly.area))
-    for k, wall in enumerate(footprint_walls(fp, plan.doors)):
-        line = geojson_geometry(wall)
+    furniture = list(plan.furniture.geoms)
+    shapes = zip(furniture, geojson_geometries(furniture), plan.furniture_confidences, strict=True)
+    for k, (poly, geometry, conf) in enumerate(shapes):
+        features.append(feature("furniture", k, conf, geometry, area_m2=poly.area))
+    walls = footprint_walls(fp, plan.doors)
+    for k, (wall, line) in enumerate(zip(walls, geojson_geometries(walls), strict=True)):
         features.append(feature("wall", k, plan.footprint_confidence, line, length_m=wall.length))
     t = plan.transform
     props: dict[str, Any] = {} if plan.registration is None else plan.registration.to_properties()

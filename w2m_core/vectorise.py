@@ -7,12 +7,15 @@ feature gets a confidence in [0, 1].
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import shapely
 from numpy.typing import NDArray
 from scipy import ndimage
 from shapely import affinity
 from shapely.geometry import LineString, MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from w2m_core.grid import FOUR_CONNECTED, door_segments, footprint_polygon, mask_to_polygons, polygons_to_mask
 from w2m_core.types import CellConfidence, FloorPlanGrid, Plan, RigidTransform, RoomRegistration, Walk
@@ -107,6 +110,26 @@ def probability_confidences(
     return fp, tuple(door_confs), tuple(furn_confs)
 
 
+def _object_array(geoms: Sequence[BaseGeometry]) -> NDArray[np.object_]:
+    out = np.empty(len(geoms), dtype=object)
+    out[:] = list(geoms)
+    return out
+
+
+def _affine_all(
+    geoms: Sequence[BaseGeometry], m: tuple[float, float, float, float, float, float]
+) -> NDArray[np.object_]:
+    """``shapely.affinity.affine_transform(g, m)`` of each 2-D geometry, in one pass over them all."""
+    a, b, d, e, xoff, yoff = m
+
+    def coords(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+        x, y = xy.T
+        return np.stack([a * x + b * y + xoff, d * x + e * y + yoff]).T
+
+    out: NDArray[np.object_] = shapely.transform(_object_array(geoms), coords)
+    return out
+
+
 def grid_to_plan(
     grid: FloorPlanGrid,
     transform: RigidTransform,
@@ -141,16 +164,18 @@ def grid_to_plan(
         fp_conf, door_conf, furn_conf = probability_confidences(grid, confidence, door_lines, furn_grid)
     back = transform.shapely_inverse_coefficients()
     footprint = affinity.affine_transform(footprint_polygon(grid), back)
-    doors = tuple(affinity.affine_transform(d, back) for d in door_lines)
+    doors = tuple(_affine_all(door_lines, back).tolist())
     furn_polys: list[Polygon] = []
     confs: list[float] = []
-    for poly, cf in zip(furn_grid.geoms, furn_conf, strict=True):
-        p = affinity.affine_transform(poly, back)
-        clipped = p.intersection(footprint)
-        for part in getattr(clipped, "geoms", [clipped]):
-            if isinstance(part, Polygon) and part.area > 1e-9:
-                furn_polys.append(shapely.set_precision(part, 1e-6))
-                confs.append(cf)
+    if furn_grid.geoms:
+        clipped_all = shapely.intersection(_affine_all(list(furn_grid.geoms), back), footprint)
+        parts: list[Polygon] = []
+        for clipped, cf in zip(clipped_all.tolist(), furn_conf, strict=True):
+            for part in getattr(clipped, "geoms", [clipped]):
+                if isinstance(part, Polygon) and part.area > 1e-9:
+                    parts.append(part)
+                    confs.append(cf)
+        furn_polys = shapely.set_precision(_object_array(parts), 1e-6).tolist()
     door_list: list[LineString] = list(doors)
     return Plan(
         footprint=footprint,

@@ -65,7 +65,7 @@ def mask_to_polygons(mask: NDArray[np.bool_], cell_size_m: float = 0.25) -> Mult
     boxes = shapely.box(starts_j * c, starts_i * c, ends_j * c, (starts_i + 1) * c)
     union = shapely.union_all(boxes)
     parts = sorted(_polygons_of(union), key=lambda p: (p.bounds[1], p.bounds[0]))
-    return MultiPolygon([_clean(p) for p in parts])
+    return MultiPolygon(_clean_all(parts))
 
 
 def _polygons_of(geom: BaseGeometry) -> list[Polygon]:
@@ -76,12 +76,18 @@ def _polygons_of(geom: BaseGeometry) -> list[Polygon]:
     return [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon)]
 
 
-def _clean(poly: Polygon) -> Polygon:
-    """Drop collinear vertices and orient the exterior counter-clockwise (shapely's convention)."""
-    out = shapely.set_precision(poly, 1e-9).simplify(0.0)
-    if not isinstance(out, Polygon):
-        return poly
-    return shapely.geometry.polygon.orient(out, sign=1.0)
+def _clean_all(polys: list[Polygon]) -> list[Polygon]:
+    """Drop collinear vertices and orient exteriors counter-clockwise (shapely's convention).
+
+    Each GEOS step runs once on all the polygons; a polygon that would not stay one is kept as it is.
+    """
+    arr = np.empty(len(polys), dtype=object)
+    arr[:] = polys
+    out = shapely.simplify(shapely.set_precision(arr, 1e-9), 0.0)
+    ok = shapely.get_type_id(out) == shapely.GeometryType.POLYGON
+    arr[ok] = shapely.orient_polygons(out[ok])
+    done: list[Polygon] = arr.tolist()
+    return done
 
 
 def footprint_polygon(grid: FloorPlanGrid) -> Polygon:
