@@ -5,7 +5,8 @@ module stores the result.
 
 Versioning: a new version (1, 2, 3 ...) is written only when the set of walks, the model version or
 the parameter hash differs from the current (newest) version's; the same inputs again write nothing.
-Each plan (its row, doors, furniture, walk links and grid) is written in one transaction. Concurrent
+Each plan (its row, doors, furniture, walk links and grid) is written in one transaction; a batch of
+plans (``save_plans``) in one transaction and one statement per table for all of them. Concurrent
 writers of one room: the room row is locked (``SELECT ... FOR UPDATE``) on PostgreSQL, SQLite write
 transactions start with ``BEGIN IMMEDIATE``, and a unique ``(room_id, version)`` with a retry turns any
 race left into the next version.
@@ -17,29 +18,32 @@ import dataclasses
 import hashlib
 import json
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-from shapely.geometry.base import BaseGeometry
-from sqlalchemy import insert, select, update
+from sqlalchemy import func, insert, select, update
 from sqlalchemy.exc import DBAPIError, IntegrityError
 from sqlalchemy.orm import Session
 
-from storage.geo import WGS84_DIGITS, to_geojson_text, to_wkt_text
 from storage.records import PlanToSave, SavedPlan
-from storage.repository._plan_reads import latest_plan_row
+from storage.repository._plan_values import (
+    area_m2,
+    feature_rows,
+    length_m,
+    mean_confidence,
+    plan_row,
+    plan_values,
+)
 from storage.repository._rooms import find_room
 from storage.repository._rows import (
     georef_of,
     grid_row,
-    jsonable_extra,
     plan_walk_rows,
     to_room_columns,
     walk_frame_of,
 )
 from storage.repository._session import RetryIf, Sessions, database_error, is_transient
-from storage.schema import FloorPlanRow, PlanDoorRow, PlanFurnitureRow, PlanWalkRow, WalkRow
+from storage.schema import FloorPlanRow, PlanDoorRow, PlanFurnitureRow, PlanWalkRow, RoomRow, WalkRow
 from w2m_core.errors import InvalidInputError, StorageError
 from w2m_core.frames import place_walks_in_room, plan_in_frame
 from w2m_core.geo import Georeference
@@ -64,12 +68,6 @@ def hash_params(params: Any) -> str:
         obj = params
     text = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-def mean_confidence(plan: Plan) -> float:
-    """The plan's mean confidence: the mean over its footprint, door and furniture confidences."""
-    confs = (plan.footprint_confidence, *plan.door_confidences, *plan.furniture_confidences)
-    return float(np.mean(confs))
 
 
 def _inputs_hash(
@@ -108,114 +106,10 @@ def _retry_plan_race(room_key: str) -> RetryIf:
     return retry_if
 
 
-# ---------------------------------------------------------------------- frames and geometry
-# The frame handling of save_plan: the first walk's frame (_anchored_to_room), the plan's geometry
-# in the room frame (_plan_rows) and the other walks' frames (_walks_to_room).
-@dataclasses.dataclass(frozen=True, slots=True)
-class _Geo:
-    """Geometry of one feature, ready for its row: room frame, WGS84 (georeferenced rooms) and text."""
-
-    local: BaseGeometry
-    wgs84: BaseGeometry | None
-    wkt: str
-    geojson: str
-    lonlat_geojson: str | None
-
-    def columns(self, geom: str = "geom", text: str = "") -> dict[str, Any]:
-        """Its row's columns: ``geom`` (room frame), ``{geom}_wgs84`` and ``{text}wkt`` ... (the texts)."""
-        return {
-            geom: self.local,
-            f"{geom}_wgs84": self.wgs84,
-            f"{text}wkt": self.wkt,
-            f"{text}geojson": self.geojson,
-            f"{text}lonlat_geojson": self.lonlat_geojson,
-        }
-
-
-def _geo(g: BaseGeometry, georef: Georeference | None) -> _Geo:
-    """The row geometry of ``g`` (room-frame metres), in WGS84 too when the room is georeferenced.
-
-    The texts are in RFC 7946 winding (:mod:`storage.geo`); the geometry columns keep ``g`` as it is.
-    """
-    w = georef.local_to_wgs84(g) if georef is not None else None
-    return _Geo(
-        g,
-        w,
-        to_wkt_text(g),
-        to_geojson_text(g),
-        None if w is None else to_geojson_text(w, digits=WGS84_DIGITS),
-    )
-
-
-def _length_m(g: BaseGeometry) -> float:
-    return float(g.length)
-
-
-def _area_m2(g: BaseGeometry) -> float:
-    return float(g.area)
-
-
-def _feature_rows(
-    plan_id: int,
-    kind: str,
-    geos: list[_Geo],
-    confidences: Sequence[float],
-    size_column: str,
-    size: Callable[[BaseGeometry], float],
-) -> list[dict[str, Any]]:
-    """The rows of a plan's doors (``kind="door"``) or furniture pieces (``"furniture"``), in order.
-
-    Each has its ``{kind}_index``, geometry columns (:meth:`_Geo.columns`), ``size_column`` (its
-    ``size``: a door's width in metres, a piece's area in square metres) and confidence.
-    """
-    return [
-        {
-            "plan_id": plan_id,
-            f"{kind}_index": k,
-            **g.columns(),
-            size_column: size(g.local),
-            "confidence": float(c),
-        }
-        for k, (g, c) in enumerate(zip(geos, confidences, strict=True))
-    ]
-
-
-def _plan_rows(plan: Plan, georef: Georeference | None) -> dict[str, Any]:
-    """Everything of a plan's rows that needs no database (computed outside the transaction).
-
-    ``plan`` is in the room frame (:func:`w2m_core.frames.plan_in_frame`); its grid transform is room
-    to grid.
-    """
-    footprint: BaseGeometry = plan.footprint
-    doors: list[BaseGeometry] = list(plan.doors)
-    furniture: list[BaseGeometry] = list(plan.furniture.geoms)
-    fp = _geo(footprint, georef)
-    bbox = fp.wgs84.bounds if fp.wgs84 is not None else (None, None, None, None)
-    centroid = fp.wgs84.centroid if fp.wgs84 is not None else None
-    return {
-        "footprint": fp,
-        "doors": [_geo(d, georef) for d in doors],
-        "furniture": [_geo(p, georef) for p in furniture],
-        "bbox": bbox,
-        "centroid": None if centroid is None else (centroid.x, centroid.y),
-        "room_to_grid": plan.transform,
-        "area_m2": float(footprint.area),
-        "furniture_area_m2": float(sum(p.area for p in furniture)),
-        "mean_confidence": mean_confidence(plan),
-        "extra": jsonable_extra(plan.extra),
-    }
-
-
-def _set_walk_frames(s: Session, frames: dict[int, RigidTransform]) -> None:
-    """Update the ``to_room`` columns of the walks (walk id -> walk-to-room transform)."""
-    for walk_id, t in frames.items():
-        s.execute(update(WalkRow).where(WalkRow.id == walk_id).values(**to_room_columns(t)))
-
-
 # ---------------------------------------------------------------------- the writer
 _Job = tuple[str, Plan, list[int], str, str, dict[str, Any], dict[int, RigidTransform]]
 """One plan ready to write: room key, plan, walk ids, parameter and inputs hashes, its rows' values
-(:func:`_plan_rows`) and the walks' new frames (the arguments of ``PlanWriter._write_plan``)."""
+(:func:`plan_values`) and the walks' new frames (what :func:`write_plans` writes)."""
 
 
 class PlanWriter(Sessions):
@@ -261,9 +155,12 @@ class PlanWriter(Sessions):
             The database failed, or the write lost its race ``max_retries`` times.
         """
         with self._read() as s:
-            job = self._prepare(s, room_key, plan, walk_ids, param_hash, walk_frames)
+            found = _prepare_all(s, [PlanToSave(room_key, plan, list(walk_ids), walk_frames)], param_hash)[0]
+        if isinstance(found, InvalidInputError):
+            raise found
+        job = found
         return self._run_in_transaction(
-            lambda s: self._write_plan(s, *job),
+            lambda s: write_plans(s, [job], self._postgres)[0],
             retry_if=_retry_plan_race(room_key),
             gave_up=(
                 f"could not store the plan of room {room_key!r} after {self.max_retries} attempts "
@@ -296,19 +193,15 @@ class PlanWriter(Sessions):
         results: list[SavedPlan | InvalidInputError | None] = []
         ready: list[tuple[int, _Job]] = []
         with self._read() as s:
-            for k, job in enumerate(jobs):
-                try:
-                    prepared = self._prepare(
-                        s, job.room_key, job.plan, job.walk_ids, param_hash, job.walk_frames
-                    )
-                except InvalidInputError as exc:
-                    results.append(exc)
+            for k, prepared in enumerate(_prepare_all(s, jobs, param_hash) if jobs else []):
+                if isinstance(prepared, InvalidInputError):
+                    results.append(prepared)
                     continue
                 results.append(None)
                 ready.append((k, prepared))
 
         def write_all(s: Session) -> list[SavedPlan]:
-            return [self._write_plan(s, *prepared) for _, prepared in ready]
+            return write_plans(s, [prepared for _, prepared in ready], self._postgres)
 
         if ready:
             keys = ", ".join(jobs[k].room_key for k, _ in ready[:3])
@@ -325,110 +218,167 @@ class PlanWriter(Sessions):
                 results[k] = done
         return [r for r in results if r is not None]
 
-    def _prepare(
-        self,
-        s: Session,
-        room_key: str,
-        plan: Plan,
-        walk_ids: Sequence[int],
-        param_hash: str,
-        walk_frames: Sequence[RigidTransform | None] | None,
-    ) -> _Job:
-        """What :meth:`_write_plan` needs of one plan, read in the transaction ``s`` and computed."""
-        ids = [int(w) for w in walk_ids]
-        if not ids or len(set(ids)) != len(ids):
-            raise InvalidInputError(f"walk_ids={ids}; give the distinct ids of the walks that went in")
-        if len(ids) != plan.n_walks:
-            raise InvalidInputError(
-                f"the plan says it used {plan.n_walks} walks but {len(ids)} walk ids were given"
-            )
-        room = find_room(s, room_key)
-        georef = georef_of(room)
-        h = _inputs_hash(ids, plan.model_version, param_hash, georef)
-        found = {
-            r.id: r
-            for r in s.execute(
-                select(
-                    WalkRow.id,
-                    WalkRow.room_id,
-                    WalkRow.north_up,
-                    WalkRow.anchor_lon_deg,
-                    WalkRow.anchor_lat_deg,
-                    WalkRow.to_room_rotation_rad,
-                    WalkRow.to_room_pivot_walk_x_m,
-                    WalkRow.to_room_pivot_walk_y_m,
-                    WalkRow.to_room_pivot_room_x_m,
-                    WalkRow.to_room_pivot_room_y_m,
-                ).where(WalkRow.id.in_(ids))
-            ).all()
-        }
-        missing = [w for w in ids if w not in found or found[w].room_id != room.id]
-        if missing:
-            raise InvalidInputError(f"walks {missing} are not stored walks of room {room_key!r}")
-        placement = place_walks_in_room([walk_frame_of(found[w]) for w in ids], walk_frames, georef)
-        prepared = _plan_rows(plan_in_frame(plan, placement.plan_to_room), georef)
-        walk_to_room = {w: f for w, f in zip(ids, placement.walk_to_room, strict=True) if f is not None}
-        return room_key, plan, ids, param_hash, h, prepared, walk_to_room
 
-    def _write_plan(
-        self,
-        s: Session,
-        room_key: str,
-        plan: Plan,
-        ids: list[int],
-        param_hash: str,
-        h: str,
-        p: dict[str, Any],
-        walk_to_room: dict[int, RigidTransform],
-    ) -> SavedPlan:
-        """One attempt at the plan's rows, in the write transaction ``s``."""
-        room = find_room(s, room_key, lock=self._postgres)
-        latest = latest_plan_row(s, room.id)
-        _set_walk_frames(s, walk_to_room)
-        if latest is not None and latest.inputs_hash == h:
-            if room.needs_replan and not latest.has_erased_inputs:
+_WALK_FRAME_COLUMNS = (
+    WalkRow.id,
+    WalkRow.room_id,
+    WalkRow.north_up,
+    WalkRow.anchor_lon_deg,
+    WalkRow.anchor_lat_deg,
+    WalkRow.to_room_rotation_rad,
+    WalkRow.to_room_pivot_walk_x_m,
+    WalkRow.to_room_pivot_walk_y_m,
+    WalkRow.to_room_pivot_room_x_m,
+    WalkRow.to_room_pivot_room_y_m,
+)
+
+
+def _prepare_all(s: Session, jobs: Sequence[PlanToSave], param_hash: str) -> list[_Job | InvalidInputError]:
+    """What :func:`write_plans` needs of each plan (or why it cannot be stored), read in ``s``.
+
+    The rooms and the walks of all the jobs are read in one query each; the rest is computed.
+    """
+    rooms = {
+        r.room_key: r
+        for r in s.scalars(select(RoomRow).where(RoomRow.room_key.in_({j.room_key for j in jobs})))
+    }
+    all_ids = {int(w) for j in jobs for w in j.walk_ids}
+    found = {r.id: r for r in s.execute(select(*_WALK_FRAME_COLUMNS).where(WalkRow.id.in_(all_ids)))}
+    out: list[_Job | InvalidInputError] = []
+    for job in jobs:
+        try:
+            out.append(_prepare(s, rooms.get(job.room_key), found, job, param_hash))
+        except InvalidInputError as exc:
+            out.append(exc)
+    return out
+
+
+def _prepare(
+    s: Session, room: RoomRow | None, found: dict[int, Any], job: PlanToSave, param_hash: str
+) -> _Job:
+    """What :func:`write_plans` needs of one plan, from its room's row and the walk rows ``found``."""
+    room_key, plan = job.room_key, job.plan
+    ids = [int(w) for w in job.walk_ids]
+    if not ids or len(set(ids)) != len(ids):
+        raise InvalidInputError(f"walk_ids={ids}; give the distinct ids of the walks that went in")
+    if len(ids) != plan.n_walks:
+        raise InvalidInputError(
+            f"the plan says it used {plan.n_walks} walks but {len(ids)} walk ids were given"
+        )
+    if room is None:
+        room = find_room(s, room_key)  # raises the error that names the room
+    georef = georef_of(room)
+    h = _inputs_hash(ids, plan.model_version, param_hash, georef)
+    missing = [w for w in ids if w not in found or found[w].room_id != room.id]
+    if missing:
+        raise InvalidInputError(f"walks {missing} are not stored walks of room {room_key!r}")
+    placement = place_walks_in_room([walk_frame_of(found[w]) for w in ids], job.walk_frames, georef)
+    prepared = plan_values(plan_in_frame(plan, placement.plan_to_room), georef)
+    walk_to_room = {w: f for w, f in zip(ids, placement.walk_to_room, strict=True) if f is not None}
+    return room_key, plan, ids, param_hash, h, prepared, walk_to_room
+
+
+# ---------------------------------------------------------------------- the write
+def _distinct_rooms(jobs: Sequence[_Job]) -> list[list[_Job]]:
+    """The jobs in order, cut into runs in which no room comes twice (each run written at once)."""
+    runs: list[list[_Job]] = []
+    seen: set[str] = set()
+    for job in jobs:
+        if not runs or job[0] in seen:
+            runs.append([])
+            seen = set()
+        runs[-1].append(job)
+        seen.add(job[0])
+    return runs
+
+
+def _latest_plans(s: Session, room_ids: Sequence[int]) -> dict[int, Any]:
+    """Per room id, its newest plan version's ``id``, ``version``, ``inputs_hash``, ``has_erased_inputs``."""
+    newest = (
+        select(FloorPlanRow.room_id, func.max(FloorPlanRow.version).label("version"))
+        .where(FloorPlanRow.room_id.in_(room_ids))
+        .group_by(FloorPlanRow.room_id)
+        .subquery()
+    )
+    q = select(
+        FloorPlanRow.room_id,
+        FloorPlanRow.id,
+        FloorPlanRow.version,
+        FloorPlanRow.inputs_hash,
+        FloorPlanRow.has_erased_inputs,
+    ).join(newest, (FloorPlanRow.room_id == newest.c.room_id) & (FloorPlanRow.version == newest.c.version))
+    return {r.room_id: r for r in s.execute(q)}
+
+
+def write_plans(s: Session, jobs: Sequence[_Job], lock: bool) -> list[SavedPlan]:
+    """One attempt at the rows of the plans ``jobs``, in the write transaction ``s``.
+
+    A plan whose inputs hash equals its room's current version's writes nothing (``created=False``);
+    the others become their rooms' next versions. Rooms are read (``lock``: ``FOR UPDATE``, in id
+    order) and rows inserted a statement per table for all the plans of distinct rooms at once; a room
+    that comes twice is written after the first. Raises :class:`InvalidInputError` for a room not in
+    the database.
+    """
+    out: list[SavedPlan] = []
+    for run in _distinct_rooms(jobs):
+        out += _write_run(s, run, lock)
+    return out
+
+
+def _write_run(s: Session, jobs: Sequence[_Job], lock: bool) -> list[SavedPlan]:
+    keys = [j[0] for j in jobs]
+    q = select(RoomRow).where(RoomRow.room_key.in_(keys)).order_by(RoomRow.id)
+    rooms = {r.room_key: r for r in s.scalars(q.with_for_update() if lock else q)}
+    for key in keys:
+        if key not in rooms:
+            find_room(s, key)  # raises the error that names the room
+    latest = _latest_plans(s, [r.id for r in rooms.values()])
+    frames = {w: t for job in jobs for w, t in job[6].items()}
+    if frames:
+        s.execute(update(WalkRow), [{"id": w, **to_room_columns(t)} for w, t in frames.items()])
+    out: list[SavedPlan | None] = []
+    new: list[tuple[int, _Job]] = []
+    rows: list[dict[str, Any]] = []
+    for job in jobs:
+        room_key, plan, ids, param_hash, h, p, _ = job
+        room = rooms[room_key]
+        current = latest.get(room.id)
+        if current is not None and current.inputs_hash == h:
+            if room.needs_replan and not current.has_erased_inputs:
                 room.needs_replan = False
-            return SavedPlan(room_key, latest.id, latest.version, created=False)
-        version = (latest.version if latest is not None else 0) + 1
-        fp: _Geo = p["footprint"]
-        bbox = p["bbox"]
-        centroid = p["centroid"] or (None, None)
-        row = FloorPlanRow(
-            room_id=room.id,
-            version=version,
-            model_version=plan.model_version,
-            param_hash=param_hash,
-            inputs_hash=h,
-            n_walks=len(ids),
-            has_erased_inputs=False,
-            **fp.columns("footprint", text="footprint_"),
-            min_lon_deg=bbox[0],
-            min_lat_deg=bbox[1],
-            max_lon_deg=bbox[2],
-            max_lat_deg=bbox[3],
-            centroid_lon_deg=centroid[0],
-            centroid_lat_deg=centroid[1],
-            area_m2=p["area_m2"],
-            n_doors=len(plan.doors),
-            furniture_area_m2=p["furniture_area_m2"],
-            mean_confidence=p["mean_confidence"],
-            footprint_confidence=float(plan.footprint_confidence),
-            extra=p["extra"],
-        )
-        s.add(row)
-        s.flush()
-        doors = _feature_rows(row.id, "door", p["doors"], plan.door_confidences, "width_m", _length_m)
-        furniture = _feature_rows(
-            row.id, "furniture", p["furniture"], plan.furniture_confidences, "area_m2", _area_m2
-        )
-        if doors:
-            s.execute(insert(PlanDoorRow), doors)
-        if furniture:
-            s.execute(insert(PlanFurnitureRow), furniture)
-        s.execute(insert(PlanWalkRow), plan_walk_rows(row.id, ids, plan.registration))
-        grid = grid_row(plan, p["room_to_grid"])
-        grid.plan_id = row.id
-        s.add(grid)
+            out.append(SavedPlan(room_key, current.id, current.version, created=False))
+            continue
+        version = (current.version if current is not None else 0) + 1
+        new.append((version, job))
+        out.append(None)
+        rows.append(plan_row(room.id, version, plan, ids, param_hash, h, p))
         room.needs_replan = False
-        s.flush()
-        return SavedPlan(room_key, row.id, version, created=True)
+    if rows:
+        plan_ids = list(
+            s.scalars(insert(FloorPlanRow).returning(FloorPlanRow.id, sort_by_parameter_order=True), rows)
+        )
+        doors: list[dict[str, Any]] = []
+        furniture: list[dict[str, Any]] = []
+        walks: list[dict[str, Any]] = []
+        for plan_id, (_, (_, plan, ids, _, _, p, _)) in zip(plan_ids, new, strict=True):
+            doors += feature_rows(plan_id, "door", p["doors"], plan.door_confidences, "width_m", length_m)
+            furniture += feature_rows(
+                plan_id, "furniture", p["furniture"], plan.furniture_confidences, "area_m2", area_m2
+            )
+            walks += plan_walk_rows(plan_id, ids, plan.registration)
+        for table, values in ((PlanDoorRow, doors), (PlanFurnitureRow, furniture), (PlanWalkRow, walks)):
+            if values:
+                s.execute(insert(table), values)
+        grids = []
+        for plan_id, (_, (_, plan, _, _, _, p, _)) in zip(plan_ids, new, strict=True):
+            grid = grid_row(plan, p["room_to_grid"])
+            grid.plan_id = plan_id
+            grids.append(grid)
+        s.add_all(grids)
+        written = iter(zip(plan_ids, new, strict=True))
+        for k, o in enumerate(out):
+            if o is None:
+                plan_id, (version, job) = next(written)
+                out[k] = SavedPlan(job[0], plan_id, version, created=True)
+    s.flush()
+    return [o for o in out if o is not None]

@@ -382,6 +382,35 @@ def test_save_plans_writes_a_batch_and_keeps_out_the_wrong_ones(repo: Repository
     assert repo.save_plans([], param_hash=P) == []
 
 
+def test_a_room_twice_in_one_batch_gets_two_versions_in_order(repo: Repository, engine: Engine) -> None:
+    w1, w2 = ingest_walk(repo, "r1"), ingest_walk(repo, "r2")
+    jobs = [
+        PlanToSave("r1", box_plan(), [w1]),
+        PlanToSave("r2", box_plan(n_doors=2), [w2]),
+        PlanToSave("r1", box_plan(model_version="test-2", n_doors=2), [w1]),  # r1 again: after the first
+        PlanToSave("r1", box_plan(model_version="test-2"), [w1]),  # the same inputs as the one before
+    ]
+    got = repo.save_plans(jobs, param_hash=P)
+    assert [(s.room_key, s.version, s.created) for s in got if isinstance(s, SavedPlan)] == [
+        ("r1", 1, True),
+        ("r2", 1, True),
+        ("r1", 2, True),
+        ("r1", 2, False),
+    ]
+    assert [len(repo.plan_version("r1", v).plan.doors) for v in (1, 2)] == [1, 2]
+    r2 = repo.current_plan("r2")
+    assert r2 is not None and len(r2.plan.doors) == 2
+    for table, n in ((schema.FloorPlanRow, 3), (schema.PlanDoorRow, 5), (schema.ConfidenceGridRow, 3)):
+        assert _count(engine, table) == n, table
+    # again: each is compared with its room's newest version, which the one before it just changed
+    again = repo.save_plans(jobs[:3], param_hash=P)
+    assert [(s.version, s.created) for s in again if isinstance(s, SavedPlan)] == [
+        (3, True),
+        (1, False),
+        (4, True),
+    ]
+
+
 def test_a_failure_in_a_batch_of_plans_leaves_none_of_them(
     repo: Repository, engine: Engine, monkeypatch: pytest.MonkeyPatch
 ) -> None:
