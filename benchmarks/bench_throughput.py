@@ -15,9 +15,10 @@ then, in one run:
    median of ``2 * repeats + 1``).
 3. Peak RSS of ``w2m plan-many`` on ``--rss-small`` and ``--rss-large`` rooms (the command's own
    ``ru_maxrss``, read by a parent that runs nothing else).
-4. The reconstruct flow on ``--reconstruct`` changed rooms (ingested first), threads executor, on
-   SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL: rooms/min beside
-   ``w2m plan-many`` on the same rooms in the same run.
+4. The reconstruct flow on ``--reconstruct`` changed rooms (ingested first into a fresh database),
+   threads executor, on SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL, run
+   ``--reconstruct-repeats`` times each (median): rooms/min beside ``w2m plan-many`` on the same rooms
+   in the same run (median of ``--repeats``, interleaved with ``--few`` rooms for the marginal rate).
 """
 
 from __future__ import annotations
@@ -198,37 +199,51 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
     from flows.reconstruct import reconstruct
 
     rooms = subset(root / "all", root / f"recon-{a.reconstruct}", a.reconstruct)
-    t_pm = timed(_plan_many(rooms, root / "out-recon"))
     few = subset(root / "all", root / f"few-{a.few}", a.few)
-    t_few = timed(_plan_many(few, root / "out-few"))
-    pm_rate = 60 * (a.reconstruct - a.few) / (t_pm - t_few)
-    pm_whole = 60 * a.reconstruct / t_pm
+    t_pm, t_few = [], []
+    for _ in range(a.repeats):
+        t_few.append(timed(_plan_many(few, root / "out-few")))
+        t_pm.append(timed(_plan_many(rooms, root / "out-recon")))
+    pm_rate = 60 * (a.reconstruct - a.few) / (statistics.median(t_pm) - statistics.median(t_few))
+    pm_whole = 60 * a.reconstruct / statistics.median(t_pm)
     backends = [("sqlite", None)]
     pg = os.environ.get("W2M_TEST_POSTGRES_URL")
     if pg:
         backends.append(("postgresql", pg))
+    runs: dict[str, list[float]] = {name: [] for name, _ in backends}
     with prefect_test_harness(server_startup_timeout=120):
-        for name, url in backends:
-            db = root / f"db-{name}"
-            shutil.rmtree(db, ignore_errors=True)
-            db.mkdir()
-            if url is None:
-                url = f"sqlite:///{db / 'w2m.db'}"
-            else:
-                _reset_postgres(url)
-            got = ingest(str(rooms), url, str(db / "blobs"))
-            # the local Prefect server records the ingest's task runs for a while after it returns,
-            # and a flow run created meanwhile waits for it (measured: docs/benchmarks.md)
-            time.sleep(a.settle)
-            done = reconstruct(url, str(db / "blobs"), batch_size=32, executor="threads", n_workers=2)
-            assert done.n_failed == 0, done.failed
-            rate = 60 * done.n_rooms / done.seconds
-            print(
-                f"reconstruct, threads, {name}: {done.n_rooms} changed rooms ({got.n_ingested} walks) in "
-                f"{done.seconds:.1f} s = {rate:.0f} rooms/min; plan-many of the same rooms "
-                f"{pm_rate:.0f} rooms/min marginal, {pm_whole:.0f} whole command: "
-                f"{rate / pm_rate:.2f}x / {rate / pm_whole:.2f}x (bar: >= 0.7)"
-            )
+        for _ in range(a.reconstruct_repeats):
+            for name, url in backends:
+                db = root / f"db-{name}"
+                shutil.rmtree(db, ignore_errors=True)
+                db.mkdir()
+                if url is None:
+                    url = f"sqlite:///{db / 'w2m.db'}"
+                else:
+                    _reset_postgres(url)
+                got = ingest(str(rooms), url, str(db / "blobs"))
+                # the local Prefect server records the ingest's task runs for a while after it
+                # returns, and a flow run created meanwhile waits for it (docs/benchmarks.md)
+                time.sleep(a.settle)
+                done = reconstruct(url, str(db / "blobs"), batch_size=32, executor="threads", n_workers=2)
+                assert done.n_failed == 0, done.failed
+                runs[name].append(60 * done.n_rooms / done.seconds)
+                print(
+                    f"  reconstruct, threads, {name}: {done.n_rooms} changed rooms ({got.n_ingested} walks) in "
+                    f"{done.seconds:.1f} s",
+                    flush=True,
+                )
+    print(
+        f"plan-many of the same {a.reconstruct} rooms: {pm_rate:.0f} rooms/min marginal, {pm_whole:.0f} whole "
+        f"command (medians of {a.repeats})"
+    )
+    for name, rates in runs.items():
+        rate = statistics.median(rates)
+        print(
+            f"reconstruct, threads, {name}: {rate:.0f} rooms/min (median of {len(rates)}: "
+            f"{', '.join(f'{r:.0f}' for r in rates)}): {rate / pm_rate:.2f}x marginal / {rate / pm_whole:.2f}x "
+            "whole command (bar: >= 0.7)"
+        )
 
 
 def _reset_postgres(url: str) -> None:
@@ -249,6 +264,7 @@ def main() -> None:
     ap.add_argument("--rss-small", type=int, default=200)
     ap.add_argument("--rss-large", type=int, default=2000)
     ap.add_argument("--reconstruct", type=int, default=500)
+    ap.add_argument("--reconstruct-repeats", type=int, default=3, help="reconstruct runs per backend")
     ap.add_argument("--skip-reconstruct", action="store_true")
     ap.add_argument("--settle", type=float, default=20.0, help="s between ingest and reconstruct")
     ap.add_argument("--work", default="", help="keep the generated rooms here between runs")
