@@ -20,7 +20,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("w2m_core.params",),
     ("w2m_core.types",),
     ("w2m_core.grid",),
-    ("w2m_core.geo",),
+    ("w2m_core.geo", "w2m_core.geojson"),
     (
         "w2m_core.recordings",
         "w2m_core.metrics",

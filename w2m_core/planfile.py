@@ -32,12 +32,11 @@ from typing import Any
 
 import numpy as np
 import shapely
-from numpy.typing import NDArray
-from shapely.geometry import LineString, MultiPolygon, Polygon, mapping
-from shapely.geometry.base import BaseGeometry
+from shapely.geometry import LineString, MultiPolygon, Polygon
 from shapely.validation import explain_validity
 
 from w2m_core.errors import InvalidInputError, PlanNotFoundError
+from w2m_core.geojson import DIGITS, WGS84_DIGITS, geojson_geometries, geojson_geometry, round_xy
 from w2m_core.types import Plan
 
 __all__ = [
@@ -58,9 +57,6 @@ __all__ = [
 FEATURE_KINDS: tuple[str, ...] = ("footprint", "door", "furniture", "wall")
 """The feature kinds a plan file defines."""
 
-_DIGITS = 3  # 1 mm
-WGS84_DIGITS = 7
-"""Decimals of WGS84 degrees written (about 1 cm)."""
 _RESERVED = ("model_version", "cell_size_m", "n_walks", "n_cells", "grid_transform", "crs")
 
 PathLike = str | os.PathLike[str]
@@ -113,48 +109,6 @@ class PlanFeatures:
 
 
 # ---------------------------------------------------------------------------------------- writing
-def _round(xy: NDArray[np.float64], digits: int = _DIGITS) -> NDArray[np.float64]:
-    # ``+ 0.0`` turns -0.0 into 0.0.
-    out: NDArray[np.float64] = np.round(np.asarray(xy, dtype=np.float64)[:, :2], digits) + 0.0
-    return out
-
-
-def geojson_geometry(geom: BaseGeometry, digits: int = _DIGITS) -> dict[str, Any]:
-    """A GeoJSON geometry object of ``geom``: coordinates rounded to ``digits``, RFC 7946 winding.
-
-    Polygon exteriors come out counter-clockwise and holes clockwise, whatever the input's order.
-
-    >>> geojson_geometry(Polygon([(0, 0), (0, 1), (1, 1)]), digits=1)["coordinates"]
-    [[[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]]]
-    """
-    return geojson_geometries([geom], digits)[0]
-
-
-def geojson_geometries(geoms: Sequence[BaseGeometry], digits: int = _DIGITS) -> list[dict[str, Any]]:
-    """:func:`geojson_geometry` of each of ``geoms``, rounded and oriented in one pass over them all."""
-    if not geoms:
-        return []
-    arr = np.empty(len(geoms), dtype=object)
-    arr[:] = list(geoms)
-    done = shapely.orient_polygons(shapely.transform(arr, lambda xy: _round(xy, digits)))
-    return [_geojson_of(g) for g in done]
-
-
-def _geojson_of(g: BaseGeometry) -> dict[str, Any]:
-    if isinstance(g, Polygon):  # the common kinds directly, as the round trip below gives them
-        rings = [g.exterior, *g.interiors] if not g.is_empty else []
-        return {"type": "Polygon", "coordinates": [_ring_list(r) for r in rings]}
-    if isinstance(g, LineString):
-        return {"type": "LineString", "coordinates": _ring_list(g)}
-    out: dict[str, Any] = json.loads(json.dumps(mapping(g)))
-    return out
-
-
-def _ring_list(line: BaseGeometry) -> list[list[float]]:
-    out: list[list[float]] = shapely.get_coordinates(line).tolist()
-    return out
-
-
 def local_crs_wkt(frame: str = "walk") -> str:
     """WKT2 of a local engineering CRS in metres, for a file in a local (walk or room) frame.
 
@@ -217,12 +171,12 @@ def _door_coords(door: LineString, k: int) -> list[list[float]]:
     if xy.shape[0] > 2:
         d = b - a
         off = np.abs(d[0] * (xy[:, 1] - a[1]) - d[1] * (xy[:, 0] - a[0])) / float(np.hypot(*d))
-        if off.max() > 10.0**-_DIGITS:
+        if off.max() > 10.0**-DIGITS:
             raise InvalidInputError(
                 f"door {k} is not straight (a point lies {off.max():.3f} m off its chord); split it "
                 "into one LineString per straight door"
             )
-    out: list[list[float]] = _round(np.stack([a, b])).tolist()
+    out: list[list[float]] = round_xy(np.stack([a, b])).tolist()
     return out
 
 
