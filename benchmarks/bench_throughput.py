@@ -195,6 +195,7 @@ def bench_rss(root: Path, a: argparse.Namespace) -> None:
 def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
     from prefect.testing.utilities import prefect_test_harness
 
+    from flows.common import forget_repositories
     from flows.ingest import ingest
     from flows.reconstruct import reconstruct
 
@@ -214,6 +215,7 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
     with prefect_test_harness(server_startup_timeout=120):
         for _ in range(a.reconstruct_repeats):
             for name, url in backends:
+                forget_repositories()  # each run on a fresh database, through a fresh engine
                 db = root / f"db-{name}"
                 shutil.rmtree(db, ignore_errors=True)
                 db.mkdir()

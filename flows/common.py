@@ -58,7 +58,23 @@ def _repository(database_url: str, blob_root: str, key: bytes, create_folder: bo
     engine = make_engine(database_url, create_folder=create_folder)
     check_connection(engine, delays_s=())  # the task around it retries; a failure names the database
     ensure_schema(engine)
-    return Repository(engine, LocalBlobStore(blob_root), key)
+    repo = Repository(engine, LocalBlobStore(blob_root), key)
+    _MADE.append(repo)
+    return repo
+
+
+_MADE: list[Repository] = []
+
+
+def forget_repositories() -> None:
+    """Close this process's shared repositories (their engines' pools); the next tasks open new ones.
+
+    For a process that drops or replaces a database it has used (a benchmark that starts each run on
+    a fresh database): a cached engine would go on with the old schema or the deleted file.
+    """
+    _repository.cache_clear()
+    while _MADE:
+        _MADE.pop().engine.dispose()
 
 
 def repository(settings: StorageSettings) -> Repository:
