@@ -45,8 +45,7 @@ def geojson_geometries(geoms: Sequence[BaseGeometry], digits: int = DIGITS) -> l
     """:func:`geojson_geometry` of each of ``geoms``, rounded and oriented in one pass over them all."""
     if not geoms:
         return []
-    arr = np.empty(len(geoms), dtype=object)
-    arr[:] = list(geoms)
+    arr = np.asarray(list(geoms), dtype=object)
     done = shapely.orient_polygons(shapely.transform(arr, lambda xy: round_xy(xy, digits)))
     return [_geojson_of(g) for g in done]
 

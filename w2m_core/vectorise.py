@@ -110,12 +110,6 @@ def probability_confidences(
     return fp, tuple(door_confs), tuple(furn_confs)
 
 
-def _object_array(geoms: Sequence[BaseGeometry]) -> NDArray[np.object_]:
-    out = np.empty(len(geoms), dtype=object)
-    out[:] = list(geoms)
-    return out
-
-
 def _affine_all(
     geoms: Sequence[BaseGeometry], m: tuple[float, float, float, float, float, float]
 ) -> NDArray[np.object_]:
@@ -126,7 +120,7 @@ def _affine_all(
         x, y = xy.T
         return np.stack([a * x + b * y + xoff, d * x + e * y + yoff]).T
 
-    out: NDArray[np.object_] = shapely.transform(_object_array(geoms), coords)
+    out: NDArray[np.object_] = shapely.transform(np.asarray(list(geoms), dtype=object), coords)
     return out
 
 
@@ -175,7 +169,7 @@ def grid_to_plan(
                 if isinstance(part, Polygon) and part.area > 1e-9:
                     parts.append(part)
                     confs.append(cf)
-        furn_polys = shapely.set_precision(_object_array(parts), 1e-6).tolist()
+        furn_polys = shapely.set_precision(np.asarray(parts, dtype=object), 1e-6).tolist()
     door_list: list[LineString] = list(doors)
     return Plan(
         footprint=footprint,

@@ -81,8 +81,7 @@ def _clean_all(polys: list[Polygon]) -> list[Polygon]:
 
     Each GEOS step runs once on all the polygons; a polygon that would not stay one is kept as it is.
     """
-    arr = np.empty(len(polys), dtype=object)
-    arr[:] = polys
+    arr = np.asarray(polys, dtype=object)
     out = shapely.simplify(shapely.set_precision(arr, 1e-9), 0.0)
     ok = shapely.get_type_id(out) == shapely.GeometryType.POLYGON
     arr[ok] = shapely.orient_polygons(out[ok])
