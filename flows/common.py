@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import logging
 import os
+import weakref
 from collections.abc import Callable
 from typing import Any, ParamSpec, TypeVar
 
@@ -59,11 +60,12 @@ def _repository(database_url: str, blob_root: str, key: bytes, create_folder: bo
     check_connection(engine, delays_s=())  # the task around it retries; a failure names the database
     ensure_schema(engine)
     repo = Repository(engine, LocalBlobStore(blob_root), key)
-    _MADE.append(repo)
+    _MADE.add(repo)
     return repo
 
 
-_MADE: list[Repository] = []
+_MADE: weakref.WeakSet[Repository] = weakref.WeakSet()
+"""The repositories made and not yet collected (those the cache dropped go when unused)."""
 
 
 def forget_repositories() -> None:
@@ -73,8 +75,9 @@ def forget_repositories() -> None:
     a fresh database): a cached engine would go on with the old schema or the deleted file.
     """
     _repository.cache_clear()
-    while _MADE:
-        _MADE.pop().engine.dispose()
+    for repo in list(_MADE):
+        repo.engine.dispose()
+    _MADE.clear()
 
 
 def repository(settings: StorageSettings) -> Repository:

@@ -337,7 +337,7 @@ def _write_run(s: Session, jobs: Sequence[_Job], lock: bool) -> list[SavedPlan]:
     if frames:
         s.execute(update(WalkRow), [{"id": w, **to_room_columns(t)} for w, t in frames.items()])
     out: list[SavedPlan | None] = []
-    new: list[tuple[int, _Job]] = []
+    new: list[tuple[int, int, _Job]] = []  # (its place in out, version, job) of each new version
     rows: list[dict[str, Any]] = []
     for job in jobs:
         room_key, plan, ids, param_hash, h, p, _ = job
@@ -349,7 +349,7 @@ def _write_run(s: Session, jobs: Sequence[_Job], lock: bool) -> list[SavedPlan]:
             out.append(SavedPlan(room_key, current.id, current.version, created=False))
             continue
         version = (current.version if current is not None else 0) + 1
-        new.append((version, job))
+        new.append((len(out), version, job))
         out.append(None)
         rows.append(plan_row(room.id, version, plan, ids, param_hash, h, p))
         room.needs_replan = False
@@ -360,7 +360,7 @@ def _write_run(s: Session, jobs: Sequence[_Job], lock: bool) -> list[SavedPlan]:
         doors: list[dict[str, Any]] = []
         furniture: list[dict[str, Any]] = []
         walks: list[dict[str, Any]] = []
-        for plan_id, (_, (_, plan, ids, _, _, p, _)) in zip(plan_ids, new, strict=True):
+        for plan_id, (_, _, (_, plan, ids, _, _, p, _)) in zip(plan_ids, new, strict=True):
             doors += feature_rows(plan_id, "door", p["doors"], plan.door_confidences, "width_m", length_m)
             furniture += feature_rows(
                 plan_id, "furniture", p["furniture"], plan.furniture_confidences, "area_m2", area_m2
@@ -370,15 +370,11 @@ def _write_run(s: Session, jobs: Sequence[_Job], lock: bool) -> list[SavedPlan]:
             if values:
                 s.execute(insert(table), values)
         grids = []
-        for plan_id, (_, (_, plan, _, _, _, p, _)) in zip(plan_ids, new, strict=True):
+        for plan_id, (slot, version, (room_key, plan, _, _, _, p, _)) in zip(plan_ids, new, strict=True):
             grid = grid_row(plan, p["room_to_grid"])
             grid.plan_id = plan_id
             grids.append(grid)
+            out[slot] = SavedPlan(room_key, plan_id, version, created=True)
         s.add_all(grids)
-        written = iter(zip(plan_ids, new, strict=True))
-        for k, o in enumerate(out):
-            if o is None:
-                plan_id, (version, job) = next(written)
-                out[k] = SavedPlan(job[0], plan_id, version, created=True)
     s.flush()
     return [o for o in out if o is not None]
