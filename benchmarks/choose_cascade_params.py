@@ -8,7 +8,7 @@ sets of the element it decides:
 
 - ``straighten_min_run_cells`` and ``snap_walls_to_ends_m`` (walls): footprint IoU + doors F1;
 - ``door_threshold`` and ``endpoint_door_radius_m``: doors F1;
-- ``furniture_threshold``: furniture F1.
+- ``furniture_walk_clearance_m`` and ``furniture_threshold``: furniture F1.
 
 Usage::
 
@@ -38,8 +38,9 @@ from w2m_core.types import PreparedRoom
 GRID: list[tuple[str, list[Any], tuple[str, ...]]] = [
     ("straighten_min_run_cells", [0, 2], ("iou", "doors")),
     ("snap_walls_to_ends_m", [0.0, 0.5], ("iou", "doors")),
-    ("door_threshold", [0.2, 0.35, 0.5, 0.65, 0.8], ("doors",)),
+    ("door_threshold", [0.2, 0.35, 0.5, 0.65, 0.8, 0.85, 0.9, 0.95], ("doors",)),
     ("endpoint_door_radius_m", [0.0, 0.5, 1.0, 1.5], ("doors",)),
+    ("furniture_walk_clearance_m", [0.0, 0.1, 0.2, 0.3, 0.4], ("furniture",)),
     ("furniture_threshold", [0.05, 0.1, 0.2, 0.3, 0.4], ("furniture",)),
 ]
 
@@ -72,7 +73,11 @@ def main() -> None:
     ap.add_argument(
         "--set", action="append", default=[], help="NAME=VALUE: a parameter fixed before the sweep"
     )
+    ap.add_argument(
+        "--values", action="append", default=[], help="NAME=V1,V2,...: the values tried for a parameter"
+    )
     args = ap.parse_args()
+    tried = {k: v.split(",") for k, v in (x.split("=") for x in args.values)}
     models = load_cascade() if args.models is None else load_cascade(args.models)
     sets: list[Set] = []
     for root in args.data:
@@ -95,6 +100,8 @@ def main() -> None:
         if chosen_names is not None and name not in chosen_names:
             continue
         best, best_value = -1.0, getattr(params, name)
+        if name in tried:
+            values = [type(getattr(params, name))(v) for v in tried[name]]
         for value in values:
             s = _scores(models, replace(params, **{name: value}), sets)
             print(

@@ -17,10 +17,10 @@ and its first walk are those of the stored data set, walks 2-4 are new draws. Tw
   normal error of ``--geo-std-m`` per axis.
 
 Every room goes through :func:`w2m_core.pipeline.plan_prepared` with the shipped cascade, once per
-configuration ``POOLING:THRESHOLD[:DOOR_THRESHOLD[:FURNITURE_THRESHOLD]]`` of ``--configs``
-(``CascadeParams.door_pooling``, ``fused_interior_threshold``, the threshold on the shipped fused
-footprint network, and ``fused_door_threshold`` and ``fused_furniture_threshold``, by default
-``CascadeParams``'; the default ``mean:0.5`` is what ``w2m`` ships), and the plan, in the first walk's frame, is
+configuration ``POOLING:THRESHOLD[:DOOR_THRESHOLD[:FURNITURE_THRESHOLD[:POOLED_DOOR_THRESHOLD]]]``
+of ``--configs`` (``CascadeParams.door_pooling``, ``fused_interior_threshold``, the threshold on the
+shipped fused footprint network, ``fused_door_threshold``, ``fused_furniture_threshold`` and
+``pooled_door_threshold``, by default ``CascadeParams``'; the default ``mean:0.5`` is what ``w2m`` ships), and the plan, in the first walk's frame, is
 scored against the room (paper's metrics, :func:`w2m_core.metrics.score_plan`). ``--heuristic`` adds
 the heuristic baseline (each walk planned, plans merged). Registration runs in ``--workers``
 processes. One walk gives the same plan in both settings and under every configuration, so it is
@@ -136,9 +136,10 @@ def main() -> None:
     ap.add_argument(
         "--configs",
         default="mean:0.5",
-        help="comma-separated POOLING:THRESHOLD[:DOOR_THRESHOLD] (door pooling rule, fused interior "
-        "threshold, door threshold of rooms with several walks when the models have a fused door "
-        "network; default 0.5)",
+        help="comma-separated POOLING:THRESHOLD[:DOOR_THRESHOLD[:FURNITURE_THRESHOLD[:POOLED_DOOR_THRESHOLD]]] "
+        "(door pooling rule, fused interior threshold, door threshold of rooms with several walks when "
+        "the models have a fused door network, furniture threshold of such rooms, door threshold of "
+        "such rooms when their walks' door probabilities are pooled; module docstring)",
     )
     ap.add_argument("--heuristic", action="store_true", help="also score the heuristic baseline")
     ap.add_argument(
@@ -170,17 +171,19 @@ def main() -> None:
     torch.set_num_threads(2)
     models = load_cascade() if a.models is None else load_cascade(a.models)
     default = CascadeParams()
-    configs: list[tuple[DoorPooling, float, float, float]] = []
+    configs: list[tuple[DoorPooling, float, float, float, float | None]] = []
     for c in filter(None, a.configs.split(",")):
         pooling, threshold, *rest = c.split(":")
-        if pooling not in get_args(DoorPooling) or len(rest) > 2:
+        if pooling not in get_args(DoorPooling) or len(rest) > 3:
             ap.error(
-                f"--configs {c!r}: use POOLING:THRESHOLD[:DOOR_THRESHOLD[:FURNITURE_THRESHOLD]], pooling "
+                f"--configs {c!r}: use POOLING:THRESHOLD[:DOOR_THRESHOLD[:FURNITURE_THRESHOLD"
+                "[:POOLED_DOOR_THRESHOLD]]], pooling "
                 f"one of {', '.join(get_args(DoorPooling))}"
             )
         door = float(rest[0]) if rest else default.fused_door_threshold
         furniture = float(rest[1]) if len(rest) > 1 else default.fused_furniture_threshold
-        configs.append((cast(DoorPooling, pooling), float(threshold), door, furniture))
+        pooled = float(rest[2]) if len(rest) > 2 else default.pooled_door_threshold
+        configs.append((cast(DoorPooling, pooling), float(threshold), door, furniture, pooled))
     indices = [10 * k + SPLIT_REMAINDER[a.split] for k in range(a.rooms)]
     t0 = time.perf_counter()
     if a.cache is not None and a.cache.is_file():
@@ -206,7 +209,8 @@ def main() -> None:
         (
             f"cascade, doors {p}, interior >= {t:g}"
             + (f", fused doors >= {d:g}" if d != default.fused_door_threshold else "")
-            + (f", fused furniture >= {f:g}" if f != default.fused_furniture_threshold else ""),
+            + (f", fused furniture >= {f:g}" if f != default.fused_furniture_threshold else "")
+            + (f", pooled doors >= {q:g}" if q != default.pooled_door_threshold else ""),
             cascade_method(
                 models,
                 CascadeParams(
@@ -214,11 +218,12 @@ def main() -> None:
                     fused_interior_threshold=t,
                     fused_door_threshold=d,
                     fused_furniture_threshold=f,
+                    pooled_door_threshold=q,
                 ),
             ),
             models.version,
         )
-        for p, t, d, f in configs
+        for p, t, d, f, q in configs
     ]
     if a.heuristic:
         methods.append(("heuristic", heuristic_method, BASELINE_VERSION))

@@ -28,6 +28,10 @@ class CascadeParams:
     furniture_threshold : calibrated furniture probability from which an interior cell is furniture;
         0.1, chosen on the validation rooms for the F1 of the paper's metric (docs/benchmarks.md: 0.5,
         the most probable label, under-calls a class that covers 10-35 % of a room).
+    furniture_walk_clearance_m : if > 0, no cell whose centre lies within this distance of a walk is
+        furniture (a cell that was walked through is not furniture, whatever the network says); read
+        off the inverse-distance map, so at most ``GridParams.idm_cutoff_m``; 0 leaves the network's
+        call.
     door_width_segments : doors are normalised to this many segments (4 = 1 m, paper Sec. 6).
     footprint : the MRF of the footprint regularisation.
     endpoint_door_radius_m : if > 0, a door is also put on the wall nearest to each end of the walk,
@@ -44,6 +48,10 @@ class CascadeParams:
     fused_door_threshold : calibrated door probability above which a segment of a room with several
         walks is a door, when ``CascadeModels.doors_fused`` classifies it (otherwise
         ``door_threshold`` applies); chosen on the validation rooms (docs/benchmarks.md).
+    pooled_door_threshold : calibrated door probability from which a segment of a room with several
+        walks is a door when the walks' door probabilities are pooled (no ``doors_fused``); ``None``:
+        ``door_threshold``. The maximum over more walks is higher by chance, so a room of several
+        walks may need a higher threshold (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
     fused_furniture_threshold : calibrated furniture probability from which an interior cell of a
         room with several fused walks is furniture (one walk: ``furniture_threshold``); chosen on
         the validation rooms (docs/benchmarks.md).
@@ -64,12 +72,14 @@ class CascadeParams:
 
     door_threshold: float = 0.8
     furniture_threshold: float = 0.1
+    furniture_walk_clearance_m: float = 0.0
     door_width_segments: int = 4
     footprint: FootprintRegParams = FootprintRegParams()
     endpoint_door_radius_m: float = 0.5
     door_pooling: DoorPooling = "max"
     fused_interior_threshold: float = 0.5
     fused_door_threshold: float = 0.5
+    pooled_door_threshold: float | None = None
     fused_furniture_threshold: float = 0.1
     fused_endpoint_door_radius_m: float = 0.0
     snap_walls_to_ends_m: float = 0.0
@@ -87,7 +97,17 @@ class CascadeParams:
             value = getattr(self, name)
             if not 0.0 < value < 1.0:
                 raise InvalidInputError(f"{name}={value}; it must lie in (0, 1)")
-        for name in ("snap_walls_to_ends_m", "endpoint_door_radius_m", "fused_endpoint_door_radius_m"):
+        if self.pooled_door_threshold is not None:
+            value = self.pooled_door_threshold
+            if not 0.0 < value < 1.0:
+                name = "pooled_door_threshold"
+                raise InvalidInputError(f"{name}={value}; it must lie in (0, 1)")
+        for name in (
+            "snap_walls_to_ends_m",
+            "endpoint_door_radius_m",
+            "fused_endpoint_door_radius_m",
+            "furniture_walk_clearance_m",
+        ):
             if not getattr(self, name) >= 0:
                 raise InvalidInputError(f"{name}={getattr(self, name)}; it must be >= 0")
         if self.straighten_min_run_cells < 0:

@@ -156,7 +156,12 @@ def run_cascade(
     for b, lp in enumerate(loops):
         pn = pool_door_probabilities(p_node_rooms[b], params.door_pooling)
         joint = n_walks[b] > 1 and models.doors_fused is not None
-        is_door = pn >= (params.fused_door_threshold if joint else params.door_threshold)
+        threshold = params.door_threshold
+        if joint:
+            threshold = params.fused_door_threshold
+        elif n_walks[b] > 1 and params.pooled_door_threshold is not None:
+            threshold = params.pooled_door_threshold
+        is_door = pn >= threshold
         radius = params.endpoint_door_radius_m if n_walks[b] == 1 else params.fused_endpoint_door_radius_m
         if radius > 0 and endpoints_m is not None:
             is_door |= endpoint_door_labels(lp, endpoints_m[b], radius)
@@ -177,7 +182,10 @@ def run_cascade(
     for b in range(x.shape[0]):
         interior = interiors[b]
         furn_threshold = params.furniture_threshold if n_walks[b] == 1 else params.fused_furniture_threshold
-        furn = drop_isolated_furniture(p_furn[b] >= furn_threshold, interior)
+        furn = p_furn[b] >= furn_threshold
+        if params.furniture_walk_clearance_m > 0:  # idm = 1 - d / cutoff: within the clearance of a walk
+            furn &= x[b] <= 1.0 - params.furniture_walk_clearance_m / grid.idm_cutoff_m
+        furn = drop_isolated_furniture(furn, interior)
         cells = np.where(furn, Cell.FURN, np.where(interior, Cell.IN, Cell.OUT)).astype(np.uint8)
         plan_grid = make_grid(cells, *door_masks[b], cell_size_m=grid.cell_size_m)
         conf = CellConfidence(

@@ -423,3 +423,44 @@ def test_the_v2_door_network_reads_each_walks_own_ends() -> None:
     # the room's far walls are more than 4 m away)
     assert float(nearest.max()) <= 2.0
     assert float(max(conf.door_prob_h.max(), conf.door_prob_v.max())) > 0.99
+
+
+class _FurnitureEverywhere(torch.nn.Module):
+    """A stand-in furniture network that calls every cell furniture."""
+
+    in_channels = 4
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        z = torch.zeros_like(x[:, :1])
+        return torch.cat([z, z + 5.0], dim=1)
+
+
+def test_walked_cells_are_not_furniture_within_the_clearance(models: CascadeModels) -> None:
+    """With a clearance, no furniture cell lies within it of the walk (idm > 1 - clearance / cutoff)."""
+    m = CascadeModels(_Everywhere(), models.doors, _FurnitureEverywhere(), "test").eval()  # type: ignore[arg-type]
+    idm = _idm_batch()[:1]
+    near = idm[0] > 0.5  # within 0.25 m of the walk (cut-off 0.5 m)
+    ((called, _),) = run_cascade(m, idm)
+    assert (called.cells[near] == Cell.FURN).any()  # the network's call, without a clearance
+    ((cleared, _),) = run_cascade(m, idm, CascadeParams(furniture_walk_clearance_m=0.25))
+    assert not (cleared.cells[near] == Cell.FURN).any()
+    far = called.interior & (idm[0] == 0)
+    assert np.array_equal(cleared.cells[far], called.cells[far])  # away from the walk, unchanged
+
+
+def test_the_pooled_door_threshold_applies_to_several_walks_only(models: CascadeModels) -> None:
+    idm = _idm_batch()[:1]
+    twice = [np.stack([idm[0], idm[0]])]
+    ((single, conf),) = run_cascade(models, idm, CascadeParams(door_threshold=0.3))
+    assert single.door_h.any() or single.door_v.any()
+    assert max(conf.door_prob_h.max(), conf.door_prob_v.max()) < 0.99
+    # None: a pooled room of two copies uses door_threshold, as one walk does
+    ((same, _),) = run_cascade(models, idm, CascadeParams(door_threshold=0.3), walk_idms=twice)
+    assert np.array_equal(same.seg_h, single.seg_h) and np.array_equal(same.seg_v, single.seg_v)
+    strict = CascadeParams(door_threshold=0.3, pooled_door_threshold=0.99)
+    ((pooled, _),) = run_cascade(models, idm, strict, walk_idms=twice)
+    assert not (pooled.door_h.any() or pooled.door_v.any())
+    ((alone, _),) = run_cascade(models, idm, strict)  # one walk: door_threshold still
+    assert np.array_equal(alone.seg_h, single.seg_h)
+    with pytest.raises(InvalidInputError, match="pooled_door_threshold"):
+        CascadeParams(pooled_door_threshold=1.0)
