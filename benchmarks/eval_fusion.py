@@ -18,8 +18,9 @@ and its first walk are those of the stored data set, walks 2-4 are new draws. Tw
 
 Every room goes through :func:`w2m_core.pipeline.plan_prepared` with the shipped cascade, once per
 configuration ``POOLING:THRESHOLD[:DOOR_THRESHOLD[:FURNITURE_THRESHOLD[:POOLED_DOOR_THRESHOLD]]]``
-of ``--configs`` (``CascadeParams.door_pooling``, ``fused_interior_threshold``, the threshold on the
-shipped fused footprint network, ``fused_door_threshold``, ``fused_furniture_threshold`` and
+of ``--configs`` (``CascadeParams.door_pooling``; the interior threshold of rooms with several walks,
+``fused_interior_threshold`` and ``single_network_fused_threshold``, whichever network reads the
+fused maps; ``fused_door_threshold``, ``fused_furniture_threshold`` and
 ``pooled_door_threshold``, by default ``CascadeParams``'; the default ``mean:0.5`` is what ``w2m`` ships), and the plan, in the first walk's frame, is
 scored against the room (paper's metrics, :func:`w2m_core.metrics.score_plan`). ``--heuristic`` adds
 the heuristic baseline (each walk planned, plans merged). Registration runs in ``--workers``
@@ -35,6 +36,7 @@ import pickle
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 from typing import cast, get_args
 
@@ -166,11 +168,20 @@ def main() -> None:
         "--registration-only", action="store_true", help="print how well the walks registered, plan nothing"
     )
     ap.add_argument("--models", type=Path, help="model folder (default: the shipped one)")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        help="NAME=VALUE: a CascadeParams field fixed for every configuration",
+    )
     ap.add_argument("--cache", type=Path, help="pickle of the prepared rooms: read if there, else written")
     a = ap.parse_args()
     torch.set_num_threads(2)
     models = load_cascade() if a.models is None else load_cascade(a.models)
     default = CascadeParams()
+    for fixed in a.set:
+        name, value = fixed.split("=")
+        default = replace(default, **{name: type(getattr(default, name))(value)})
     configs: list[tuple[DoorPooling, float, float, float, float | None]] = []
     for c in filter(None, a.configs.split(",")):
         pooling, threshold, *rest = c.split(":")
@@ -213,9 +224,11 @@ def main() -> None:
             + (f", pooled doors >= {q:g}" if q != default.pooled_door_threshold else ""),
             cascade_method(
                 models,
-                CascadeParams(
+                replace(
+                    default,
                     door_pooling=p,
                     fused_interior_threshold=t,
+                    single_network_fused_threshold=t,
                     fused_door_threshold=d,
                     fused_furniture_threshold=f,
                     pooled_door_threshold=q,

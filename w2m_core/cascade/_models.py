@@ -17,6 +17,13 @@ DoorPooling = Literal["max", "mean", "noisy_or", "fused"]
 """How the door probabilities of several walks of one room are pooled per boundary segment."""
 
 
+SINGLE_NETWORK_FUSED_THRESHOLD = 0.6
+"""Interior threshold for a room with several walks when the model set has no ``footprint_fused``
+(``w2m-cascade-2``): the single-walk network's calibrated probability on the fused maps. 0.6, chosen
+for ``w2m-cascade-2`` on the validation rooms (``benchmarks/eval_fusion.py``, docs/benchmarks.md);
+``w2m-cascade-1`` used 0.7."""
+
+
 @dataclass(frozen=True, slots=True)
 class CascadeParams:
     """Decision thresholds and post-processing of the cascade.
@@ -45,6 +52,9 @@ class CascadeParams:
     fused_interior_threshold : interior probability from which a cell is inside, for a room with
         several walks, read from ``CascadeModels.footprint_fused`` (one walk: 0.5 from the single-walk
         network, the paper's cascade); chosen on the validation rooms (docs/benchmarks.md).
+    single_network_fused_threshold : the same for a model set without ``footprint_fused``: the
+        single-walk network's calibrated probability on the fused maps (``SINGLE_NETWORK_FUSED_THRESHOLD``
+        by default).
     fused_door_threshold : calibrated door probability above which a segment of a room with several
         walks is a door, when ``CascadeModels.doors_fused`` classifies it (otherwise
         ``door_threshold`` applies); chosen on the validation rooms (docs/benchmarks.md).
@@ -78,6 +88,7 @@ class CascadeParams:
     endpoint_door_radius_m: float = 0.5
     door_pooling: DoorPooling = "max"
     fused_interior_threshold: float = 0.5
+    single_network_fused_threshold: float = SINGLE_NETWORK_FUSED_THRESHOLD
     fused_door_threshold: float = 0.5
     pooled_door_threshold: float | None = None
     fused_furniture_threshold: float = 0.1
@@ -91,6 +102,7 @@ class CascadeParams:
             "door_threshold",
             "furniture_threshold",
             "fused_interior_threshold",
+            "single_network_fused_threshold",
             "fused_door_threshold",
             "fused_furniture_threshold",
         ):
@@ -118,12 +130,6 @@ class CascadeParams:
             raise InvalidInputError(
                 f"door_pooling={self.door_pooling!r}; use one of {', '.join(get_args(DoorPooling))}"
             )
-
-
-SINGLE_NETWORK_FUSED_THRESHOLD = 0.7
-"""Interior threshold for a room with several walks when the model set has no ``footprint_fused``:
-the single-walk network's probabilities on a fused map, pulled back (chosen on the validation rooms
-before the fused network existed, docs/benchmarks.md)."""
 
 
 @dataclass(eq=False)

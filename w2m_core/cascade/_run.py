@@ -18,7 +18,7 @@ The networks were trained on single walks. A room with several registered walks 
   misplacements included (:mod:`w2m_core.synth.fused`), with its own temperature
   (``"interior_fused"``); a cell is inside from a calibrated probability of
   ``CascadeParams.fused_interior_threshold``. A model set without that network (older folders)
-  uses the single-walk one with the threshold ``SINGLE_NETWORK_FUSED_THRESHOLD`` (0.7);
+  uses the single-walk one with the threshold ``CascadeParams.single_network_fused_threshold``;
 - doors are classified on the boundary loop of that footprint. A model set with a door network for
   several walks (``CascadeModels.doors_fused``, trained on such rooms) builds **one graph per room**
   whose nodes read every walk (:func:`w2m_core.nn.build_walks_door_graph`: the fused map's features
@@ -51,7 +51,6 @@ from numpy.typing import NDArray
 
 from w2m_core.cascade._doors import door_probabilities, door_stage_maps, pool_door_probabilities
 from w2m_core.cascade._models import (
-    SINGLE_NETWORK_FUSED_THRESHOLD,
     CascadeModels,
     CascadeParams,
     class1_probability,
@@ -126,7 +125,7 @@ def run_cascade(
         fused_logits = fused_net(torch.from_numpy(x[several][:, None]))
         p_in[several] = class1_probability(fused_logits, t.get("interior_fused", 1.0)).numpy()
     fused_threshold = (
-        params.fused_interior_threshold if fused_net is not None else SINGLE_NETWORK_FUSED_THRESHOLD
+        params.fused_interior_threshold if fused_net is not None else params.single_network_fused_threshold
     )
     interiors = []
     for b in range(x.shape[0]):

@@ -236,7 +236,7 @@ class _Everywhere(torch.nn.Module):
 
 def test_rooms_with_several_walks_read_the_fused_footprint_network(models: CascadeModels) -> None:
     """One walk reads ``footprint``, several read ``footprint_fused``; without one, several walks
-    read ``footprint`` at the fixed legacy threshold, whatever ``fused_interior_threshold`` says."""
+    read ``footprint`` at ``single_network_fused_threshold``, whatever ``fused_interior_threshold`` says."""
     idm = _idm_batch()[:1]
     twice = [np.stack([idm[0], idm[0]])]
     m = _stand_in(models, _Everywhere())
@@ -248,7 +248,11 @@ def test_rooms_with_several_walks_read_the_fused_footprint_network(models: Casca
     ((at_07, _),) = run_cascade(legacy, idm, CascadeParams(fused_interior_threshold=0.7), walk_idms=twice)
     ((at_05, _),) = run_cascade(legacy, idm, CascadeParams(fused_interior_threshold=0.5), walk_idms=twice)
     assert np.array_equal(at_05.cells, at_07.cells)
-    assert at_07.interior.sum() < one.interior.sum()  # 0.7 is tighter than the one-walk 0.5
+    assert at_07.interior.sum() < one.interior.sum()  # the default 0.6 is tighter than the one-walk 0.5
+    # its own threshold: at 0.5, two copies of one walk give the one-walk footprint
+    loose = CascadeParams(single_network_fused_threshold=0.5)
+    ((same, _),) = run_cascade(legacy, idm, loose, walk_idms=twice)
+    assert np.array_equal(same.cells, one.cells)
 
 
 class _AllDoors(torch.nn.Module):
