@@ -16,8 +16,9 @@ def train_cmd(
         str,
         typer.Option(
             help="footprint, doors (after footprint), furniture, calibrate (after the others), or all of "
-            "them; footprint-fused and doors-fused fine-tune a paper-input (w2m-cascade-1) footprint "
-            "network for several walks"
+            "them; footprint-fused fine-tunes the footprint network for rooms of several walks (after "
+            "footprint; then calibrate), doors-fused trains a door network for them on a paper-input "
+            "(w2m-cascade-1) fused footprint network"
         ),
     ] = "all",
     data: Annotated[

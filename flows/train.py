@@ -77,7 +77,7 @@ __all__ = [
     "train_pix2pix",
 ]
 
-VERSION = "w2m-cascade-2"
+VERSION = "w2m-cascade-2.1"
 """The version of the models this training writes (its history: docs/benchmarks.md, design history)."""
 
 
@@ -114,10 +114,8 @@ def _done(out: Path, *names: str) -> None:
 
 
 def _unet(budget: TrainBudget, out: Path, file: str) -> UNet:
-    """A footprint U-Net (one input channel, two classes) of the budget's size with the weights of ``out / file``."""
-    net = UNet(1, 2, width=budget.width, levels=budget.levels)
-    net.load_state_dict(load_state(out / file))
-    return net
+    """A U-Net of the budget's size with the weights (and input and output channels) of ``out / file``."""
+    return training.unet_from_state(load_state(out / file), budget)
 
 
 def train_footprint(data_root: Path, out: Path, budget: TrainBudget, log: Log) -> None:
@@ -153,15 +151,17 @@ def train_fused_footprint(
     """The footprint network for several walks: stage 1's network fine-tuned on fused maps.
 
     Returns the fused validation maps and labels it chose its epoch on (for :func:`calibrate_fused`).
-    Only for a footprint network of the paper's input (``w2m-cascade-1``): the fused maps are
-    inverse-distance maps.
+    With ``budget.walk_channels`` (cascade v2) the network reads the fused walk channels, else the
+    fused inverse-distance map (``w2m-cascade-1``); ``footprint.pt`` must read the same.
     """
-    if budget.walk_channels:
+    state = load_state(out / STAGE_FILES["footprint"])
+    reads = int(next(v for v in state.values() if v.ndim == 4).shape[1])
+    if reads != (4 if budget.walk_channels else 1):
         raise InvalidInputError(
-            "footprint-fused fine-tunes a footprint network of the paper's input; w2m-cascade-2 reads the "
-            "walk channels and plans rooms of several walks with its single-walk networks on fused channels"
+            f"{out / STAGE_FILES['footprint']} reads {reads} input map(s), but the budget's fused maps have "
+            f"{4 if budget.walk_channels else 1}; set TrainBudget.walk_channels to match the footprint network"
         )
-    fp, history, val = training.fit_fused_footprint(load_state(out / STAGE_FILES["footprint"]), budget, log)
+    fp, history, val = training.fit_fused_footprint(state, budget, log)
     save_stage(out, FUSED_FILE, fp, history)
     return val
 
@@ -188,7 +188,13 @@ def train_fused_doors(data_root: Path, out: Path, budget: TrainBudget, log: Log)
     The fused footprint network must be in ``out``. Returns the validation graphs it chose its epoch
     on (for :func:`calibrate_fused_doors`).
     """
-    gcn, history, val_graphs = training.fit_fused_doors(load_state(out / FUSED_FILE), budget, log)
+    fused_state = load_state(out / FUSED_FILE)
+    if next(v for v in fused_state.values() if v.ndim == 4).shape[1] != 1:
+        raise InvalidInputError(
+            f"{out / FUSED_FILE} reads the walk channels (cascade v2); doors-fused trains on the loops of a "
+            "paper-input fused footprint network (w2m-cascade-1): cascade v2 pools its door network over the walks"
+        )
+    gcn, history, val_graphs = training.fit_fused_doors(fused_state, budget, log)
     save_stage(out, DOORS_FUSED_FILE, gcn, history)
     return val_graphs
 
@@ -218,11 +224,11 @@ def add_fused_footprint(out: Path, budget: TrainBudget, log: Log) -> dict[str, A
     folder whose other networks are already trained: they are not touched.
     """
     val = train_fused_footprint(out, out, budget, log)
-    _, t, ece = calibrate_fused(out, budget, log, val)
+    fp, t, ece = calibrate_fused(out, budget, log, val)
     keys = ("n_fused", "n_fused_val", "fused_epochs", "fused_lr")
-    return _amend(
-        out, budget, FUSED_FILE, "interior_fused", (t, ece), keys, ("fused", training.fused_data_card(budget))
-    )
+    data = ("fused", training.fused_data_card(budget))
+    architecture = {"footprint_fused_in_channels": fp.in_channels}
+    return _amend(out, budget, FUSED_FILE, "interior_fused", (t, ece), keys, data, architecture)
 
 
 def add_fused_doors(out: Path, budget: TrainBudget, log: Log) -> dict[str, Any]:

@@ -66,6 +66,8 @@ def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict
         "furniture_in_channels": models.furniture.in_channels,
         "door_node_features": models.doors.n_node_features,
     }
+    if models.footprint_fused is not None:
+        full["architecture"]["footprint_fused_in_channels"] = models.footprint_fused.in_channels
     if models.doors_fused is not None:
         full["architecture"]["doors_fused_node_features"] = models.doors_fused.n_node_features
     _write_card(out, full)
@@ -169,7 +171,12 @@ def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
         _load_checked(net, model_dir / FILES[name], card)
     fused = None
     if FUSED_FILE in card["sha256"]:
-        fused = UNet(1, 2, width=arch["footprint_width"], levels=arch["levels"])
+        fused = UNet(
+            int(arch.get("footprint_fused_in_channels", 1)),
+            2,
+            width=arch["footprint_width"],
+            levels=arch["levels"],
+        )
         _load_checked(fused, model_dir / FUSED_FILE, card)
     doors_fused = None
     if DOORS_FUSED_FILE in card["sha256"]:

@@ -19,16 +19,21 @@ from flows.train import (
     train_fused_footprint,
 )
 from w2m_core.errors import InvalidInputError
-from w2m_core.nn import DoorGCN, UNet, n_walks_node_features
+from w2m_core.nn import N_WALK_CHANNELS, DoorGCN, UNet, n_walks_node_features
 
 
-def test_fused_arrays_are_deterministic_and_labelled() -> None:
-    budget = TrainBudget(n_fused=4)
+@pytest.mark.parametrize("walk_channels", [False, True])
+def test_fused_arrays_are_deterministic_and_labelled(walk_channels: bool) -> None:
+    budget = TrainBudget(n_fused=4, walk_channels=walk_channels)
     x, y = fused_arrays(budget, "val", 3, workers=1)
     x2, y2 = fused_arrays(budget, "val", 3, workers=2)
-    assert x.shape == (3, 1, 64, 64) and y.shape == (3, 64, 64)
+    c = N_WALK_CHANNELS if walk_channels else 1
+    assert x.shape == (3, c, 64, 64) and y.shape == (3, 64, 64)
     assert np.array_equal(x, x2) and np.array_equal(y, y2)
-    assert set(np.unique(y)) == {0, 1} and float(x.max()) == 1.0
+    assert set(np.unique(y)) == {0, 1} and float(x[:, 0].max()) == 1.0
+    assert float(x.min()) >= 0.0 and float(x.max()) <= 1.0
+    if walk_channels:  # every room has walk ends and passes somewhere on its grid
+        assert all(float(x[b, 1].max()) > 0.5 and float(x[b, 3].max()) > 0 for b in range(3))
 
 
 def test_the_stage_fine_tunes_the_footprint_network_and_calibrates_it(tmp_path: Path) -> None:
@@ -45,10 +50,27 @@ def test_the_stage_fine_tunes_the_footprint_network_and_calibrates_it(tmp_path: 
     assert 0.0 < t < 100.0 and 0.0 <= ece["after"] <= 1.0 and ece["n"] > 0
 
 
-def test_the_stage_refuses_a_budget_of_walk_channels(tmp_path: Path) -> None:
-    """w2m-cascade-2's footprint network reads four maps; the fused stage fine-tunes a paper-input one."""
-    with pytest.raises(InvalidInputError, match="paper's input"):
+def test_the_stage_refuses_a_footprint_network_of_other_inputs(tmp_path: Path) -> None:
+    """A paper-input footprint network cannot be fine-tuned on the walk channels, nor the other way round."""
+    torch.save(UNet(1, 2, width=4).state_dict(), tmp_path / "footprint.pt")
+    with pytest.raises(InvalidInputError, match="reads 1 input map"):
         train_fused_footprint(tmp_path, tmp_path, TrainBudget(width=4, n_fused=8), lambda _: None)
+
+
+def test_the_stage_fine_tunes_a_walk_channel_network_on_fused_channels(tmp_path: Path) -> None:
+    """Cascade v2: the fused network reads the four fused walk channels; it trains, calibrates, loads."""
+    torch.manual_seed(0)
+    base = UNet(N_WALK_CHANNELS, 2, width=4)
+    torch.save(base.state_dict(), tmp_path / "footprint.pt")
+    budget = TrainBudget(width=4, n_fused=6, n_fused_val=3, fused_epochs=1)
+    vx, vy = train_fused_footprint(tmp_path, tmp_path, budget, lambda _: None)
+    assert vx.shape == (3, N_WALK_CHANNELS, 64, 64) and vy.shape == (3, 64, 64)
+    tuned = torch.load(tmp_path / FUSED_FILE, weights_only=True)
+    assert any(not torch.equal(tuned[k], v) for k, v in base.state_dict().items())  # it trained
+    fp, t, ece = calibrate_fused(tmp_path, budget, lambda _: None, (vx, vy))
+    assert fp.in_channels == N_WALK_CHANNELS and 0.0 < t < 100.0 and ece["n"] > 0
+    with pytest.raises(InvalidInputError, match="walk channels"):
+        train_fused_doors(tmp_path, tmp_path, budget, lambda _: None)
 
 
 def test_fused_door_rooms_are_deterministic_and_skip_the_footprint_rooms() -> None:

@@ -122,7 +122,8 @@ def run_cascade(
             models.footprint(torch.from_numpy(fp_in[single])), t["interior"]
         ).numpy()
     if fused_net is not None and several.any():
-        fused_logits = fused_net(torch.from_numpy(x[several][:, None]))
+        fused_in = x[several][:, None] if fused_net.in_channels == 1 else maps[several]
+        fused_logits = fused_net(torch.from_numpy(fused_in))
         p_in[several] = class1_probability(fused_logits, t.get("interior_fused", 1.0)).numpy()
     fused_threshold = (
         params.fused_interior_threshold if fused_net is not None else params.single_network_fused_threshold
@@ -203,7 +204,9 @@ def _walk_maps(
     walk_maps: Sequence[NDArray[np.floating]] | NDArray[np.floating] | None,
 ) -> NDArray[np.float32]:
     """(B, 4, n, n) walk channels when a network reads them, else an empty (B, 0, n, n) array."""
+    fused = models.footprint_fused
     needed = models.footprint.in_channels > 1 or models.furniture.in_channels > 4
+    needed = needed or (fused is not None and fused.in_channels > 1)
     if not needed:
         return np.zeros((x.shape[0], 0, *x.shape[1:]), np.float32)
     if walk_maps is None:

@@ -41,6 +41,8 @@ class FusedSample:
     n_walks : walks drawn for the room (2-4).
     n_fused : walks whose evidence is in ``idm`` (the first always).
     north_up : whether the walks were registered as north-up walks.
+    walks_grid : the fused walks where the registration put them (grid frame), in the order of
+        ``walk_idms``: what the walk channels of cascade v2 are drawn from.
     """
 
     sample: Sample
@@ -48,6 +50,7 @@ class FusedSample:
     n_walks: int
     n_fused: int
     north_up: bool
+    walks_grid: tuple[Walk, ...] = ()
 
     @property
     def idm(self) -> NDArray[np.float32]:
@@ -99,10 +102,10 @@ def fused_training_sample(index: int, spec: SampleSpec, rng: np.random.Generator
             turned_walk(w, float(rng.uniform(-np.pi, np.pi)), rng.uniform(-50.0, 50.0, 2)) for w in walks[1:]
         ]
     f = fuse_walks([FramedWalk(w, WalkFrame(north_up=north)) for w in moved], spec.grid)
-    maps = [s.idm[0]]
+    maps, placed = [s.idm[0]], [walks[0]]
     for k in range(1, n):
         if f.fused[k]:  # where the registration put walk k, in the first walk's (= the grid's) frame
-            placed = f.transform.apply_inverse(f.transforms[k].apply(moved[k].xy_m))
-            maps.append(walk_idm(Walk(moved[k].t_s, placed), spec.grid))
+            placed.append(Walk(moved[k].t_s, f.transform.apply_inverse(f.transforms[k].apply(moved[k].xy_m))))
+            maps.append(walk_idm(placed[-1], spec.grid))
     walk_idms = np.stack(maps).astype(np.float32)
-    return FusedSample(s, walk_idms, n, int(f.fused.sum()), north)
+    return FusedSample(s, walk_idms, n, int(f.fused.sum()), north, tuple(placed))

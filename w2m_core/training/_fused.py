@@ -30,6 +30,7 @@ FusedRoom = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 def _fused_job(job: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """A room's (1, n, n) fused map (the paper's input) and its interior labels."""
     from w2m_core.synth.dataset import SampleSpec
     from w2m_core.synth.fused import fused_training_sample
 
@@ -37,7 +38,25 @@ def _fused_job(job: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
     fs = fused_training_sample(
         index, SampleSpec(family="complex", seed=0), np.random.default_rng([seed, 9, index])
     )
-    return fs.idm, (fs.sample.grid.cells != Cell.OUT).astype(np.int64)
+    return fs.idm[None], (fs.sample.grid.cells != Cell.OUT).astype(np.int64)
+
+
+def _fused_channels_job(job: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """A room's (4, n, n) fused walk channels (cascade v2) and its interior labels.
+
+    The rooms and first walks of ``data/v2/complex`` (``--vary-ends``): walk ends on the door line,
+    further in, or mid-room, as the single-walk networks of cascade v2 learnt on.
+    """
+    from w2m_core.nn import room_walk_maps
+    from w2m_core.synth.dataset import SampleSpec
+    from w2m_core.synth.fused import fused_training_sample
+    from w2m_core.synth.walks import WalkEndParams
+
+    index, seed = job
+    spec = SampleSpec(family="complex", seed=0, ends=WalkEndParams())
+    fs = fused_training_sample(index, spec, np.random.default_rng([seed, 9, index]))
+    maps = room_walk_maps(fs.idm, fs.walks_grid, spec.grid)
+    return maps, (fs.sample.grid.cells != Cell.OUT).astype(np.int64)
 
 
 def _room_indices(split: str, n: int, skip: int = 0) -> list[int]:
@@ -59,13 +78,17 @@ def _map_rooms(job: Callable[[tuple[int, int]], T], indices: list[int], seed: in
 
 
 def fused_arrays(budget: TrainBudget, split: str, n: int, workers: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """(N, 1, n, n) fused maps and (N, n, n) interior labels of the first ``n`` rooms of a split.
+    """(N, C, n, n) fused maps and (N, n, n) interior labels of the first ``n`` rooms of a split.
 
     Rooms of the ``complex`` family (seed 0, the rooms of ``data/complex``) with four walks each, 2-4
     of them registered and fused as at inference; deterministic in ``budget.seed`` and the room index.
+    With ``budget.walk_channels`` (cascade v2), the fused walk channels (C = 4,
+    :func:`w2m_core.nn.room_walk_maps`) of walks whose ends vary as in ``data/v2``; else the fused
+    inverse-distance map (C = 1).
     """
-    res = _map_rooms(_fused_job, _room_indices(split, n), budget.seed, workers)
-    return np.stack([r[0] for r in res])[:, None], np.stack([r[1] for r in res])
+    job = _fused_channels_job if budget.walk_channels else _fused_job
+    res = _map_rooms(job, _room_indices(split, n), budget.seed, workers)
+    return np.stack([r[0] for r in res]), np.stack([r[1] for r in res])
 
 
 def _fused_door_job(job: tuple[int, int]) -> FusedRoom:
@@ -127,6 +150,8 @@ def fused_data_card(budget: TrainBudget) -> dict[str, Any]:
         "rooms": {"train": budget.n_fused, "val": budget.n_fused_val},
         "walks_per_room": "2-4 of 4, registered (north-up with an 8.3 degree heading error, or any heading)",
         "generator": "w2m_core.synth.fused.fused_training_sample",
+        "walk_ends": "varied (w2m_core.synth.walks.WalkEndParams())" if budget.walk_channels else "planners'",
+        "inputs": "walk channels, fused (4)" if budget.walk_channels else "fused inverse-distance map (1)",
         "init": "footprint.pt",
         "epochs": budget.fused_epochs,
         "lr": budget.fused_lr,

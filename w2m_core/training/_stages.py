@@ -171,7 +171,7 @@ def fit_furniture(
 
 
 FusedValidation = tuple[np.ndarray, np.ndarray]
-"""(N, 1, n, n) fused validation maps and their (N, n, n) interior labels."""
+"""(N, C, n, n) fused validation maps (C = 4: the walk channels) and their (N, n, n) interior labels."""
 
 
 def fit_fused_footprint(
@@ -185,7 +185,7 @@ def fit_fused_footprint(
     x, y = fused_arrays(budget, "train", budget.n_fused)
     vx, vy = fused_arrays(budget, "val", budget.n_fused_val)
     log(f"{len(x)} fused training maps, {len(vx)} validation maps ({time.perf_counter() - t0:.0f} s)")
-    fp = UNet(1, 2, width=budget.width, levels=budget.levels)
+    fp = UNet(int(x.shape[1]), 2, width=budget.width, levels=budget.levels)
     fp.load_state_dict(footprint)
     h = train_unet(
         fp,
