@@ -51,9 +51,10 @@ data/v2/measured/manifest.json: | $(STAMP)
 
 data: $(DATASETS)
 
-# The shipped models (w2m-cascade-2), one thread per process: the furniture U-Net beside the footprint
+# The shipped models (w2m-cascade-2.1), one thread per process: the furniture U-Net beside the footprint
 # U-Net; then the door GCN (it learns on the footprint U-Net's predicted loops) beside the pix2pix-like
-# baseline; then one temperature per stage is fitted on the validation split and the model card is
+# baseline; then the footprint network for rooms of several walks is fine-tuned from the footprint
+# U-Net on fused walk channels; then one temperature per stage is fitted on the validation split and the model card is
 # written. Every epoch is checkpointed in checkpoints/ (ignored): run `make train` again after an
 # interruption and each stage resumes from its last finished epoch.
 train: $(DATASETS)
@@ -64,6 +65,7 @@ train: $(DATASETS)
 	$(BIN)/w2m train --stage pix2pix --data data/v2 --threads 1 > logs/train-pix2pix.log 2>&1 & ppid=$$!; \
 	$(BIN)/w2m train --stage doors --data data/v2 --threads 1 > logs/train-doors.log 2>&1; s=$$?; \
 	wait $$ppid && [ $$s = 0 ] || exit 1
+	$(BIN)/w2m train --stage footprint-fused --data data/v2 --threads 2 > logs/train-footprint-fused.log 2>&1
 	$(BIN)/w2m train --stage calibrate --data data/v2 --threads 2 | tee logs/train-calibrate.log
 
 eval: $(STAMP)
