@@ -21,8 +21,8 @@ configuration ``POOLING:THRESHOLD[:DOOR_THRESHOLD[:FURNITURE_THRESHOLD[:POOLED_D
 of ``--configs`` (``CascadeParams.door_pooling``; the interior threshold of rooms with several walks,
 ``fused_interior_threshold`` and ``single_network_fused_threshold``, whichever network reads the
 fused maps; ``fused_door_threshold``, ``fused_furniture_threshold`` and
-``pooled_door_threshold``, by default ``CascadeParams``'; the default ``max:0.6`` is what ``w2m`` ships for
-``w2m-cascade-2``; ``--set NAME=VALUE`` fixes any other ``CascadeParams`` field), and the plan, in the first walk's frame, is
+``pooled_door_threshold``, by default ``CascadeParams``'; the default ``max:0.5`` is what ``w2m`` ships for
+``w2m-cascade-2.1``; ``--set NAME=VALUE`` fixes any other ``CascadeParams`` field), and the plan, in the first walk's frame, is
 scored against the room (paper's metrics, :func:`w2m_core.metrics.score_plan`). ``--heuristic`` adds
 the heuristic baseline (each walk planned, plans merged). Registration runs in ``--workers``
 processes. One walk gives the same plan in both settings and under every configuration, so it is
@@ -138,7 +138,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument(
         "--configs",
-        default="max:0.6",
+        default="max:0.5",
         help="comma-separated POOLING:THRESHOLD[:DOOR_THRESHOLD[:FURNITURE_THRESHOLD[:POOLED_DOOR_THRESHOLD]]] "
         "(door pooling rule, fused interior threshold, door threshold of rooms with several walks when "
         "the models have a fused door network, furniture threshold of such rooms, door threshold of "

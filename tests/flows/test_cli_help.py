@@ -33,7 +33,7 @@ COMMANDS = _commands(typer.main.get_command(app))
 def test_version_names_the_package_and_its_models() -> None:
     r = runner.invoke(app, ["--version"])
     assert r.exit_code == 0, r.output
-    assert r.output.strip() == f"walk2map {version('walk2map')} (shipped models: w2m-cascade-2)"
+    assert r.output.strip() == f"walk2map {version('walk2map')} (shipped models: w2m-cascade-2.1)"
 
 
 def test_every_command_is_listed() -> None:

@@ -116,8 +116,10 @@ def test_the_paper_input_models_have_fused_footprint_and_door_networks() -> None
 
 def test_the_shipped_v2_models_read_the_walk_channels_and_its_ends() -> None:
     card = read_card()
-    assert card["version"] == "w2m-cascade-2"
+    assert card["version"] == "w2m-cascade-2.1"
     models = load_cascade()
+    assert models.footprint_fused is not None and models.footprint_fused.in_channels == N_WALK_CHANNELS
+    assert models.doors_fused is None  # several walks: the door network pooled over the walks
     assert models.footprint.in_channels == N_WALK_CHANNELS
     assert models.furniture.in_channels == N_WALK_CHANNELS + 3
     assert models.doors.n_node_features == N_NODE_FEATURES + N_END_FEATURES
@@ -131,10 +133,13 @@ def test_a_v2_model_set_round_trips_with_its_input_widths(tmp_path: Path) -> Non
         DoorGCN(n_node_features=N_NODE_FEATURES + N_END_FEATURES),
         UNet(N_WALK_CHANNELS + 3, 2, width=4),
         "t-2",
+        footprint_fused=UNet(N_WALK_CHANNELS, 2, width=4),
     ).eval()
     save_cascade(m, tmp_path, CARD)
     loaded = load_cascade(tmp_path)
     assert loaded.footprint.in_channels == 4 and loaded.furniture.in_channels == 7
+    assert loaded.footprint_fused is not None and loaded.footprint_fused.in_channels == N_WALK_CHANNELS
+    assert read_card(tmp_path)["architecture"]["footprint_fused_in_channels"] == N_WALK_CHANNELS
     assert loaded.doors.n_node_features == N_NODE_FEATURES + N_END_FEATURES
     for a, b in zip(m.doors.state_dict().values(), loaded.doors.state_dict().values(), strict=True):
         assert torch.equal(a, b)

@@ -19,9 +19,10 @@ DoorPooling = Literal["max", "mean", "noisy_or", "fused"]
 
 SINGLE_NETWORK_FUSED_THRESHOLD = 0.6
 """Interior threshold for a room with several walks when the model set has no ``footprint_fused``
-(``w2m-cascade-2``): the single-walk network's calibrated probability on the fused maps. 0.6, chosen
-for ``w2m-cascade-2`` on the validation rooms (``benchmarks/eval_fusion.py``, docs/benchmarks.md);
-``w2m-cascade-1`` used 0.7."""
+(``w2m-cascade-2`` as released, ``w2m-cascade-1``): the single-walk network's calibrated probability
+on the fused maps. 0.6, chosen with the networks of ``w2m-cascade-2`` on the validation rooms
+(``benchmarks/eval_fusion.py``, docs/benchmarks.md); ``w2m-cascade-1`` used 0.7. The shipped
+``w2m-cascade-2.1`` has a ``footprint_fused`` and reads ``fused_interior_threshold``."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,7 +52,8 @@ class CascadeParams:
         ``w2m-cascade-2`` on validation rooms (``benchmarks/eval_fusion.py``, docs/benchmarks.md).
     fused_interior_threshold : interior probability from which a cell is inside, for a room with
         several walks, read from ``CascadeModels.footprint_fused`` (one walk: 0.5 from the single-walk
-        network, the paper's cascade); chosen on the validation rooms (docs/benchmarks.md).
+        network, the paper's cascade); 0.5, chosen on the validation rooms for ``w2m-cascade-1.2`` and
+        again for ``w2m-cascade-2.1`` (docs/benchmarks.md).
     single_network_fused_threshold : the same for a model set without ``footprint_fused``: the
         single-walk network's calibrated probability on the fused maps (``SINGLE_NETWORK_FUSED_THRESHOLD``
         by default).

@@ -468,3 +468,28 @@ def test_the_pooled_door_threshold_applies_to_several_walks_only(models: Cascade
     assert np.array_equal(alone.seg_h, single.seg_h)
     with pytest.raises(InvalidInputError, match="pooled_door_threshold"):
         CascadeParams(pooled_door_threshold=1.0)
+
+
+class _RecordsInput(torch.nn.Module):
+    """A stand-in fused footprint network of the walk channels that keeps the shape it was given."""
+
+    in_channels = N_WALK_CHANNELS
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.shapes: list[tuple[int, ...]] = []
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        self.shapes.append(tuple(x.shape))
+        return torch.cat([torch.zeros_like(x[:, :1]), 5.0 * x[:, :1] - 2.0], dim=1)
+
+
+def test_a_walk_channel_fused_network_reads_the_fused_walk_channels() -> None:
+    """Cascade v2.1: rooms of several walks go to a fused network of four input maps; one walk does not."""
+    fused = _RecordsInput()
+    m = _v2_models()
+    m.footprint_fused = fused  # type: ignore[assignment]
+    loop = rectangle_loop(4, 3)
+    plans = plan_many([[loop], [loop, rectangle_loop(4, 3)]], cascade_method(m), m.version)
+    assert fused.shapes == [(1, N_WALK_CHANNELS, 64, 64)]  # the two-walk room only
+    assert plans[1].grid.interior.any() and plans[1].n_walks == 2
