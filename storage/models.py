@@ -50,11 +50,11 @@ def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict
     sums = {}
     for name, net in nets.items():
         path = out / FILES[name]
-        torch.save(net.state_dict(), path)
+        _save_unless_same(net, path)
         sums[FILES[name]] = sha256_of(path)
     for file, optional in ((FUSED_FILE, models.footprint_fused), (DOORS_FUSED_FILE, models.doors_fused)):
         if optional is not None:
-            torch.save(optional.state_dict(), out / file)
+            _save_unless_same(optional, out / file)
             sums[file] = sha256_of(out / file)
     for extra in EXTRA_FILES:
         if (out / extra).is_file():
@@ -72,6 +72,24 @@ def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict
         full["architecture"]["doors_fused_node_features"] = models.doors_fused.n_node_features
     _write_card(out, full)
     return full
+
+
+def _save_unless_same(net: torch.nn.Module, path: Path) -> None:
+    """Write a network's state dict to ``path``, unless the file there already holds exactly these tensors.
+
+    Calibration reloads and re-saves networks it does not change; ``torch.save`` of equal tensors need
+    not give equal bytes, and a shipped file's sha256 should change only with its weights.
+    """
+    state = net.state_dict()
+    if path.is_file():
+        try:
+            old = load_state(path)
+        except (RuntimeError, OSError, EOFError, ValueError):  # a damaged or foreign file: replaced
+            old = None
+        unchanged = old is not None and old.keys() == state.keys()
+        if unchanged and old is not None and all(torch.equal(old[k], v) for k, v in state.items()):
+            return
+    torch.save(state, path)
 
 
 def _write_card(model_dir: Path, card: dict[str, Any]) -> None:

@@ -51,6 +51,22 @@ def test_round_trip_gives_identical_predictions(tmp_path: Path) -> None:
     assert np.array_equal(a[1].interior_prob, b[1].interior_prob)
 
 
+def test_saving_again_keeps_the_files_of_unchanged_networks(tmp_path: Path) -> None:
+    """A network saved again with the same tensors keeps its file (and sha256); a changed one is rewritten."""
+    m = _models().eval()
+    first = save_cascade(m, tmp_path, CARD)
+    (tmp_path / "doors.pt").write_bytes((tmp_path / "doors.pt").read_bytes())  # same bytes, new mtime
+    stamp = (tmp_path / "doors.pt").stat().st_mtime_ns
+    again = save_cascade(load_cascade(tmp_path), tmp_path, CARD)
+    assert again["sha256"] == first["sha256"] and (tmp_path / "doors.pt").stat().st_mtime_ns == stamp
+    with torch.no_grad():
+        m.furniture.head.weight.add_(1.0)
+    changed = save_cascade(m, tmp_path, CARD)
+    assert changed["sha256"]["furniture.pt"] != first["sha256"]["furniture.pt"]
+    assert changed["sha256"]["doors.pt"] == first["sha256"]["doors.pt"]
+    assert torch.equal(load_cascade(tmp_path).furniture.head.weight, m.furniture.head.weight)
+
+
 def test_tampered_weights_are_refused(tmp_path: Path) -> None:
     save_cascade(_models(), tmp_path, CARD)
     with (tmp_path / "doors.pt").open("ab") as f:
