@@ -33,6 +33,7 @@ first walk ("one walk twice"), i.e. one walk's evidence under the fused interior
 from __future__ import annotations
 
 import argparse
+import functools
 import pickle
 import time
 from collections.abc import Sequence
@@ -47,12 +48,14 @@ import torch
 from storage.models import load_cascade
 from w2m_core.baseline import BASELINE_VERSION, heuristic_method
 from w2m_core.cascade import CascadeParams, DoorPooling, cascade_method
-from w2m_core.fusion import MIN_MARGIN
+from w2m_core.fusion import END_WEIGHT, MIN_MARGIN
 from w2m_core.geo import GeoAnchor, local_m_to_lonlat
 from w2m_core.metrics import aggregate_scores, score_plan
-from w2m_core.pipeline import plan_prepared, prepare_walks
+from w2m_core.pipeline import plan_prepared
+from w2m_core.pipeline import prepare_walks as _prepare_walks
 from w2m_core.synth.dataset import Sample, SampleSpec, make_sample
 from w2m_core.synth.fused import turned_walk
+from w2m_core.synth.walks import WalkEndParams
 from w2m_core.types import FramedWalk, PreparedRoom, RoomRegistration, Walk, WalkFrame
 
 WALK_COUNTS = (1, 2, 4)
@@ -71,11 +74,14 @@ def _north_up_moved(w: Walk, turn_rad: float, rng: np.random.Generator) -> Walk:
 
 
 def _prepare_room(
-    job: tuple[int, int, str, float, float],
+    job: tuple[int, int, str, float, float, float, bool],
 ) -> tuple[Sample, dict[tuple[str, int], PreparedRoom]]:
     """A room with four walks and its prepared inputs for every setting and walk count."""
-    index, seed, family, north_std_deg, geo_std_m = job
-    s = make_sample(index, SampleSpec(family=family, seed=seed, walks_per_room=max(WALK_COUNTS)))  # type: ignore[arg-type]
+    index, seed, family, north_std_deg, geo_std_m, end_weight, vary_ends = job
+    ends = WalkEndParams() if vary_ends else None
+    spec = SampleSpec(family=family, seed=seed, walks_per_room=max(WALK_COUNTS), ends=ends)  # type: ignore[arg-type]
+    s = make_sample(index, spec)
+    prepare_walks = functools.partial(_prepare_walks, end_weight=end_weight)
     rng = np.random.default_rng([1, index])  # the random frames, the same whatever the worker
     moved = [s.walks[0], *(_moved(w, rng) for w in s.walks[1:])]
     prepared = {("oracle", n): prepare_walks(s.walks[:n], same_frame=True) for n in WALK_COUNTS}
@@ -175,6 +181,17 @@ def main() -> None:
         default=[],
         help="NAME=VALUE: a CascadeParams field fixed for every configuration",
     )
+    ap.add_argument(
+        "--end-weight",
+        type=float,
+        default=END_WEIGHT,
+        help="weight of the walks' ends in their registration (w2m_core.fusion.END_WEIGHT)",
+    )
+    ap.add_argument(
+        "--vary-ends",
+        action="store_true",
+        help="walk ends vary as in data/v2 (on the door line, further in, or mid-room) instead of the planners'",
+    )
     ap.add_argument("--cache", type=Path, help="pickle of the prepared rooms: read if there, else written")
     a = ap.parse_args()
     torch.set_num_threads(2)
@@ -205,7 +222,10 @@ def main() -> None:
             rooms = list(
                 pool.map(
                     _prepare_room,
-                    [(i, a.seed, a.family, a.north_up_std_deg, a.geo_std_m) for i in indices],
+                    [
+                        (i, a.seed, a.family, a.north_up_std_deg, a.geo_std_m, a.end_weight, a.vary_ends)
+                        for i in indices
+                    ],
                     chunksize=8,
                 )
             )

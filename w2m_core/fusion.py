@@ -109,9 +109,32 @@ class FusedWalks:
 REGISTRATION_CUTOFF_M = 1.0  # a wider, smoother cone than the network input's 0.5 m for registration
 
 
-def _reg_map(walk_grid: Walk, params: GridParams) -> NDArray[np.float64]:
+END_SIGMA_M = 0.3
+"""Standard deviation of the bump at each end of a walk in the registration map (``end_weight``)."""
+
+END_WEIGHT = 0.0
+"""Weight of the walks' ends in the registration map (:func:`register_candidates`); 0: the walks'
+shapes alone (docs/benchmarks.md measures what the ends add)."""
+
+
+def _end_bumps(
+    xy_m: NDArray[np.float64], x_m: NDArray[np.float64], y_m: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """The larger of two Gaussian bumps (``END_SIGMA_M``) at a walk's first and last point, on points (x, y)."""
+    out = np.zeros(x_m.shape)
+    for px, py in (xy_m[0], xy_m[-1]):
+        out = np.maximum(out, np.exp(-((x_m - px) ** 2 + (y_m - py) ** 2) / (2 * END_SIGMA_M**2)))
+    return out
+
+
+def _reg_map(walk_grid: Walk, params: GridParams, end_weight: float = 0.0) -> NDArray[np.float64]:
     wide = GridParams(params.n_cells, params.cell_size_m, REGISTRATION_CUTOFF_M, params.margin_cells)
-    return walk_idm(walk_grid, wide).astype(np.float64)
+    out = walk_idm(walk_grid, wide).astype(np.float64)
+    if end_weight > 0:
+        centres = (np.arange(params.n_cells) + 0.5) * params.cell_size_m
+        x_m, y_m = np.meshgrid(centres, centres)
+        out = out + end_weight * _end_bumps(walk_grid.xy_m, x_m, y_m)
+    return out
 
 
 class _TurnedMap:
@@ -122,7 +145,7 @@ class _TurnedMap:
     finds the same poses both ways (docs/benchmarks.md).
     """
 
-    def __init__(self, walk_grid: Walk, params: GridParams, factor: int = 2) -> None:
+    def __init__(self, walk_grid: Walk, params: GridParams, factor: int = 2, end_weight: float = 0.0) -> None:
         self.params = params
         self.pad_m = REGISTRATION_CUTOFF_M
         self.fine_m = params.cell_size_m / factor
@@ -130,6 +153,10 @@ class _TurnedMap:
         self.map = inverse_distance_map(
             walk_grid.xy_m + self.pad_m, n_fine, self.fine_m, REGISTRATION_CUTOFF_M
         ).astype(np.float64)
+        if end_weight > 0:
+            fine = (np.arange(n_fine) + 0.5) * self.fine_m - self.pad_m
+            fx, fy = np.meshgrid(fine, fine)
+            self.map += end_weight * _end_bumps(walk_grid.xy_m, fx, fy)
         centres = (np.arange(params.n_cells) + 0.5) * params.cell_size_m
         self.x_m, self.y_m = np.meshgrid(centres, centres)
 
@@ -178,6 +205,7 @@ def register_to(
     params: GridParams,
     turn_window_rad: tuple[float, float] | None = None,
     shift_window_m: tuple[tuple[float, float], float] | None = None,
+    end_weight: float = END_WEIGHT,
 ) -> Registration:
     """The rotation and shift (a grid-frame transform) that best lay a walk on another.
 
@@ -190,7 +218,12 @@ def register_to(
     ``ref_walk``, its score and its margin.
     """
     return register_candidates(
-        ref_walk, walk_grid, params, turn_window_rad=turn_window_rad, shift_window_m=shift_window_m
+        ref_walk,
+        walk_grid,
+        params,
+        turn_window_rad=turn_window_rad,
+        shift_window_m=shift_window_m,
+        end_weight=end_weight,
     )[0]
 
 
@@ -201,6 +234,7 @@ def register_candidates(
     n_candidates: int = 3,
     turn_window_rad: tuple[float, float] | None = None,
     shift_window_m: tuple[tuple[float, float], float] | None = None,
+    end_weight: float = END_WEIGHT,
 ) -> list[Registration]:
     """The best few distinct placements of a walk on another, best first.
 
@@ -223,6 +257,9 @@ def register_candidates(
     shift_window_m : ``((dx, dy), radius)``: only shifts (after the turn about the grid centre)
         within ``radius`` metres of ``(dx, dy)`` are searched (the walks' positions known, e.g.
         georeferenced); ``None``, or a window that holds no shift of the grid: every shift.
+    end_weight : if > 0, each map also holds a Gaussian bump (``END_SIGMA_M``) of this height at its
+        walk's first and last point: walks that begin and end at the room's doors are pulled onto
+        each other's ends (their entries and exits meet at the doors), besides their shapes.
 
     Returns
     -------
@@ -232,10 +269,10 @@ def register_candidates(
     """
     half = params.size_m / 2
     c = params.cell_size_m
-    ref = _reg_map(ref_walk, params)
+    ref = _reg_map(ref_walk, params, end_weight)
     ref_energy = float((ref**2).sum())
 
-    moving = _TurnedMap(walk_grid, params)
+    moving = _TurnedMap(walk_grid, params, end_weight=end_weight)
     n_cells = params.n_cells
     allowed = None
     if shift_window_m is not None:
@@ -348,6 +385,7 @@ def fuse_walks(
     same_frame: bool = False,
     min_margin: float = MIN_MARGIN,
     geo_tolerance_m: float = GEO_TOLERANCE_M,
+    end_weight: float = END_WEIGHT,
 ) -> FusedWalks:
     """Register walks of one room to the first and fuse their inverse-distance maps.
 
@@ -369,6 +407,7 @@ def fuse_walks(
         place puts walls, doors and furniture in the wrong place. 0 fuses every walk.
     geo_tolerance_m : how far, metres, the registration may move an anchored walk from where its
         georeference puts it (the position error of the fixes).
+    end_weight : weight of the walks' ends in the registration (:func:`register_candidates`).
 
     Returns
     -------
@@ -388,6 +427,8 @@ def fuse_walks(
         raise InvalidInputError("no walk given; pass at least one walk of the room")
     if not geo_tolerance_m > 0:
         raise InvalidInputError(f"geo_tolerance_m={geo_tolerance_m}; it must be positive")
+    if not end_weight >= 0:
+        raise InvalidInputError(f"end_weight={end_weight}; it must be >= 0 (0: the walks' shapes alone)")
     room = [framed(w) for w in walks]
     north = [w.frame.north_up for w in room]
     geo = [w.frame.anchor for w in room]
@@ -413,7 +454,9 @@ def fuse_walks(
                 window = (prior.rotation_rad, np.deg2rad(NORTH_UP_TOLERANCE_DEG))
                 centre = prior.apply(np.array([[half, half]]))[0] - half
                 shift = ((float(centre[0]), float(centre[1])), float(geo_tolerance_m))
-            reg = register_to(first, aligned, params, turn_window_rad=window, shift_window_m=shift)
+            reg = register_to(
+                first, aligned, params, turn_window_rad=window, shift_window_m=shift, end_weight=end_weight
+            )
             grid_walks.append(Walk(aligned.t_s, reg.transform.apply(aligned.xy_m)))
             transforms.append(reg.transform.compose(tf))
             scores.append(reg.score)

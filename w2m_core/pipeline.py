@@ -23,7 +23,7 @@ from collections.abc import Sequence
 
 from w2m_core.baseline import BASELINE_VERSION, heuristic_method
 from w2m_core.errors import InvalidInputError
-from w2m_core.fusion import MIN_MARGIN, FusedWalks, fuse_walks
+from w2m_core.fusion import END_WEIGHT, MIN_MARGIN, FusedWalks, fuse_walks
 from w2m_core.grid import MAX_PLAN_SAMPLES, align_walk, bounded_walk, walk_idm
 from w2m_core.params import GridParams
 from w2m_core.types import (
@@ -56,6 +56,7 @@ def prepare_walks(
     same_frame: bool = False,
     min_margin: float = MIN_MARGIN,
     orientation_rad: float | None = None,
+    end_weight: float = END_WEIGHT,
 ) -> PreparedRoom:
     """Prepare a room's walks: one walk as :func:`prepare_walk`, several fused in the first one's frame.
 
@@ -70,6 +71,7 @@ def prepare_walks(
         (:func:`w2m_core.fusion.fuse_walks`).
     orientation_rad : a one-walk room's orientation (the walk is turned by minus it); ``None``: the
         walk's dominant orientation. Rooms of several walks are aligned by their first walk's.
+    end_weight : weight of the walks' ends in their registration (:func:`w2m_core.fusion.fuse_walks`).
 
     A walk of more than :data:`~w2m_core.grid.MAX_PLAN_SAMPLES` samples is planned from an evenly
     thinned copy (:func:`w2m_core.grid.decimate_walk`), so that planning time stays bounded.
@@ -87,7 +89,8 @@ def prepare_walks(
     if len(walks) == 1:
         rotation = None if orientation_rad is None else -float(orientation_rad)
         return prepare_walk(framed(walks[0]).walk, params, rotation)
-    return prepared_from_fused(fuse_walks(walks, params, same_frame=same_frame, min_margin=min_margin))
+    fused = fuse_walks(walks, params, same_frame=same_frame, min_margin=min_margin, end_weight=end_weight)
+    return prepared_from_fused(fused)
 
 
 def prepared_from_fused(fused: FusedWalks) -> PreparedRoom:

@@ -222,3 +222,30 @@ def test_a_registered_walk_that_would_overflow_the_grid_is_left_out() -> None:
     # told they share a frame, walks that do not fit together are still an error
     with pytest.raises(WalkTooLargeError):
         fuse_walks([loop, Walk(loop.t_s, loop.xy_m + np.array([10.0, 0.0]))], same_frame=True)
+
+
+def _loop_from_a_door() -> Walk:
+    """A closed loop round a 6 m x 3 m room from a door at its bottom-left corner back to it."""
+    corners = np.array([[0.3, 0.3], [0.3, 2.7], [5.7, 2.7], [5.7, 0.3], [0.3, 0.3]], float)
+    pts = np.concatenate([np.linspace(a, b, 60, endpoint=False) for a, b in itertools.pairwise(corners)])
+    return Walk(np.arange(len(pts) + 1) * 0.1, np.vstack([pts, corners[-1]]))
+
+
+@pytest.mark.parametrize("deg", [0.0, 71.0, 180.0, 253.0])
+def test_the_walks_ends_pick_the_fit_where_entry_and_exit_meet(deg: float) -> None:
+    """The loop's shape fits itself turned by half a turn about the room's centre; its ends do not.
+
+    The second walk is the loop turned by half a turn about the room's centre (so it starts at the
+    opposite corner), then moved anywhere. Registered with ``end_weight``, it is laid so that its ends
+    meet the first walk's ends: the door where both began (by its shape alone, it is laid turned
+    round at 0 and 253 degrees).
+    """
+    w = _loop_from_a_door()
+    centre = np.array([3.0, 1.5])
+    turned = Walk(w.t_s, 2 * centre - w.xy_m)  # the same loop, walked from the opposite corner
+    moved = _move(turned, deg, (25.0, 12.0))
+    f = fuse_walks([w, moved], min_margin=0.0, end_weight=1.0)
+    back = f.transform.apply_inverse(f.transforms[1].apply(moved.xy_m))
+    assert np.linalg.norm(back[0] - w.xy_m[0]) < 0.15 and np.linalg.norm(back[-1] - w.xy_m[-1]) < 0.15
+    with pytest.raises(InvalidInputError, match="end_weight"):
+        fuse_walks([w, moved], end_weight=-1.0)
