@@ -4,7 +4,11 @@ Run: ``.venv/bin/python benchmarks/eval_fusion.py --split val --rooms 500`` (to 
 pooling rule) and ``--split test`` (to report). The rooms are the first ``--rooms`` rooms of the split
 of the project's ``complex`` data set (``w2m data make --family complex --seed 0``, simulated walks;
 validation: room index % 10 == 8, test: == 9), regenerated on the fly with four walks each: the room
-and its first walk are those of the stored data set, walks 2-4 are new draws. Two settings:
+and its first walk are those of the stored data set, walks 2-4 are new draws; with ``--vary-ends``
+every walk's ends vary as in ``data/v2`` (on the door line, further in, or mid-room) instead of the
+planners' ends in front of a door (``--mid-room-prob P``: the same with chance P that an end is cut
+back 1-4 m into the room, a phone switched on late), and ``--end-weight`` sets how much the walks' ends weigh in their
+registration (:data:`w2m_core.fusion.END_WEIGHT`). Settings:
 
 - *oracle*: the walks share the room frame and are fused without registration
   (``prepare_walks(..., same_frame=True)``), what perfect registration would give;
@@ -74,11 +78,11 @@ def _north_up_moved(w: Walk, turn_rad: float, rng: np.random.Generator) -> Walk:
 
 
 def _prepare_room(
-    job: tuple[int, int, str, float, float, float, bool],
+    job: tuple[int, int, str, float, float, float, float | None],
 ) -> tuple[Sample, dict[tuple[str, int], PreparedRoom]]:
     """A room with four walks and its prepared inputs for every setting and walk count."""
-    index, seed, family, north_std_deg, geo_std_m, end_weight, vary_ends = job
-    ends = WalkEndParams() if vary_ends else None
+    index, seed, family, north_std_deg, geo_std_m, end_weight, mid_room_prob = job
+    ends = None if mid_room_prob is None else WalkEndParams(mid_room_prob=mid_room_prob)
     spec = SampleSpec(family=family, seed=seed, walks_per_room=max(WALK_COUNTS), ends=ends)  # type: ignore[arg-type]
     s = make_sample(index, spec)
     prepare_walks = functools.partial(_prepare_walks, end_weight=end_weight)
@@ -192,6 +196,12 @@ def main() -> None:
         action="store_true",
         help="walk ends vary as in data/v2 (on the door line, further in, or mid-room) instead of the planners'",
     )
+    ap.add_argument(
+        "--mid-room-prob",
+        type=float,
+        default=None,
+        help="as --vary-ends, with this chance (instead of data/v2's) that a walk end is cut back into the room",
+    )
     ap.add_argument("--cache", type=Path, help="pickle of the prepared rooms: read if there, else written")
     a = ap.parse_args()
     torch.set_num_threads(2)
@@ -214,6 +224,11 @@ def main() -> None:
         pooled = float(rest[2]) if len(rest) > 2 else default.pooled_door_threshold
         configs.append((cast(DoorPooling, pooling), float(threshold), door, furniture, pooled))
     indices = [10 * k + SPLIT_REMAINDER[a.split] for k in range(a.rooms)]
+    mid_room = (
+        a.mid_room_prob
+        if a.mid_room_prob is not None
+        else (WalkEndParams().mid_room_prob if a.vary_ends else None)
+    )
     t0 = time.perf_counter()
     if a.cache is not None and a.cache.is_file():
         rooms = pickle.loads(a.cache.read_bytes())
@@ -223,7 +238,7 @@ def main() -> None:
                 pool.map(
                     _prepare_room,
                     [
-                        (i, a.seed, a.family, a.north_up_std_deg, a.geo_std_m, a.end_weight, a.vary_ends)
+                        (i, a.seed, a.family, a.north_up_std_deg, a.geo_std_m, a.end_weight, mid_room)
                         for i in indices
                     ],
                     chunksize=8,

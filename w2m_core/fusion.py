@@ -112,9 +112,11 @@ REGISTRATION_CUTOFF_M = 1.0  # a wider, smoother cone than the network input's 0
 END_SIGMA_M = 0.3
 """Standard deviation of the bump at each end of a walk in the registration map (``end_weight``)."""
 
-END_WEIGHT = 0.0
-"""Weight of the walks' ends in the registration map (:func:`register_candidates`); 0: the walks'
-shapes alone (docs/benchmarks.md measures what the ends add)."""
+END_WEIGHT = 1.0
+"""Weight of the walks' ends in the registration map (:func:`register_candidates`): people enter and
+leave a room through its doors, so two walks' entries and exits meet there. 1.0, chosen on validation
+rooms whose walk ends vary as in ``data/v2`` (0, 1 and 2 tried; docs/benchmarks.md, which also measures
+what it costs when every walk starts and ends away from the doors); 0: the walks' shapes alone."""
 
 
 def _end_bumps(
