@@ -29,6 +29,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
         "w2m_core.render",
         "w2m_core.planfile",
         "w2m_core.vectorise",
+        "w2m_core.registration",
     ),
     ("w2m_core.odometry", "w2m_core.fusion", "w2m_core.frames", "w2m_core.orientation"),
     ("w2m_core.baseline",),
