@@ -49,37 +49,19 @@ from w2m_core.errors import InvalidInputError, WalkTooLargeError
 from w2m_core.geo import relative_transform
 from w2m_core.grid import align_walk, walk_idm
 from w2m_core.params import GridParams
-from w2m_core.registration import (
-    AMBIGUITY_ANGLE_DEG,
-    COARSE_STEP_DEG,
-    END_SIGMA_M,
-    END_WEIGHT,
-    FINE_STEP_DEG,
-    REGISTRATION_CUTOFF_M,
-    SAME_PLACEMENT_NCC,
-    Registration,
-    register_candidates,
-    register_to,
+from w2m_core.registration import (  # re-exported: the registration is part of fusing walks
+    AMBIGUITY_ANGLE_DEG as AMBIGUITY_ANGLE_DEG,
 )
+from w2m_core.registration import COARSE_STEP_DEG as COARSE_STEP_DEG
+from w2m_core.registration import END_SIGMA_M as END_SIGMA_M
+from w2m_core.registration import END_WEIGHT as END_WEIGHT
+from w2m_core.registration import FINE_STEP_DEG as FINE_STEP_DEG
+from w2m_core.registration import REGISTRATION_CUTOFF_M as REGISTRATION_CUTOFF_M
+from w2m_core.registration import SAME_PLACEMENT_NCC as SAME_PLACEMENT_NCC
+from w2m_core.registration import Registration as Registration
+from w2m_core.registration import register_candidates as register_candidates
+from w2m_core.registration import register_to as register_to
 from w2m_core.types import FramedWalk, RigidTransform, Walk, framed, readonly_array
-
-__all__ = [
-    "AMBIGUITY_ANGLE_DEG",
-    "COARSE_STEP_DEG",
-    "END_SIGMA_M",
-    "END_WEIGHT",
-    "FINE_STEP_DEG",
-    "GEO_TOLERANCE_M",
-    "MIN_MARGIN",
-    "NORTH_UP_TOLERANCE_DEG",
-    "REGISTRATION_CUTOFF_M",
-    "SAME_PLACEMENT_NCC",
-    "FusedWalks",
-    "Registration",
-    "fuse_walks",
-    "register_candidates",
-    "register_to",
-]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
