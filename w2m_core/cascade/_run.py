@@ -102,6 +102,12 @@ def run_cascade(
     One labelled grid and its calibrated per-cell / per-segment probabilities per room.
     """
     x = np.array(idm, dtype=np.float32)
+    clearance = params.furniture_walk_clearance_m / grid.idm_cutoff_m  # as a fraction of the map's cut-off
+    if clearance > 1.0:
+        raise InvalidInputError(
+            f"furniture_walk_clearance_m={params.furniture_walk_clearance_m} exceeds the grid's "
+            f"idm_cutoff_m={grid.idm_cutoff_m}, the farthest the walk's map can tell; use at most that"
+        )
     if x.ndim != 3 or x.shape[1:] != (grid.n_cells, grid.n_cells):
         raise InvalidInputError(f"idm has shape {x.shape}, expected (B, {grid.n_cells}, {grid.n_cells})")
     # a fused door network reads every walk of a room in one graph: there is nothing to pool
@@ -184,7 +190,7 @@ def run_cascade(
         furn_threshold = params.furniture_threshold if n_walks[b] == 1 else params.fused_furniture_threshold
         furn = p_furn[b] >= furn_threshold
         if params.furniture_walk_clearance_m > 0:  # idm = 1 - d / cutoff: within the clearance of a walk
-            furn &= x[b] <= 1.0 - params.furniture_walk_clearance_m / grid.idm_cutoff_m
+            furn &= x[b] <= 1.0 - clearance
         furn = drop_isolated_furniture(furn, interior)
         cells = np.where(furn, Cell.FURN, np.where(interior, Cell.IN, Cell.OUT)).astype(np.uint8)
         plan_grid = make_grid(cells, *door_masks[b], cell_size_m=grid.cell_size_m)

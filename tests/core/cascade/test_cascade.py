@@ -450,6 +450,8 @@ def test_walked_cells_are_not_furniture_within_the_clearance(models: CascadeMode
     assert not (cleared.cells[near] == Cell.FURN).any()
     far = called.interior & (idm[0] == 0)
     assert np.array_equal(cleared.cells[far], called.cells[far])  # away from the walk, unchanged
+    with pytest.raises(InvalidInputError, match="idm_cutoff_m"):
+        run_cascade(m, idm, CascadeParams(furniture_walk_clearance_m=0.6))
 
 
 def test_the_pooled_door_threshold_applies_to_several_walks_only(models: CascadeModels) -> None:
