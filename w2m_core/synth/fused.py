@@ -68,7 +68,9 @@ def turned_walk(walk: Walk, angle_rad: float, shift_m: NDArray[np.float64] | flo
     return Walk(walk.t_s, walk.xy_m @ np.array([[c, -s], [s, c]]).T + shift_m)
 
 
-def fused_training_sample(index: int, spec: SampleSpec, rng: np.random.Generator) -> FusedSample:
+def fused_training_sample(
+    index: int, spec: SampleSpec, rng: np.random.Generator, end_weight: float = 0.0
+) -> FusedSample:
     """Room ``index`` of ``spec`` (four walks), fused from 2-4 of its walks as registration places them.
 
     Parameters
@@ -77,6 +79,10 @@ def fused_training_sample(index: int, spec: SampleSpec, rng: np.random.Generator
     spec : the data set; ``walks_per_room`` is replaced by 4.
     rng : draws the number of walks (2, 3 or 4, equally likely), the heading kind (north-up or any,
         equally likely) and the frames the walks are moved into.
+    end_weight : weight of the walks' ends in their registration (:func:`w2m_core.fusion.fuse_walks`);
+        0, the shapes alone, is how the shipped fused networks were trained (``w2m-cascade-1.2``'s and
+        ``w2m-cascade-2.1``'s), so ``make train`` remakes them; inference weighs the ends
+        (:data:`w2m_core.fusion.END_WEIGHT`).
 
     Returns
     -------
@@ -101,7 +107,9 @@ def fused_training_sample(index: int, spec: SampleSpec, rng: np.random.Generator
         moved = [walks[0]] + [
             turned_walk(w, float(rng.uniform(-np.pi, np.pi)), rng.uniform(-50.0, 50.0, 2)) for w in walks[1:]
         ]
-    f = fuse_walks([FramedWalk(w, WalkFrame(north_up=north)) for w in moved], spec.grid)
+    f = fuse_walks(
+        [FramedWalk(w, WalkFrame(north_up=north)) for w in moved], spec.grid, end_weight=end_weight
+    )
     maps, placed = [s.idm[0]], [walks[0]]
     for k in range(1, n):
         if f.fused[k]:  # where the registration put walk k, in the first walk's (= the grid's) frame
