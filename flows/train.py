@@ -155,7 +155,7 @@ def train_fused_footprint(
     fused inverse-distance map (``w2m-cascade-1``); ``footprint.pt`` must read the same.
     """
     state = load_state(out / STAGE_FILES["footprint"])
-    reads = int(next(v for v in state.values() if v.ndim == 4).shape[1])
+    reads = training.state_in_channels(state)
     if reads != (4 if budget.walk_channels else 1):
         raise InvalidInputError(
             f"{out / STAGE_FILES['footprint']} reads {reads} input map(s), but the budget's fused maps have "
@@ -189,7 +189,7 @@ def train_fused_doors(data_root: Path, out: Path, budget: TrainBudget, log: Log)
     on (for :func:`calibrate_fused_doors`).
     """
     fused_state = load_state(out / FUSED_FILE)
-    if next(v for v in fused_state.values() if v.ndim == 4).shape[1] != 1:
+    if training.state_in_channels(fused_state) != 1:
         raise InvalidInputError(
             f"{out / FUSED_FILE} reads the walk channels (cascade v2); doors-fused trains on the loops of a "
             "paper-input fused footprint network (w2m-cascade-1): cascade v2 pools its door network over the walks"

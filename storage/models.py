@@ -10,6 +10,7 @@ by :func:`save_cascade`, or amended by one network (:func:`amend_card`).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 from collections.abc import Callable, Iterable, Mapping
@@ -81,14 +82,16 @@ def _save_unless_same(net: torch.nn.Module, path: Path) -> None:
     not give equal bytes, and a shipped file's sha256 should change only with its weights.
     """
     state = net.state_dict()
+    old = None
     if path.is_file():
-        try:
+        with contextlib.suppress(RuntimeError, OSError, EOFError, ValueError):  # damaged: replaced
             old = load_state(path)
-        except (RuntimeError, OSError, EOFError, ValueError):  # a damaged or foreign file: replaced
-            old = None
-        unchanged = old is not None and old.keys() == state.keys()
-        if unchanged and old is not None and all(torch.equal(old[k], v) for k, v in state.items()):
-            return
+    if (
+        old is not None
+        and old.keys() == state.keys()
+        and all(torch.equal(old[k], v) for k, v in state.items())
+    ):
+        return
     torch.save(state, path)
 
 

@@ -40,12 +40,7 @@ def cascade_method(
             ends = [np.concatenate([w.xy_m[[0, -1]] for w in p.evidence_walks]) for p in chunk]
             walk_idms = [p.evidence_idms for p in chunk]
             maps = None
-            fused = models.footprint_fused
-            if (
-                models.footprint.in_channels > 1
-                or models.furniture.in_channels > 4
-                or (fused is not None and fused.in_channels > 1)
-            ):
+            if models.reads_walk_channels:
                 maps = np.stack([room_walk_maps(p.idm, p.evidence_walks, grid) for p in chunk])
             results.extend(run_cascade(models, idm, params, grid, ends, walk_idms, maps))
         return results

@@ -107,14 +107,10 @@ class CascadeParams:
             "single_network_fused_threshold",
             "fused_door_threshold",
             "fused_furniture_threshold",
+            "pooled_door_threshold",
         ):
             value = getattr(self, name)
-            if not 0.0 < value < 1.0:
-                raise InvalidInputError(f"{name}={value}; it must lie in (0, 1)")
-        if self.pooled_door_threshold is not None:
-            value = self.pooled_door_threshold
-            if not 0.0 < value < 1.0:
-                name = "pooled_door_threshold"
+            if value is not None and not 0.0 < value < 1.0:
                 raise InvalidInputError(f"{name}={value}; it must lie in (0, 1)")
         for name in (
             "snap_walls_to_ends_m",
@@ -151,6 +147,16 @@ class CascadeModels:
     temperatures: dict[str, float] = field(default_factory=lambda: dict.fromkeys(STAGES, 1.0))
     footprint_fused: UNet | None = None
     doors_fused: DoorGCN | None = None
+
+    @property
+    def reads_walk_channels(self) -> bool:
+        """Whether a network of the set reads the walk channels (cascade v2), not the map alone."""
+        fused = self.footprint_fused
+        return (
+            self.footprint.in_channels > 1
+            or self.furniture.in_channels > 4
+            or (fused is not None and fused.in_channels > 1)
+        )
 
     def eval(self) -> CascadeModels:
         """Put every network in inference mode."""

@@ -210,10 +210,7 @@ def _walk_maps(
     walk_maps: Sequence[NDArray[np.floating]] | NDArray[np.floating] | None,
 ) -> NDArray[np.float32]:
     """(B, 4, n, n) walk channels when a network reads them, else an empty (B, 0, n, n) array."""
-    fused = models.footprint_fused
-    needed = models.footprint.in_channels > 1 or models.furniture.in_channels > 4
-    needed = needed or (fused is not None and fused.in_channels > 1)
-    if not needed:
+    if not models.reads_walk_channels:
         return np.zeros((x.shape[0], 0, *x.shape[1:]), np.float32)
     if walk_maps is None:
         raise InvalidInputError(

@@ -63,6 +63,7 @@ from w2m_core.training._stages import (
     fit_fused_footprint,
     fit_pix2pix,
     fused_door_training_graphs,
+    state_in_channels,
     unet_from_state,
     walk_inputs,
 )
@@ -102,6 +103,7 @@ __all__ = [
     "pix2pix_arrays",
     "predicted_door_graphs",
     "stage_temperature",
+    "state_in_channels",
     "train_door_gcn",
     "train_unet",
     "transfer_door_labels",

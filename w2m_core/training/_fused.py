@@ -10,6 +10,7 @@ number of worker processes.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -29,23 +30,13 @@ FusedRoom = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 """A room with several registered walks: its (w, n, n) walk maps, cells, seg_h and seg_v."""
 
 
-def _fused_job(job: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """A room's (1, n, n) fused map (the paper's input) and its interior labels."""
-    from w2m_core.synth.dataset import SampleSpec
-    from w2m_core.synth.fused import fused_training_sample
+def _fused_job(job: tuple[int, int], channels: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """A room's fused input and its interior labels.
 
-    index, seed = job
-    fs = fused_training_sample(
-        index, SampleSpec(family="complex", seed=0), np.random.default_rng([seed, 9, index])
-    )
-    return fs.idm[None], (fs.sample.grid.cells != Cell.OUT).astype(np.int64)
-
-
-def _fused_channels_job(job: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """A room's (4, n, n) fused walk channels (cascade v2) and its interior labels.
-
-    The rooms and first walks of ``data/v2/complex`` (``--vary-ends``): walk ends on the door line,
-    further in, or mid-room, as the single-walk networks of cascade v2 learnt on.
+    ``channels``: the (4, n, n) fused walk channels (cascade v2) of the rooms and first walks of
+    ``data/v2/complex`` (``--vary-ends``: walk ends on the door line, further in, or mid-room, as
+    cascade v2's single-walk networks learnt on); else the (1, n, n) fused map (the paper's input) of
+    walks with the planners' ends.
     """
     from w2m_core.nn import room_walk_maps
     from w2m_core.synth.dataset import SampleSpec
@@ -53,9 +44,9 @@ def _fused_channels_job(job: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
     from w2m_core.synth.walks import WalkEndParams
 
     index, seed = job
-    spec = SampleSpec(family="complex", seed=0, ends=WalkEndParams())
+    spec = SampleSpec(family="complex", seed=0, ends=WalkEndParams() if channels else None)
     fs = fused_training_sample(index, spec, np.random.default_rng([seed, 9, index]))
-    maps = room_walk_maps(fs.idm, fs.walks_grid, spec.grid)
+    maps = room_walk_maps(fs.idm, fs.walks_grid, spec.grid) if channels else fs.idm[None]
     return maps, (fs.sample.grid.cells != Cell.OUT).astype(np.int64)
 
 
@@ -86,7 +77,7 @@ def fused_arrays(budget: TrainBudget, split: str, n: int, workers: int = 2) -> t
     :func:`w2m_core.nn.room_walk_maps`) of walks whose ends vary as in ``data/v2``; else the fused
     inverse-distance map (C = 1).
     """
-    job = _fused_channels_job if budget.walk_channels else _fused_job
+    job = functools.partial(_fused_job, channels=budget.walk_channels)
     res = _map_rooms(job, _room_indices(split, n), budget.seed, workers)
     return np.stack([r[0] for r in res]), np.stack([r[1] for r in res])
 

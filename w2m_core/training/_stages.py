@@ -40,11 +40,15 @@ def walk_inputs(d: StageArrays) -> np.ndarray:
     return d["walk"] if "walk" in d else d["idm"][:, None]
 
 
+def state_in_channels(state: Mapping[str, Tensor]) -> int:
+    """The input channels of a convolutional network's state dict (its first 4-D weight's second axis)."""
+    return int(next(v for v in state.values() if v.ndim == 4).shape[1])
+
+
 def unet_from_state(state: Mapping[str, Tensor], budget: TrainBudget) -> UNet:
     """A U-Net of the budget's size with the input and output channels of ``state``, loaded from it."""
-    first = next(v for v in state.values() if v.ndim == 4)
     net = UNet(
-        int(first.shape[1]), int(state["head.weight"].shape[0]), width=budget.width, levels=budget.levels
+        state_in_channels(state), int(state["head.weight"].shape[0]), width=budget.width, levels=budget.levels
     )
     net.load_state_dict(state)
     return net
