@@ -1,6 +1,7 @@
 """Throughput of planning with the shipped models: each figure beside what it is compared with.
 
-Run: ``.venv/bin/python benchmarks/bench_throughput.py [--repeats 3] [--skip-reconstruct]``.
+Run: ``.venv/bin/python benchmarks/bench_throughput.py [--repeats 3] [--skip-reconstruct] [--parts
+plan-many,plan-one,rss,reconstruct]`` (``--parts``: only those of the four below; all by default).
 
 Generated rooms (one walk CSV each, ``ROOMS/<room>/walk.csv``, complex family, seed 99) are made once;
 then, in one run:
@@ -258,6 +259,14 @@ def _reset_postgres(url: str) -> None:
     engine.dispose()
 
 
+PARTS = {
+    "plan-many": bench_plan_many,
+    "plan-one": bench_plan_one,
+    "rss": bench_rss,
+    "reconstruct": bench_reconstruct,
+}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
@@ -270,21 +279,26 @@ def main() -> None:
     ap.add_argument("--skip-reconstruct", action="store_true")
     ap.add_argument("--settle", type=float, default=20.0, help="s between ingest and reconstruct")
     ap.add_argument("--work", default="", help="keep the generated rooms here between runs")
+    ap.add_argument("--parts", default=",".join(PARTS), help=f"comma-separated, of {', '.join(PARTS)}")
     ap.add_argument("--forward-child", nargs=2)
     a = ap.parse_args()
+    parts = {v for v in a.parts.split(",") if v}
+    if not parts <= set(PARTS):
+        ap.error(f"--parts {a.parts}: use some of {', '.join(PARTS)}")
+    if a.skip_reconstruct:
+        parts.discard("reconstruct")
     if a.forward_child:
         _forward_child(a.forward_child[0], int(a.forward_child[1]))
         return
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(a.work) if a.work else Path(tmp)
         t0 = time.perf_counter()
-        make_rooms(root / "all", max(a.many, a.rss_large, a.reconstruct))
+        needed = {"plan-many": a.many, "plan-one": 1, "rss": a.rss_large, "reconstruct": a.reconstruct}
+        make_rooms(root / "all", max(needed[p] for p in parts) if parts else 1)
         print(f"rooms ready in {time.perf_counter() - t0:.0f} s; load at start: {os.getloadavg()[0]:.2f}")
-        bench_plan_many(root, a)
-        bench_plan_one(root, a)
-        bench_rss(root, a)
-        if not a.skip_reconstruct:
-            bench_reconstruct(root, a)
+        for part in PARTS:
+            if part in parts:
+                PARTS[part](root, a)
         print(f"load at end: {os.getloadavg()[0]:.2f}")
 
 

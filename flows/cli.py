@@ -320,9 +320,58 @@ def demo_cmd(
         run_demo(out, rooms, seed, console, _progress)
 
 
+FAST_EXIT_COMMANDS = frozenset({"plan", "plan-many"})
+"""Commands after which the ``w2m`` process ends without tearing the interpreter down.
+
+Their work is done when they return (every output written and closed, their thread pools joined, no
+database, server or log shipping behind them); what is left is unloading the modules, which for
+PyTorch takes 0.3-0.4 s, a sixth of a one-room ``w2m plan`` (docs/benchmarks.md, throughput)."""
+
+
 def main(argv: Sequence[str] | None = None) -> None:  # pragma: no cover - console entry
-    """Run the CLI."""
-    app(args=list(argv) if argv is not None else sys.argv[1:])
+    """Run the CLI.
+
+    As the console script (``argv`` None), a command of ``FAST_EXIT_COMMANDS`` ends the process as
+    soon as it has returned and standard output, standard error and the log handlers are flushed
+    (:func:`os._exit`), with the exit status it set. Called with ``argv`` (in-process), it returns
+    or raises ``SystemExit`` as typer does.
+    """
+    args = list(argv) if argv is not None else sys.argv[1:]
+    if argv is not None or not args or args[0] not in FAST_EXIT_COMMANDS:
+        app(args=args)
+        return
+    try:
+        app(args=args)
+        status = 0
+    except SystemExit as exc:
+        status = exit_status(exc)
+    _exit_now(status)
+
+
+def exit_status(exc: SystemExit) -> int:
+    """The process exit status that Python gives a ``SystemExit`` (a message is printed to stderr, status 1)."""
+    if exc.code is None:
+        return 0
+    if isinstance(exc.code, int):
+        return exc.code
+    print(exc.code, file=sys.stderr)
+    return 1
+
+
+def _exit_now(status: int) -> None:  # pragma: no cover - ends the process
+    """Flush the log handlers and standard streams, then end the process with ``status``.
+
+    A stream that cannot be flushed gives status 120, as Python's own shutdown does.
+    """
+    import logging
+
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            status = status or 120
+    os._exit(status)
 
 
 _: Callable[..., Any] = main
