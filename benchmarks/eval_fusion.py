@@ -28,7 +28,10 @@ fused maps; ``fused_door_threshold``, ``fused_furniture_threshold`` and
 ``pooled_door_threshold``, by default ``CascadeParams``'; the default ``max:0.5`` is what ``w2m`` ships for
 ``w2m-cascade-2.1``; ``--set NAME=VALUE`` fixes any other ``CascadeParams`` field), and the plan, in the first walk's frame, is
 scored against the room (paper's metrics, :func:`w2m_core.metrics.score_plan`). ``--heuristic`` adds
-the heuristic baseline (each walk planned, plans merged). Registration runs in ``--workers``
+the heuristic baseline (each walk planned, plans merged). ``--what-registration-costs`` adds, after
+each row of registered walks, the same rooms with the registration's errors partly taken away (good
+fits moved exactly in place, bad fits left out, both: :func:`_what_if`), which tells what more
+precise registration, and what telling bad fits apart, could still gain. Registration runs in ``--workers``
 processes. One walk gives the same plan in both settings and under every configuration, so it is
 scored once; as a reference, each cascade configuration is also scored on rooms of two copies of the
 first walk ("one walk twice"), i.e. one walk's evidence under the fused interior threshold.
@@ -54,7 +57,9 @@ from w2m_core.baseline import BASELINE_VERSION, heuristic_method
 from w2m_core.cascade import CascadeParams, DoorPooling, cascade_method
 from w2m_core.fusion import END_WEIGHT, MIN_MARGIN
 from w2m_core.geo import GeoAnchor, local_m_to_lonlat
+from w2m_core.grid import walk_idm
 from w2m_core.metrics import aggregate_scores, score_plan
+from w2m_core.params import GridParams
 from w2m_core.pipeline import plan_prepared
 from w2m_core.pipeline import prepare_walks as _prepare_walks
 from w2m_core.synth.dataset import Sample, SampleSpec, make_sample
@@ -202,6 +207,12 @@ def main() -> None:
         default=None,
         help="as --vary-ends, with this chance (instead of data/v2's) that a walk end is cut back into the room",
     )
+    ap.add_argument(
+        "--what-registration-costs",
+        action="store_true",
+        help="after each registered row, the same rooms with the good fits put exactly in place, "
+        "the bad fits left out, and both",
+    )
     ap.add_argument("--cache", type=Path, help="pickle of the prepared rooms: read if there, else written")
     a = ap.parse_args()
     torch.set_num_threads(2)
@@ -302,6 +313,15 @@ def main() -> None:
                     left = sum(int((~p.fused_mask).sum()) for p in prepared)
                     label += f" ({left} of {sum(p.n_walks - 1 for p in prepared)} walks not fused)"
                 print(_row(label, scores), flush=True)
+                if a.what_registration_costs and margin is not None and n > 1:
+                    oracle = [r[("oracle", n)] for _, r in rooms]
+                    for precise, reject, what in WHAT_IFS:
+                        what_if = [
+                            _what_if(p, o, precise, reject) for p, o in zip(prepared, oracle, strict=True)
+                        ]
+                        plans = plan_prepared(what_if, method, version)  # type: ignore[arg-type]
+                        scores = [score_plan(p, s.grid) for p, s in zip(plans, samples, strict=True)]
+                        print(_row(f"{name}, {setting_label}, {n}, {what}", scores), flush=True)
         if name.startswith("cascade"):
             # Reference: one walk at this configuration's fused threshold (a room of two copies of
             # its first walk: the fused map is the walk's, and any pooling of equal rows is the row).
@@ -358,6 +378,45 @@ def _gated(p: PreparedRoom, min_margin: float) -> PreparedRoom:
         p.idms[fused].max(axis=0),
         walks_grid=p.walks_grid,
         walk_idms=p.idms,
+        registration=RoomRegistration(reg.scores, reg.margins, fused),
+    )
+
+
+GOOD_FIT_M = 0.5
+"""``--what-registration-costs``: a registered walk within this median distance of its true place is a good fit."""
+
+WHAT_IFS = (
+    (True, False, f"good fits put exactly in place (within {GOOD_FIT_M:g} m)"),
+    (False, True, f"bad fits left out (beyond {GOOD_FIT_M:g} m)"),
+    (True, True, "both"),
+)
+
+
+def _what_if(p: PreparedRoom, oracle: PreparedRoom, precise: bool, reject: bool) -> PreparedRoom:
+    """A gated room with its fused walks' registration errors partly taken away (``--what-registration-costs``).
+
+    ``precise``: every fused walk within ``GOOD_FIT_M`` of its true place (the median distance of its
+    samples from the same samples in ``oracle``, the room's walks in one frame) is moved exactly
+    there; ``reject``: every fused walk beyond it is left out. What remains is what registration
+    could still gain by being more precise, or by telling its bad fits apart.
+    """
+    fused = p.walk_registration.fused.copy()
+    walks = list(p.walks_grid)
+    for k in range(1, len(walks)):
+        truth = oracle.transform.apply_inverse(oracle.walks_grid[k].xy_m)  # in the first walk's frame
+        err = float(np.median(np.linalg.norm(truth - p.transform.apply_inverse(walks[k].xy_m), axis=1)))
+        if fused[k] and precise and err < GOOD_FIT_M:
+            walks[k] = Walk(walks[k].t_s, p.transform.apply(truth))
+        elif fused[k] and reject and err >= GOOD_FIT_M:
+            fused[k] = False
+    idms = np.stack([walk_idm(w, GridParams()) for w in walks]).astype(np.float32)
+    reg = p.walk_registration
+    return PreparedRoom(
+        p.walk_grid,
+        p.transform,
+        idms[fused].max(axis=0),
+        walks_grid=(p.walks_grid[0], *walks[1:]),
+        walk_idms=idms,
         registration=RoomRegistration(reg.scores, reg.margins, fused),
     )
 

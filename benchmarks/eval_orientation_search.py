@@ -12,6 +12,9 @@ Usage::
 
     .venv/bin/python benchmarks/eval_orientation_search.py /tmp/orient/complex /tmp/orient/measured \
         /tmp/orient/real --n 300 --models w2m_core/weights/cascade-v1
+
+A model set whose footprint network reads the walk channels (cascade v2) is given them
+(:func:`w2m_core.nn.walk_channels`), the paper's networks the inverse-distance map.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import torch
 from storage.datasets import iter_split
 from storage.models import load_cascade
 from w2m_core.grid import dominant_orientation_rad, walk_idm
+from w2m_core.nn import walk_channels
 from w2m_core.orientation import SCORES, OrientationSearchParams, search_orientations_by_score_rad
 from w2m_core.params import GridParams
 from w2m_core.types import Walk
@@ -70,7 +74,9 @@ def main() -> None:
     )
 
     def make_input(w: Walk) -> np.ndarray:
-        return walk_idm(w, grid)[None]
+        if models.footprint.in_channels == 1:  # the paper's input (w2m-cascade-1)
+            return walk_idm(w, grid)[None]
+        return walk_channels(w, grid)  # cascade v2: the walk's four maps
 
     for root in args.data:
         samples = list(iter_split(root, args.split, args.n))
