@@ -349,9 +349,7 @@ def _print_registration_accuracy(rooms: Sequence[tuple[Sample, dict[tuple[str, i
             for _, r in rooms:
                 o, g = r[("oracle", n)], r[(setting, n)]
                 for k in range(1, n):
-                    a = o.transform.apply_inverse(o.walks_grid[k].xy_m)
-                    b = g.transform.apply_inverse(g.walks_grid[k].xy_m)
-                    errs.append(float(np.median(np.linalg.norm(a - b, axis=1))))
+                    errs.append(_registration_error_m(g.walks_grid[k], g, o, k))
                     margins.append(float(g.walk_registration.margins[k]))
             e, m = np.array(errs), np.array(margins)
             left = m < MIN_MARGIN
@@ -402,14 +400,15 @@ def _what_if(p: PreparedRoom, oracle: PreparedRoom, precise: bool, reject: bool)
     """
     fused = p.walk_registration.fused.copy()
     walks = list(p.walks_grid)
+    idms = np.array(p.idms)
     for k in range(1, len(walks)):
-        truth = oracle.transform.apply_inverse(oracle.walks_grid[k].xy_m)  # in the first walk's frame
-        err = float(np.median(np.linalg.norm(truth - p.transform.apply_inverse(walks[k].xy_m), axis=1)))
-        if fused[k] and precise and err < GOOD_FIT_M:
+        err = _registration_error_m(walks[k], p, oracle, k)
+        if fused[k] and precise and err < GOOD_FIT_M:  # where the oracle has it, in p's grid frame
+            truth = oracle.transform.apply_inverse(oracle.walks_grid[k].xy_m)
             walks[k] = Walk(walks[k].t_s, p.transform.apply(truth))
+            idms[k] = walk_idm(walks[k], GridParams())
         elif fused[k] and reject and err >= GOOD_FIT_M:
             fused[k] = False
-    idms = np.stack([walk_idm(w, GridParams()) for w in walks]).astype(np.float32)
     reg = p.walk_registration
     return PreparedRoom(
         p.walk_grid,
@@ -419,6 +418,13 @@ def _what_if(p: PreparedRoom, oracle: PreparedRoom, precise: bool, reject: bool)
         walk_idms=idms,
         registration=RoomRegistration(reg.scores, reg.margins, fused),
     )
+
+
+def _registration_error_m(walk_grid: Walk, p: PreparedRoom, oracle: PreparedRoom, k: int) -> float:
+    """Median distance, metres, of walk ``k``'s samples (``walk_grid``, in ``p``'s grid frame) from where
+    the oracle (the room's walks in one frame) has them, both taken to the first walk's frame."""
+    truth = oracle.transform.apply_inverse(oracle.walks_grid[k].xy_m)
+    return float(np.median(np.linalg.norm(truth - p.transform.apply_inverse(walk_grid.xy_m), axis=1)))
 
 
 def _twice(p: PreparedRoom) -> PreparedRoom:

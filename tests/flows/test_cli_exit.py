@@ -66,10 +66,32 @@ def test_plan_many_of_only_bad_rooms_exits_2(tmp_path: Path, env: dict[str, str]
     assert json.loads((tmp_path / "out" / "failed.json").read_text()).keys() == {"empty-room"}
 
 
-def test_other_commands_end_as_before(env: dict[str, str]) -> None:
-    assert "plans" not in FAST_EXIT_COMMANDS and "nightly" not in FAST_EXIT_COMMANDS
-    res = _w2m(["--help"], env)
-    assert res.returncode == 0 and "plan-many" in res.stdout
+ATEXIT_PROBE = [
+    sys.executable,
+    "-c",
+    "import atexit, sys; atexit.register(print, 'teardown ran', file=sys.stderr)\n"
+    "from flows.cli import main; sys.exit(main())",
+]
+"""The console script with an exit handler of its own: it runs only when the interpreter tears down."""
+
+
+def test_a_planning_command_skips_the_teardown_and_other_commands_do_not(
+    tmp_path: Path, env: dict[str, str]
+) -> None:
+    assert {"plan", "plan-many"} == FAST_EXIT_COMMANDS
+    walk = tmp_path / "walk.csv"
+    write_walk_csv(rectangle_loop(4.0, 3.0), walk)
+    fast = subprocess.run(
+        [*ATEXIT_PROBE, "plan", str(walk), "--out", str(tmp_path / "p.geojson")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert fast.returncode == 0 and "teardown ran" not in fast.stderr
+    for args in (["--help"], ["plans", "list"]):
+        slow = subprocess.run([*ATEXIT_PROBE, *args], capture_output=True, text=True, env=env, timeout=300)
+        assert slow.returncode == 0 and "teardown ran" in slow.stderr, args
 
 
 def test_in_process_main_raises_as_typer_does() -> None:
