@@ -1,21 +1,32 @@
-"""Batches of rooms on a few threads of one process, with the cores split between them.
+"""Batches of rooms on a few threads or worker processes, with the cores split between them.
 
-The cascade's networks release the GIL while they compute, so while one thread's batch is in a
-network another thread's batch can be read, prepared or vectorised in Python. With the networks on
-one core each (``torch.set_num_threads``), two threads keep both cores of a small machine busy:
-measured in docs/benchmarks.md ("Throughput"), against one thread whose networks use both cores.
-At most ``2 * workers`` batches are in flight, so memory does not grow with the number of rooms.
-Importing this module imports no torch.
+*Threads.* The cascade's networks release the GIL while they compute, so while one thread's batch
+is in a network another thread's batch can be read, prepared or vectorised in Python. With the
+networks on one core each (``torch.set_num_threads``), two threads keep both cores of a small
+machine busy, but the Python of all threads still takes turns on one GIL.
+
+*Processes.* Each worker process has its own interpreter and its own networks (loaded once, by the
+pool's initializer), so the Python of two batches runs at once too; a worker costs its start-up
+(importing torch, loading the models). Workers are forked when torch is not yet imported here (they
+then share this process's imported modules), else started by a fork server (forking a process
+whose torch has run would copy its thread pools' locks).
+
+Either way at most ``2 * workers`` batches are in flight, so memory does not grow with the number
+of rooms; docs/benchmarks.md ("Throughput") has the measurements. Importing this module imports no
+torch.
 """
 
 from __future__ import annotations
 
 import ctypes
+import multiprocessing
 import os
+import sys
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 from contextlib import contextmanager
-from typing import TypeVar
+from multiprocessing.context import BaseContext
+from typing import Any, Literal, TypeVar
 
 from w2m_core.errors import InvalidInputError
 
@@ -23,7 +34,10 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 DEFAULT_WORKERS = 2
-"""Planning threads by default: two keep a two-core machine busy (docs/benchmarks.md)."""
+"""Planning workers by default: two keep a two-core machine busy (docs/benchmarks.md)."""
+
+Pool = Literal["threads", "processes"]
+"""Where :func:`map_batches` runs its batches."""
 
 
 def cpu_cores() -> int:
@@ -77,28 +91,65 @@ def _libc() -> ctypes.CDLL | None:
 _LIBC = _libc()
 
 
-def map_batches(fn: Callable[[T], R], batches: Iterable[T], workers: int) -> Iterator[R]:
-    """``fn`` of every batch on ``workers`` threads, results in the batches' order.
+def process_context() -> BaseContext:
+    """How worker processes start: forked while torch is not imported here, else from a fork server."""
+    return multiprocessing.get_context("forkserver" if "torch" in sys.modules else "fork")
+
+
+def map_batches(
+    fn: Callable[[T], R],
+    batches: Iterable[T],
+    workers: int,
+    pool: Pool = "threads",
+    initializer: Callable[..., object] | None = None,
+    initargs: tuple[Any, ...] = (),
+) -> Iterator[R]:
+    """``fn`` of every batch on ``workers`` threads or worker processes, results in the batches' order.
 
     At most ``2 * workers`` batches are submitted and not yet collected; ``batches`` is consumed as
     results are taken, so a generator of batches is never read ahead further than that. With one
-    worker, ``fn`` runs on the calling thread. An exception of ``fn`` is raised when its batch's
+    thread, ``fn`` runs on the calling thread. An exception of ``fn`` is raised when its batch's
     result is taken (``fn`` should catch what a bad room raises, to keep the batch going). Free
-    memory is handed back after every batch (:func:`release_free_memory`).
+    memory is handed back after every batch (:func:`release_free_memory`), in the process that
+    planned it.
+
+    With ``pool="processes"``, ``fn``, the batches and the results cross processes, so they must
+    pickle (a module-level function or a :func:`functools.partial` of one); ``initializer(*initargs)``
+    runs once in each worker first (e.g. to load the models), and only there. With threads it is
+    run once, on the calling thread.
     """
     if workers < 1:
         raise InvalidInputError(f"workers={workers}; it must be at least 1")
-    if workers == 1:
+    if pool not in ("threads", "processes"):
+        raise InvalidInputError(f"pool={pool!r}; use 'threads' or 'processes'")
+    if pool == "threads" and initializer is not None:
+        initializer(*initargs)
+    if pool == "threads" and workers == 1:
         for batch in batches:
             yield fn(batch)
             release_free_memory()
         return
-    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="w2m-plan") as pool:
+    executor: Executor
+    if pool == "processes":
+        executor = ProcessPoolExecutor(workers, process_context(), initializer, initargs)
+    else:
+        executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="w2m-plan")
+    with executor:
         pending: list[Future[R]] = []
         for batch in batches:
-            pending.append(pool.submit(fn, batch))
+            pending.append(
+                executor.submit(_trimmed, fn, batch) if pool == "processes" else executor.submit(fn, batch)
+            )
             if len(pending) >= 2 * workers:
                 yield pending.pop(0).result()
                 release_free_memory()
         for fut in pending:
             yield fut.result()
+
+
+def _trimmed(fn: Callable[[T], R], batch: T) -> R:
+    """``fn(batch)``, then the worker's free memory handed back."""
+    try:
+        return fn(batch)
+    finally:
+        release_free_memory()

@@ -6,6 +6,7 @@ Exit status 0 on success; on bad input a one-line error on stderr naming the inp
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
@@ -16,8 +17,8 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
-from flows.batches import DEFAULT_WORKERS, map_batches, network_threads
-from flows.cli_common import METHOD_HELP, check_input_file, check_output_file
+from flows.batches import DEFAULT_WORKERS, Pool, cpu_cores, map_batches, network_threads
+from flows.cli_common import METHOD_HELP, check_input_file, check_method_name, check_output_file
 from flows.cli_common import console as console
 from flows.cli_common import err_console as err_console
 from flows.cli_common import fail as _fail
@@ -192,6 +193,12 @@ def _room_inputs(rooms_dir: Path) -> list[tuple[str, list[Path]]]:
     return rooms
 
 
+PROCESS_MIN_BATCHES = 4
+"""``plan-many --pool auto`` plans on worker processes from this many batches on, on threads below:
+a worker's start-up (import torch, load the models) pays for itself only over a few batches
+(docs/benchmarks.md, throughput)."""
+
+
 @app.command("plan-many")
 def plan_many_cmd(
     rooms_dir: Annotated[
@@ -204,32 +211,57 @@ def plan_many_cmd(
     models: Annotated[Path | None, typer.Option(help="model folder (default: the shipped models)")] = None,
     batch: Annotated[int, typer.Option(help="rooms per batch of the cascade")] = 32,
     workers: Annotated[
-        int, typer.Option(help="planning threads; the cores are shared among them")
+        int, typer.Option(help="planning threads or processes; the cores are shared among them")
     ] = DEFAULT_WORKERS,
+    pool: Annotated[
+        str,
+        typer.Option(
+            metavar="KIND",
+            help=f"threads, processes, or auto (processes from {PROCESS_MIN_BATCHES} batches on)",
+        ),
+    ] = "auto",
 ) -> None:
     """Plans of many rooms in batches; one bad room is reported and skipped, the others still come out.
 
-    Rooms are read, planned and written a batch at a time on ``--workers`` threads (at most twice as
-    many batches in memory at once), so any number of rooms runs in bounded memory.
+    Rooms are read, planned and written a batch at a time on ``--workers`` threads or worker
+    processes (at most twice as many batches in memory at once), so any number of rooms runs in
+    bounded memory.
     """
     if not rooms_dir.is_dir():
         _fail(f"{rooms_dir}: not a folder")
     if batch < 1 or workers < 1:
         _fail(f"--batch {batch} --workers {workers}: both must be at least 1")
+    if pool not in ("auto", "threads", "processes"):
+        _fail(f"--pool {pool!r}: use threads, processes or auto")
     rooms = _room_inputs(rooms_dir)
     if not rooms:
         _fail(f"{rooms_dir}: no room folders or walk files (.csv, .csv.gz, .parquet) inside")
     out.mkdir(parents=True, exist_ok=True)
-    with _user_errors():
-        chosen = _method(method, models)
-    failed: list[tuple[str, str]] = []
     batches = [rooms[k : k + batch] for k in range(0, len(rooms), batch)]
-    plan_batch = functools.partial(_plan_room_batch, rooms_dir, out, png, chosen)
-    with _progress() as bar, network_threads(workers):
+    kind: Pool = "threads"
+    if pool == "processes" or (pool == "auto" and workers > 1 and len(batches) >= PROCESS_MIN_BATCHES):
+        kind = "processes"
+    failed: list[tuple[str, str]] = []
+    if kind == "processes":
+        check_method_name(method)  # the workers load it
+        plan_batch: Callable[[Any], tuple[int, list[tuple[str, str]]]] = functools.partial(
+            _plan_room_batch_in_worker, rooms_dir, out, png
+        )
+        start: tuple[Any, ...] = (_start_plan_worker, (method, models, max(1, cpu_cores() // workers)))
+        shared: Any = contextlib.nullcontext()
+    else:
+        with _user_errors():
+            chosen = _method(method, models)
+        plan_batch = functools.partial(_plan_room_batch, rooms_dir, out, png, chosen)
+        start = (None, ())
+        shared = network_threads(workers)
+    # no progress-refresh thread while workers are forked from this process
+    with _progress(auto_refresh=kind == "threads") as bar, shared, _user_errors():
         task = bar.add_task("rooms", total=len(rooms))
-        for n_rooms, batch_failed in map_batches(plan_batch, batches, workers):
+        for n_rooms, batch_failed in map_batches(plan_batch, batches, workers, kind, *start):
             failed.extend(batch_failed)
             bar.advance(task, n_rooms)
+            bar.refresh()
     ok = len(rooms) - len(failed)
     console.print(f"planned {ok} of {len(rooms)} rooms into {out}")
     for name, why in failed:
@@ -273,6 +305,34 @@ def _plan_room_batch(
             except W2MError as exc:
                 failed.append((name, str(exc)))
     return len(rooms), failed
+
+
+_WORKER_METHOD: list[Any] = []
+"""In a planning worker process: its method and version, or the error that loading them raised."""
+
+
+def _start_plan_worker(method: str, models: Path | None, threads: int) -> None:
+    """Once in each planning worker process: load the method; torch's threads to ``threads``."""
+    from flows.methods import select_method
+
+    try:
+        _WORKER_METHOD[:] = [select_method(method, models)]
+    except W2MError as exc:
+        _WORKER_METHOD[:] = [exc]
+    if "torch" in sys.modules:
+        import torch
+
+        torch.set_num_threads(threads)
+
+
+def _plan_room_batch_in_worker(
+    rooms_dir: Path, out: Path, png: bool, rooms: list[tuple[str, list[Path]]]
+) -> tuple[int, list[tuple[str, str]]]:
+    """:func:`_plan_room_batch` with the method this worker loaded (its loading error raised)."""
+    chosen = _WORKER_METHOD[0]
+    if isinstance(chosen, W2MError):
+        raise chosen
+    return _plan_room_batch(rooms_dir, out, png, chosen, rooms)
 
 
 @app.command("odometry")

@@ -46,8 +46,11 @@ def user_errors(what: str = "") -> Iterator[None]:
         fail(f"{prefix}{exc}", exit_code(exc))
 
 
-def progress_bar() -> Progress:
-    """A progress bar on stderr: description, bar, done of total, elapsed time."""
+def progress_bar(auto_refresh: bool = True) -> Progress:
+    """A progress bar on stderr: description, bar, done of total, elapsed time.
+
+    ``auto_refresh=False``: no refresh thread; the bar is drawn when the caller refreshes it.
+    """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     return Progress(
@@ -57,6 +60,7 @@ def progress_bar() -> Progress:
         TimeElapsedColumn(),
         console=err_console,
         transient=False,
+        auto_refresh=auto_refresh,
     )
 
 
@@ -77,16 +81,23 @@ METHOD_HELP = _method_help()
 """The help of every ``--method`` option: each name :func:`flows.methods.select_method` knows, and what it is."""
 
 
+def check_method_name(name: str) -> None:
+    """Exit with status 2 unless ``name`` is a ``--method`` that :func:`flows.methods.select_method` knows."""
+    from flows.methods import METHODS
+
+    if name not in METHODS:
+        fail(f"--method {name!r}: use {', '.join(METHODS)}")
+
+
 def method_option(name: str, models: Path | None = None) -> tuple[Any, str]:
     """The pipeline method and its version string for a ``--method`` choice (an unknown one: status 2).
 
     ``auto`` is the learned cascade when its shipped models are present, else the heuristic
     (:func:`flows.methods.select_method`).
     """
-    from flows.methods import METHODS, select_method
+    from flows.methods import select_method
 
-    if name not in METHODS:
-        fail(f"--method {name!r}: use {', '.join(METHODS)}")
+    check_method_name(name)
     return select_method(name, models)
 
 

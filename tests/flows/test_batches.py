@@ -1,14 +1,17 @@
-"""Batches on threads: order, bounded read-ahead, and the cores shared among the threads' networks."""
+"""Batches on threads and worker processes: order, bounded read-ahead, start-up, errors, cores shared."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import threading
 from collections.abc import Iterator
 
 import pytest
 import torch
 
-from flows.batches import cpu_cores, map_batches, network_threads
+from flows.batches import cpu_cores, map_batches, network_threads, process_context
 from w2m_core.errors import InvalidInputError
 
 
@@ -63,3 +66,61 @@ def test_network_threads_split_the_cores_and_are_restored() -> None:
         assert each == max(1, cpu_cores() // 2)
         assert torch.get_num_threads() == each
     assert torch.get_num_threads() == before
+
+
+_STARTED: list[int] = []
+
+
+def _start(tag: int) -> None:
+    _STARTED.append(tag)
+
+
+def _where(batch: int) -> tuple[int, int, list[int]]:
+    return batch * 10, os.getpid(), list(_STARTED)
+
+
+def _fail_on_two(batch: int) -> int:
+    if batch == 2:
+        raise InvalidInputError("batch 2")
+    return batch
+
+
+def test_processes_give_the_results_in_order_each_worker_started_once_and_not_here() -> None:
+    got = list(map_batches(_where, range(9), 2, "processes", _start, (7,)))
+    assert [r for r, _, _ in got] == [k * 10 for k in range(9)]
+    pids = {pid for _, pid, _ in got}
+    assert os.getpid() not in pids and 1 <= len(pids) <= 2
+    assert all(started == [7] for _, _, started in got)  # the initializer ran once per worker
+    assert _STARTED == []  # and not in this process
+
+
+def test_a_batch_error_in_a_worker_process_is_raised_here_with_its_type() -> None:
+    results = map_batches(_fail_on_two, range(5), 2, "processes")
+    assert [next(results), next(results)] == [0, 1]
+    with pytest.raises(InvalidInputError, match="batch 2"):
+        next(results)
+
+
+def test_threads_run_the_initializer_once_on_the_calling_thread() -> None:
+    seen: list[int] = []
+    assert list(
+        map_batches(lambda b: b, range(4), 2, "threads", lambda: seen.append(threading.get_ident()))
+    ) == [
+        0,
+        1,
+        2,
+        3,
+    ]
+    assert seen == [threading.get_ident()]
+
+
+def test_an_unknown_pool_is_refused() -> None:
+    with pytest.raises(InvalidInputError, match="pool='gpu'"):
+        list(map_batches(lambda b: b, range(3), 2, "gpu"))  # type: ignore[arg-type]
+
+
+def test_workers_are_forked_only_from_a_process_without_torch() -> None:
+    assert process_context().get_start_method() == "forkserver"  # torch is imported in this process
+    probe = "from flows.batches import process_context; print(process_context().get_start_method())"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "fork"

@@ -72,18 +72,32 @@ def test_plan_missing_file(tmp_path: Path) -> None:
     assert r.exit_code == 2 and "no such file" in r.output
 
 
-def test_plan_many_skips_a_bad_room_and_plans_the_others(tmp_path: Path) -> None:
+@pytest.mark.parametrize("pool", ["auto", "processes"])
+def test_plan_many_skips_a_bad_room_and_plans_the_others(tmp_path: Path, pool: str) -> None:
     rooms = tmp_path / "rooms"
     _walk_file(rooms / "a" / "walk.csv")
     _walk_file(rooms / "b.csv", rectangle_loop(5.0, 2.0))
     (rooms / "c").mkdir()
     (rooms / "c" / "walk.csv").write_text("t_s,x_m,y_m\n0,0,0\n")
     out = tmp_path / "out"
-    r = runner.invoke(app, ["plan-many", str(rooms), "--out", str(out)])
+    r = runner.invoke(app, ["plan-many", str(rooms), "--out", str(out), "--batch", "1", "--pool", pool])
     assert r.exit_code == 0, r.output
     assert sorted(p.name for p in out.glob("*.geojson")) == ["a.geojson", "b.geojson"]
     assert "skipped room c" in r.output
     assert "c" in json.loads((out / "failed.json").read_text())
+
+
+def test_plan_many_on_processes_says_why_the_models_cannot_be_loaded(tmp_path: Path) -> None:
+    rooms = tmp_path / "rooms"
+    _walk_file(rooms / "a.csv")
+    empty = tmp_path / "no-models"
+    empty.mkdir()
+    args = ["plan-many", str(rooms), "--out", str(tmp_path / "out"), "--method", "cascade"]
+    r = runner.invoke(app, [*args, "--models", str(empty), "--pool", "processes"])
+    assert r.exit_code == 2, r.output
+    assert "no-models" in r.output and "Traceback" not in r.output
+    r = runner.invoke(app, [*args, "--pool", "gpu"])
+    assert r.exit_code == 2 and "--pool 'gpu'" in r.output
 
 
 def test_plan_many_reports_a_walk_with_a_far_outlier_and_plans_the_rest(tmp_path: Path) -> None:

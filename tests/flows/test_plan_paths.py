@@ -1,6 +1,6 @@
 """The fast planning path makes the plans of the plain one.
 
-Fast: ``w2m plan-many`` with its batches of 32 rooms on two threads, the door network's
+Fast: ``w2m plan-many`` with its batches on two threads or two worker processes, the door network's
 edge-conditioned convolutions run once per distinct edge feature. Plain: one room per cascade call,
 on this thread, the door network's convolutions on PyTorch Geometric's ``NNConv`` (what the shipped
 network was trained with) with the same weights. Geometry must be equal; confidences may differ by
@@ -83,10 +83,23 @@ def rooms(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
-def test_plan_many_on_threads_makes_the_plans_of_one_room_at_a_time(rooms: Path, tmp_path: Path) -> None:
+@pytest.mark.parametrize("pool", ["threads", "processes"])
+def test_plan_many_makes_the_plans_of_one_room_at_a_time(pool: str, rooms: Path, tmp_path: Path) -> None:
     from w2m_core.odometry import read_recording
 
-    r = CliRunner().invoke(app, ["plan-many", str(rooms), "--out", str(tmp_path), "--workers", "2"])
+    args = [
+        "plan-many",
+        str(rooms),
+        "--out",
+        str(tmp_path),
+        "--workers",
+        "2",
+        "--batch",
+        "16",
+        "--pool",
+        pool,
+    ]
+    r = CliRunner().invoke(app, args)
     assert r.exit_code == 0, r.output
     plain = _plain_models()
     method = cascade_method(plain, batch_size=1)
