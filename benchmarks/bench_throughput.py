@@ -7,15 +7,20 @@ Generated rooms (one walk CSV each, ``ROOMS/<room>/walk.csv``, complex family, s
 then, in one run:
 
 1. ``w2m plan-many`` on ``--many`` and on ``--few`` rooms (fresh processes, interleaved, median of
-   ``--repeats``): the marginal rate ``(many - few) / (t_many - t_few)`` and its per-room time,
+   ``--repeats``), both on worker processes (``--pool processes``, what ``--pool auto`` chooses for
+   ``--many`` rooms), so that the difference leaves out the workers' start-up as it leaves out the
+   command's: the marginal rate ``(many - few) / (t_many - t_few)`` and its per-room time; beside it
+   the same with ``--pool auto`` (which plans ``--few`` rooms, one batch, on threads); all
    beside the per-room forward time of the shipped networks alone on the same rooms' inputs
    (recorded from one planning pass, then replayed: footprint U-Net, door GCN, furniture U-Net,
    batches of 32) both on one thread of torch with two cores (torch's threads = 2) and on two
    threads with one core each, as plan-many runs them; the faster is the yardstick.
 2. ``w2m plan`` of one room beside ``python -c "import torch"`` (fresh processes, interleaved,
    median of ``2 * repeats + 1``).
-3. Peak RSS of ``w2m plan-many`` on ``--rss-small`` and ``--rss-large`` rooms (the command's own
-   ``ru_maxrss``, read by a parent that runs nothing else).
+3. Peak RSS of ``w2m plan-many`` on ``--rss-small`` and ``--rss-large`` rooms, on threads and on
+   worker processes: the summed proportional RSS (PSS) of the command and its workers, sampled
+   every 20 ms, and the
+   largest single process's ``ru_maxrss`` (read by a parent that runs nothing else).
 4. The reconstruct flow on ``--reconstruct`` changed rooms (ingested first into a fresh database),
    threads executor, on SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL, run
    ``--reconstruct-repeats`` times each (median): rooms/min beside ``w2m plan-many`` on the same rooms
@@ -68,6 +73,35 @@ def timed(cmd: list[str]) -> float:
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return time.perf_counter() - t0
+
+
+def _tree_rss_kb(pid: int) -> int:
+    """Proportional resident kB (PSS: a page shared by k processes counts 1/k in each) of process
+    ``pid`` and all its descendants now (Linux ``/proc``), so that forked workers' shared pages count once."""
+    total, todo = 0, [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            with open(f"/proc/{p}/smaps_rollup") as fh:
+                total += next((int(line.split()[1]) for line in fh if line.startswith("Pss:")), 0)
+            for task in os.listdir(f"/proc/{p}/task"):
+                with open(f"/proc/{p}/task/{task}/children") as fh:
+                    todo.extend(int(c) for c in fh.read().split())
+        except (FileNotFoundError, ProcessLookupError, StopIteration):
+            continue
+    return total
+
+
+def peak_tree_rss_mb(cmd: list[str], every_s: float = 0.02) -> float:
+    """Peak over time of the summed PSS of ``cmd`` and its worker processes, MB, sampled every ``every_s``."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    peak = 0
+    while proc.poll() is None:
+        peak = max(peak, _tree_rss_kb(proc.pid))
+        time.sleep(every_s)
+    if proc.returncode != 0:
+        raise subprocess.CalledProcessError(proc.returncode, cmd)
+    return peak / 1024
 
 
 def peak_rss_mb(cmd: list[str]) -> float:
@@ -142,18 +176,21 @@ def _forward_child(rooms: str, n: int) -> None:
     print(json.dumps({"rooms": n_rooms, "ms_per_room": out}))
 
 
-def _plan_many(rooms: Path, out: Path) -> list[str]:
-    return [*W2M, "plan-many", str(rooms), "--out", str(out)]
+def _plan_many(rooms: Path, out: Path, pool: str = "auto") -> list[str]:
+    return [*W2M, "plan-many", str(rooms), "--out", str(out), "--pool", pool]
 
 
 def bench_plan_many(root: Path, a: argparse.Namespace) -> float:
     many = subset(root / "all", root / f"many-{a.many}", a.many)
     few = subset(root / "all", root / f"few-{a.few}", a.few)
-    t_many, t_few = [], []
+    t_many, t_few, t_many_auto, t_few_auto = [], [], [], []
     for _ in range(a.repeats):
-        t_few.append(timed(_plan_many(few, root / "out-few")))
-        t_many.append(timed(_plan_many(many, root / "out-many")))
+        t_few.append(timed(_plan_many(few, root / "out-few", "processes")))
+        t_many.append(timed(_plan_many(many, root / "out-many", "processes")))
+        t_few_auto.append(timed(_plan_many(few, root / "out-few")))
+        t_many_auto.append(timed(_plan_many(many, root / "out-many")))
     dm, df = statistics.median(t_many), statistics.median(t_few)
+    dma, dfa = statistics.median(t_many_auto), statistics.median(t_few_auto)
     rate = (a.many - a.few) / (dm - df)
     fwd = subprocess.run(
         [sys.executable, __file__, "--forward-child", str(many), str(a.many)],
@@ -163,8 +200,14 @@ def bench_plan_many(root: Path, a: argparse.Namespace) -> float:
     )
     res = json.loads(fwd.stdout.strip().splitlines()[-1])
     per_room = 1000 / rate
-    print(f"plan-many: {a.few} rooms {df:.2f} s, {a.many} rooms {dm:.2f} s (medians of {a.repeats})")
+    print(
+        f"plan-many --pool processes: {a.few} rooms {df:.2f} s, {a.many} rooms {dm:.2f} s (medians of {a.repeats})"
+    )
     print(f"  marginal {rate:.1f} rooms/s = {per_room:.2f} ms/room (bar: >= 60 rooms/s)")
+    auto = (a.many - a.few) / (dma - dfa)
+    print(
+        f"plan-many --pool auto: {a.few} rooms {dfa:.2f} s, {a.many} rooms {dma:.2f} s: marginal {auto:.1f} rooms/s"
+    )
     for name, ms in res["ms_per_room"].items():
         print(f"  networks alone, {name}: {ms:.2f} ms/room -> plan-many / networks {per_room / ms:.2f}x")
     best = min(res["ms_per_room"].values())
@@ -185,12 +228,16 @@ def bench_plan_one(root: Path, a: argparse.Namespace) -> None:
 def bench_rss(root: Path, a: argparse.Namespace) -> None:
     small = subset(root / "all", root / f"rss-{a.rss_small}", a.rss_small)
     large = subset(root / "all", root / f"rss-{a.rss_large}", a.rss_large)
-    rs = peak_rss_mb(_plan_many(small, root / "out-rss-small"))
-    rl = peak_rss_mb(_plan_many(large, root / "out-rss-large"))
-    print(
-        f"peak RSS of plan-many: {a.rss_small} rooms {rs:.0f} MB, {a.rss_large} rooms {rl:.0f} MB: "
-        f"{rl / rs:.2f}x (bar: <= 1.2)"
-    )
+    for pool in ("threads", "processes"):
+        rs = peak_rss_mb(_plan_many(small, root / "out-rss-small", pool))
+        rl = peak_rss_mb(_plan_many(large, root / "out-rss-large", pool))
+        ts = peak_tree_rss_mb(_plan_many(small, root / "out-rss-small", pool))
+        tl = peak_tree_rss_mb(_plan_many(large, root / "out-rss-large", pool))
+        print(
+            f"peak RSS of plan-many --pool {pool}: {a.rss_small} rooms {ts:.0f} MB, {a.rss_large} rooms "
+            f"{tl:.0f} MB, all its processes together: {tl / ts:.2f}x (bar: <= 1.2); its largest process "
+            f"{rs:.0f} MB and {rl:.0f} MB: {rl / rs:.2f}x"
+        )
 
 
 def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
@@ -204,8 +251,8 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
     few = subset(root / "all", root / f"few-{a.few}", a.few)
     t_pm, t_few = [], []
     for _ in range(a.repeats):
-        t_few.append(timed(_plan_many(few, root / "out-few")))
-        t_pm.append(timed(_plan_many(rooms, root / "out-recon")))
+        t_few.append(timed(_plan_many(few, root / "out-few", "processes")))
+        t_pm.append(timed(_plan_many(rooms, root / "out-recon", "processes")))
     pm_rate = 60 * (a.reconstruct - a.few) / (statistics.median(t_pm) - statistics.median(t_few))
     pm_whole = 60 * a.reconstruct / statistics.median(t_pm)
     backends = [("sqlite", None)]
