@@ -22,7 +22,7 @@ then, in one run:
    every 20 ms, and the
    largest single process's ``ru_maxrss`` (read by a parent that runs nothing else).
 4. The reconstruct flow on ``--reconstruct`` changed rooms (ingested first into a fresh database),
-   threads executor, on SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL, run
+   on the threads and the processes executors, on SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL, run
    ``--reconstruct-repeats`` times each (median): rooms/min beside ``w2m plan-many`` on the same rooms
    in the same run (median of ``--repeats``, interleaved with ``--few`` rooms for the marginal rate).
 """
@@ -245,6 +245,7 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
 
     from flows.common import forget_repositories
     from flows.ingest import ingest
+    from flows.planning import close_planning_pools
     from flows.reconstruct import reconstruct
 
     rooms = subset(root / "all", root / f"recon-{a.reconstruct}", a.reconstruct)
@@ -259,41 +260,47 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
     pg = os.environ.get("W2M_TEST_POSTGRES_URL")
     if pg:
         backends.append(("postgresql", pg))
-    runs: dict[str, list[float]] = {name: [] for name, _ in backends}
+    runs: dict[tuple[str, str], list[float]] = {(e, name): [] for e in EXECUTORS for name, _ in backends}
     with prefect_test_harness(server_startup_timeout=120):
         for _ in range(a.reconstruct_repeats):
-            for name, url in backends:
-                forget_repositories()  # each run on a fresh database, through a fresh engine
-                db = root / f"db-{name}"
-                shutil.rmtree(db, ignore_errors=True)
-                db.mkdir()
-                if url is None:
-                    url = f"sqlite:///{db / 'w2m.db'}"
-                else:
-                    _reset_postgres(url)
-                got = ingest(str(rooms), url, str(db / "blobs"))
-                # the local Prefect server records the ingest's task runs for a while after it
-                # returns, and a flow run created meanwhile waits for it (docs/benchmarks.md)
-                time.sleep(a.settle)
-                done = reconstruct(url, str(db / "blobs"), batch_size=32, executor="threads", n_workers=2)
-                assert done.n_failed == 0, done.failed
-                runs[name].append(60 * done.n_rooms / done.seconds)
-                print(
-                    f"  reconstruct, threads, {name}: {done.n_rooms} changed rooms ({got.n_ingested} walks) in "
-                    f"{done.seconds:.1f} s",
-                    flush=True,
-                )
+            for executor in EXECUTORS:
+                for name, url in backends:
+                    forget_repositories()  # each run on a fresh database, through a fresh engine
+                    db = root / f"db-{name}"
+                    shutil.rmtree(db, ignore_errors=True)
+                    db.mkdir()
+                    if url is None:
+                        url = f"sqlite:///{db / 'w2m.db'}"
+                    else:
+                        _reset_postgres(url)
+                    got = ingest(str(rooms), url, str(db / "blobs"))
+                    # the local Prefect server records the ingest's task runs for a while after it
+                    # returns, and a flow run created meanwhile waits for it (docs/benchmarks.md)
+                    time.sleep(a.settle)
+                    done = reconstruct(url, str(db / "blobs"), batch_size=32, executor=executor, n_workers=2)
+                    assert done.n_failed == 0, done.failed
+                    runs[executor, name].append(60 * done.n_rooms / done.seconds)
+                    print(
+                        f"  reconstruct, {executor}, {name}: {done.n_rooms} changed rooms ({got.n_ingested} walks) "
+                        f"in {done.seconds:.1f} s",
+                        flush=True,
+                    )
+    close_planning_pools()
     print(
-        f"plan-many of the same {a.reconstruct} rooms: {pm_rate:.0f} rooms/min marginal, {pm_whole:.0f} whole "
-        f"command (medians of {a.repeats})"
+        f"plan-many --pool processes of the same {a.reconstruct} rooms: {pm_rate:.0f} rooms/min marginal, "
+        f"{pm_whole:.0f} whole command (medians of {a.repeats})"
     )
-    for name, rates in runs.items():
+    for (executor, name), rates in runs.items():
         rate = statistics.median(rates)
         print(
-            f"reconstruct, threads, {name}: {rate:.0f} rooms/min (median of {len(rates)}: "
+            f"reconstruct, {executor}, {name}: {rate:.0f} rooms/min (median of {len(rates)}: "
             f"{', '.join(f'{r:.0f}' for r in rates)}): {rate / pm_rate:.2f}x marginal / {rate / pm_whole:.2f}x "
             "whole command (bar: >= 0.7)"
         )
+
+
+EXECUTORS = ("threads", "processes")
+"""The reconstruct flow's executors timed: tasks on threads, planning there or on worker processes."""
 
 
 def _reset_postgres(url: str) -> None:

@@ -7,9 +7,9 @@ machine busy, but the Python of all threads still takes turns on one GIL.
 
 *Processes.* Each worker process has its own interpreter and its own networks (loaded once, by the
 pool's initializer), so the Python of two batches runs at once too; a worker costs its start-up
-(importing torch, loading the models). Workers are forked when torch is not yet imported here (they
-then share this process's imported modules), else started by a fork server (forking a process
-whose torch has run would copy its thread pools' locks).
+(importing torch, loading the models). Workers are forked when this process has one thread and
+torch is not yet imported (they then share its imported modules), else started by a fork server
+(:func:`process_context`).
 
 Either way at most ``2 * workers`` batches are in flight, so memory does not grow with the number
 of rooms; docs/benchmarks.md ("Throughput") has the measurements. Importing this module imports no
@@ -22,6 +22,7 @@ import ctypes
 import multiprocessing
 import os
 import sys
+import threading
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, ThreadPoolExecutor
 from contextlib import contextmanager
@@ -91,9 +92,22 @@ def _libc() -> ctypes.CDLL | None:
 _LIBC = _libc()
 
 
+FORKSERVER_PRELOAD = ["torch", "flows.planning", "w2m_core.cascade", "w2m_core.pipeline"]
+"""What the fork server imports once, so that the workers forked from it start with it imported."""
+
+
 def process_context() -> BaseContext:
-    """How worker processes start: forked while torch is not imported here, else from a fork server."""
-    return multiprocessing.get_context("forkserver" if "torch" in sys.modules else "fork")
+    """How worker processes start: forked, or from a fork server.
+
+    Forked from this process while it has one thread and no torch; else from a fork server, since
+    forking a process whose torch has run, or whose other threads may hold locks, would copy those
+    locks held.
+    """
+    if "torch" not in sys.modules and threading.active_count() == 1:
+        return multiprocessing.get_context("fork")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(FORKSERVER_PRELOAD)
+    return ctx
 
 
 def map_batches(

@@ -28,6 +28,7 @@ from flows.cli_common import user_errors as _user_errors
 from flows.cli_data import data_app
 from flows.cli_eval import eval_cmd
 from flows.cli_train import train_cmd
+from flows.planning import start_worker
 from w2m_core.errors import W2MError
 
 # The temporary Prefect server that a run without PREFECT_API_URL starts sends no telemetry (walk2map
@@ -247,7 +248,7 @@ def plan_many_cmd(
         plan_batch: Callable[[Any], tuple[int, list[tuple[str, str]]]] = functools.partial(
             _plan_room_batch_in_worker, rooms_dir, out, png
         )
-        start: tuple[Any, ...] = (_start_plan_worker, (method, models, max(1, cpu_cores() // workers)))
+        start: tuple[Any, ...] = (start_worker, (method, models, max(1, cpu_cores() // workers)))
         shared: Any = contextlib.nullcontext()
     else:
         with _user_errors():
@@ -307,32 +308,13 @@ def _plan_room_batch(
     return len(rooms), failed
 
 
-_WORKER_METHOD: list[Any] = []
-"""In a planning worker process: its method and version, or the error that loading them raised."""
-
-
-def _start_plan_worker(method: str, models: Path | None, threads: int) -> None:
-    """Once in each planning worker process: load the method; torch's threads to ``threads``."""
-    from flows.methods import select_method
-
-    try:
-        _WORKER_METHOD[:] = [select_method(method, models)]
-    except W2MError as exc:
-        _WORKER_METHOD[:] = [exc]
-    if "torch" in sys.modules:
-        import torch
-
-        torch.set_num_threads(threads)
-
-
 def _plan_room_batch_in_worker(
     rooms_dir: Path, out: Path, png: bool, rooms: list[tuple[str, list[Path]]]
 ) -> tuple[int, list[tuple[str, str]]]:
-    """:func:`_plan_room_batch` with the method this worker loaded (its loading error raised)."""
-    chosen = _WORKER_METHOD[0]
-    if isinstance(chosen, W2MError):
-        raise chosen
-    return _plan_room_batch(rooms_dir, out, png, chosen, rooms)
+    """:func:`_plan_room_batch` with the method this worker process loaded (its loading error raised)."""
+    from flows.planning import worker_method
+
+    return _plan_room_batch(rooms_dir, out, png, worker_method(), rooms)
 
 
 @app.command("odometry")

@@ -103,8 +103,8 @@ def _run_planning(
     bars: Sequence[tuple[str, Callable[[], Counter]]],
 ) -> Any:
     """:func:`_run` for a flow that plans rooms: ``--executor`` checked, the batch options passed on."""
-    if executor not in ("threads", "dask"):
-        _fail(f"--executor {executor!r}: use threads or dask")
+    if executor not in ("threads", "processes", "dask"):
+        _fail(f"--executor {executor!r}: use threads, processes or dask")
     return _run(fn, *args, batch_size=batch_size, executor=executor, n_workers=workers, bars=bars)
 
 
@@ -217,10 +217,16 @@ def requeue_cmd(
 def reconstruct_cmd(
     batch_size: Annotated[int, typer.Option(help="rooms per cascade batch")] = 16,
     executor: Annotated[
-        str, typer.Option(help="threads, or dask (W2M_DASK_ADDRESS or a local cluster)")
+        str,
+        typer.Option(
+            help="threads, processes (threads, planning on worker processes) or dask (W2M_DASK_ADDRESS or a local cluster)"
+        ),
     ] = "threads",
     workers: Annotated[
-        int, typer.Option(help="threads (the cores shared among them) or local Dask worker processes")
+        int,
+        typer.Option(
+            help="threads (the cores shared among them), planning processes or local Dask worker processes"
+        ),
     ] = DEFAULT_WORKERS,
 ) -> None:
     """Plan every room whose evidence changed since its current plan."""
@@ -237,9 +243,12 @@ def reconstruct_cmd(
 def nightly_cmd(
     inbox: Annotated[str, typer.Argument(metavar="INBOX", help="inbox folder (or fsspec URL)")],
     batch_size: Annotated[int, typer.Option(help="rooms per cascade batch")] = 16,
-    executor: Annotated[str, typer.Option(help="threads or dask")] = "threads",
+    executor: Annotated[str, typer.Option(help="threads, processes or dask")] = "threads",
     workers: Annotated[
-        int, typer.Option(help="threads (the cores shared among them) or local Dask worker processes")
+        int,
+        typer.Option(
+            help="threads (the cores shared among them), planning processes or local Dask worker processes"
+        ),
     ] = DEFAULT_WORKERS,
 ) -> None:
     """Ingest, then reconstruct: what the scheduled nightly deployment runs."""

@@ -3,7 +3,8 @@
 The rooms come from :meth:`storage.repository.Repository.rooms_to_replan` (new walks, erased walks,
 another model version or other parameters), so the work grows with the rooms that changed, not with
 all rooms. They are planned in batches of ``batch_size`` rooms (one cascade forward pass per batch,
-each room's walks fused), on threads of this process by default or on Dask (``executor="dask"``: a
+each room's walks fused), on threads of this process by default, on worker processes fed by those
+threads (``executor="processes"``), or on Dask (``executor="dask"``: a
 local cluster of ``n_workers`` processes, or the scheduler at ``W2M_DASK_ADDRESS``). A batch's plans
 are written in one transaction (:meth:`~storage.repository.Repository.save_plans`), so a batch killed
 half-way leaves whole batches only and the next run completes the rest.
@@ -15,7 +16,6 @@ import contextlib
 import logging
 import os
 import time
-from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
@@ -26,6 +26,7 @@ from prefect.task_runners import ThreadPoolTaskRunner
 from flows.batches import DEFAULT_WORKERS, network_threads
 from flows.common import repository, retrying_task, settings_for
 from flows.methods import select_method
+from flows.planning import plan_all, plan_all_in_worker, planning_pool
 from flows.reports import log_reconstruct, publish_summary, reconstruct_lines
 from flows.run_health import record_and_sweep
 from storage.extras import import_extra
@@ -35,17 +36,15 @@ from storage.records import PlanToSave, StoredWalk
 from storage.repository import Repository, hash_params
 from storage.settings import StorageSettings
 from w2m_core.cascade import CascadeParams
-from w2m_core.errors import StorageError, W2MError
+from w2m_core.errors import W2MError
 from w2m_core.frames import registered_to_first
 from w2m_core.fusion import GEO_TOLERANCE_M, MIN_MARGIN, NORTH_UP_TOLERANCE_DEG
 from w2m_core.grid import walk_fit_problem
 from w2m_core.params import GridParams
-from w2m_core.pipeline import plan_many
-from w2m_core.types import FramedWalk, Method, Plan
 
 log = logging.getLogger(__name__)
 
-Executor = Literal["threads", "dask"]
+Executor = Literal["threads", "processes", "dask"]
 DASK_ADDRESS_ENV = "W2M_DASK_ADDRESS"
 FUSION_RULE = "register-max-v3"
 """Names the rule that fuses a room's walks (:func:`w2m_core.fusion.fuse_walks`: registration to the
@@ -116,35 +115,20 @@ class ReconstructSummary:
         return asdict(self)
 
 
-def _plan_all(method: Method, version: str, rooms: Sequence[Sequence[FramedWalk]]) -> list[Plan | W2MError]:
-    """Plans of a batch in one pass; when the batch fails, room by room so that one bad room is named."""
-    try:
-        return list(plan_many(rooms, method, version))
-    except StorageError:
-        raise
-    except W2MError:
-        out: list[Plan | W2MError] = []
-        for walks in rooms:
-            try:
-                out.append(plan_many([walks], method, version)[0])
-            except StorageError:
-                raise
-            except W2MError as exc:
-                out.append(exc)
-        return out
-
-
 def _why(exc: W2MError) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
 @retrying_task("plan-rooms", "plan {room_keys[0]} (+{n_more})")
 def plan_rooms(
-    room_keys: list[str], settings: StorageSettings, model_dir: str, n_more: int = 0
+    room_keys: list[str], settings: StorageSettings, model_dir: str, n_more: int = 0, planners: int = 0
 ) -> list[RoomResult]:
-    """Fuse each room's walks, run the cascade on the batch, store one new version per room."""
+    """Fuse each room's walks, run the cascade on the batch, store one new version per room.
+
+    ``planners`` > 0: the planning itself runs on a pool of that many worker processes
+    (:func:`flows.planning.planning_pool`); the database reads and writes stay here.
+    """
     repo = repository(settings)
-    method, version = select_method("cascade", Path(model_dir))  # loaded once per process
     stored = repo.walks_of_rooms(room_keys)
     left_out: dict[str, tuple[tuple[str, str], ...]] = {}
     results: list[RoomResult] = []
@@ -154,7 +138,11 @@ def plan_rooms(
             results.append(RoomResult(key, "rejected", error=left_out[key][0][1], quarantined=left_out[key]))
     keys = [k for k in room_keys if stored[k]]
     results += [RoomResult(k, "unchanged") for k in room_keys if not stored[k] and not left_out[k]]
-    plans = _plan_all(method, version, [[w.framed for w in stored[k]] for k in keys])
+    walks_of = [[w.framed for w in stored[k]] for k in keys]
+    if planners:  # planned in a worker process, stored here
+        plans = planning_pool("cascade", model_dir, planners).submit(plan_all_in_worker, walks_of).result()
+    else:
+        plans = plan_all(*select_method("cascade", Path(model_dir)), walks_of)  # loaded once per process
     jobs: list[PlanToSave] = []
     for key, plan in zip(keys, plans, strict=True):
         walks = stored[key]
@@ -204,7 +192,7 @@ def find_changed_rooms(settings: StorageSettings, version: str) -> list[str]:
 
 
 def _task_runner(executor: Executor, n_workers: int) -> Any:
-    if executor == "threads":
+    if executor in ("threads", "processes"):
         return ThreadPoolTaskRunner(max_workers=max(1, n_workers))
     DaskTaskRunner = import_extra("prefect_dask.task_runners", "dask").DaskTaskRunner
 
@@ -224,9 +212,11 @@ def _task_runner(executor: Executor, n_workers: int) -> Any:
 
 
 @flow(name="plan-batches")
-def plan_batches(batches: list[list[str]], settings: StorageSettings, model_dir: str) -> list[RoomResult]:
+def plan_batches(
+    batches: list[list[str]], settings: StorageSettings, model_dir: str, planners: int = 0
+) -> list[RoomResult]:
     """Run :func:`plan_rooms` on every batch on this flow's task runner; a failed batch is reported."""
-    futures = [plan_rooms.submit(b, settings, model_dir, len(b) - 1) for b in batches]
+    futures = [plan_rooms.submit(b, settings, model_dir, len(b) - 1, planners) for b in batches]
     out: list[RoomResult] = []
     for batch, fut in zip(batches, futures, strict=True):
         fut.wait()
@@ -251,7 +241,9 @@ def reconstruct(
     """Plan every room whose evidence changed (or only ``rooms``, when given).
 
     On threads (the default, ``n_workers`` of them), the cores are shared among the threads' networks
-    (:func:`flows.batches.network_threads`). ``executor="dask"`` runs the batches on Dask: a local
+    (:func:`flows.batches.network_threads`). ``executor="processes"``: the batches' tasks on
+    ``n_workers`` threads, their planning on ``n_workers`` worker processes
+    (:func:`flows.planning.planning_pool`, kept for the process's next run), the database here. ``executor="dask"`` runs the batches on Dask: a local
     cluster of ``n_workers`` processes, or the scheduler named by ``W2M_DASK_ADDRESS``; the database must then be reachable from every worker
     (PostgreSQL), and so must the model folder.
     """
@@ -281,17 +273,16 @@ def reconstruct(
         runner = _task_runner(executor, n_workers)
         # on threads the batches' networks share this process's cores
         shared = network_threads(n_workers) if executor == "threads" else contextlib.nullcontext()
+        planners = n_workers if executor == "processes" else 0
         with shared:
-            results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir)
+            results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir, planners)
     summary = ReconstructSummary(
         n_rooms=len(todo),
         n_planned=sum(r.outcome == "planned" for r in results),
         n_unchanged=sum(r.outcome == "unchanged" for r in results),
         n_rejected=sum(r.outcome == "rejected" for r in results),
         n_failed=sum(r.outcome == "failed" for r in results),
-        executor=executor
-        if executor == "threads" or not os.environ.get(DASK_ADDRESS_ENV)
-        else "dask (remote)",
+        executor=executor if executor != "dask" or not os.environ.get(DASK_ADDRESS_ENV) else "dask (remote)",
         seconds=time.perf_counter() - t0,
         versions={r.room_key: r.version for r in results if r.outcome == "planned" and r.version is not None},
         rejected={r.room_key: r.error or "" for r in results if r.outcome == "rejected"},

@@ -1,4 +1,4 @@
-"""Reconstruct on Dask (a two-worker LocalCluster) gives the plans of the single-process run."""
+"""Reconstruct on Dask (a two-worker LocalCluster) or on planning processes gives the plans of threads."""
 
 from __future__ import annotations
 
@@ -51,3 +51,20 @@ def test_dask_local_cluster_matches_single_process(tmp_path: Path, w2m_env: Path
     finally:
         if drop is not None:
             drop()
+
+
+def test_planning_processes_give_the_plans_of_threads(tmp_path: Path, w2m_env: Path) -> None:
+    """``executor="processes"``: the batches planned on worker processes, stored here; the same plans."""
+    from flows.planning import close_planning_pools
+
+    inbox = make_inbox(tmp_path / "inbox", {f"room-{k}": 1 + k % 2 for k in range(6)})
+    one, two = f"sqlite:///{tmp_path / 'one.db'}", f"sqlite:///{tmp_path / 'two.db'}"
+    for url, blobs in ((one, tmp_path / "b1"), (two, tmp_path / "b2")):
+        assert ingest(str(inbox), url, str(blobs)).n_ingested == 9
+    try:
+        a = reconstruct(one, str(tmp_path / "b1"), batch_size=2)
+        b = reconstruct(two, str(tmp_path / "b2"), batch_size=2, executor="processes", n_workers=2)
+    finally:
+        close_planning_pools()
+    assert a.n_planned == b.n_planned == 6 and b.executor == "processes" and b.n_failed == 0
+    assert _plans(one, tmp_path / "b1") == _plans(two, tmp_path / "b2")
