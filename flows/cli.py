@@ -11,7 +11,7 @@ import functools
 import json
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
@@ -257,7 +257,7 @@ def plan_many_cmd(
         start = (None, ())
         shared = network_threads(workers)
     # no progress-refresh thread while workers are forked from this process
-    with _progress(auto_refresh=kind == "threads") as bar, shared, _user_errors():
+    with _progress(auto_refresh=kind == "threads") as bar, shared, _user_errors(), _worker_deaths(out):
         task = bar.add_task("rooms", total=len(rooms))
         for n_rooms, batch_failed in map_batches(plan_batch, batches, workers, kind, *start):
             failed.extend(batch_failed)
@@ -271,6 +271,21 @@ def plan_many_cmd(
         (out / "failed.json").write_text(json.dumps(dict(failed), indent=2))
         if ok == 0:
             raise typer.Exit(2)
+
+
+@contextlib.contextmanager
+def _worker_deaths(out: Path) -> Iterator[None]:
+    """A planning worker process that died (killed, out of memory) ends the command with status 1."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        yield
+    except BrokenProcessPool as exc:
+        _fail(
+            f"a planning worker process died ({exc}); the plans written so far are in {out}. "
+            "Rerun with fewer --workers, a smaller --batch, or --pool threads",
+            1,
+        )
 
 
 def _plan_room_batch(

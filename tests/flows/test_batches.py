@@ -124,3 +124,16 @@ def test_workers_are_forked_only_from_a_process_without_torch() -> None:
     probe = "from flows.batches import process_context; print(process_context().get_start_method())"
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "fork"
+
+
+def _die(batch: int) -> int:
+    if batch == 1:
+        os._exit(3)  # a worker killed mid-batch (out of memory, a signal)
+    return batch
+
+
+def test_a_worker_process_that_dies_breaks_the_pool_loudly() -> None:
+    from concurrent.futures.process import BrokenProcessPool
+
+    with pytest.raises(BrokenProcessPool):
+        list(map_batches(_die, range(4), 2, "processes"))

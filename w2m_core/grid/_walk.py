@@ -7,11 +7,13 @@ Mura et al., "Walk2Map", Eurographics 2021, Sec. 3.2 (inverse-distance input, 0.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numpy as np
 import shapely
 from numpy.typing import NDArray
+from scipy import special
 from shapely.geometry import LineString, Point
 
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
@@ -62,8 +64,10 @@ def dominant_orientation_rad(
     The polyline is resampled every 0.1 m; chords of length ``stretch_m`` whose arc is at most
     ``1 / straightness`` times longer are straight stretches. Their directions, folded modulo 90
     degrees (angle times four), vote with a von Mises kernel of concentration ``kappa``; the peak,
-    refined by a local circular mean, is the answer. Past 20 000 stretches (a walk of 2 km) the
-    votes are binned at 0.025 degrees of the 4-theta circle first, so the cost stays bounded.
+    refined by a local circular mean, is the answer. The peak is found on 720 bins of the 4-theta
+    circle, the kernel sums computed in full only where the maximum can lie (:func:`_peak_bin`).
+    Past 20 000 stretches (a walk of 2 km) the votes are binned at 0.025 degrees of the 4-theta
+    circle first, so the cost stays bounded.
 
     Parameters
     ----------
@@ -95,15 +99,71 @@ def dominant_orientation_rad(
     if theta4.shape[0] > _MAX_EXACT_VOTES:  # a walk of kilometres: the votes binned at 0.00625 degrees
         bins = np.arange(_VOTE_BINS) * (2 * np.pi / _VOTE_BINS) - np.pi
         k = np.floor((theta4 + np.pi) / (2 * np.pi) * _VOTE_BINS).astype(np.int64) % _VOTE_BINS
-        theta_v, wts_v = bins + np.pi / _VOTE_BINS, np.bincount(k, weights=wts, minlength=_VOTE_BINS)
+        counts = np.asarray(np.bincount(k, weights=wts, minlength=_VOTE_BINS), dtype=np.float64)
+        theta_v, wts_v = bins + np.pi / _VOTE_BINS, counts
     else:
         theta_v, wts_v = theta4, wts
-    score = (wts_v[None, :] * np.exp(kappa * (np.cos(theta_v[None, :] - phi[:, None]) - 1.0))).sum(axis=1)
-    peak = phi[int(np.argmax(score))]
+    peak = phi[_peak_bin(theta_v, wts_v, phi, kappa)]
     near = np.cos(theta4 - peak) > np.cos(np.pi / 4)  # votes within 22.5 deg of the peak in theta
     ref = np.angle(np.sum(wts[near] * np.exp(1j * theta4[near]))) if np.any(near) else peak
     ang = float(ref) / 4.0
     return float((ang + np.pi / 4) % (np.pi / 2) - np.pi / 4)
+
+
+def _vote_scores(
+    theta_v: NDArray[np.float64], wts_v: NDArray[np.float64], phi: NDArray[np.float64], kappa: float
+) -> NDArray[np.float64]:
+    """(len(phi),) the von Mises vote score at each ``phi``: the sum of ``wts_v`` times the kernel."""
+    out: NDArray[np.float64] = (
+        wts_v[None, :] * np.exp(kappa * (np.cos(theta_v[None, :] - phi[:, None]) - 1.0))
+    ).sum(axis=1)
+    return out
+
+
+def _peak_bin(
+    theta_v: NDArray[np.float64], wts_v: NDArray[np.float64], phi: NDArray[np.float64], kappa: float
+) -> int:
+    """``argmax`` of :func:`_vote_scores` over ``phi``, computing it only where the maximum can be.
+
+    The score is a sum of von Mises kernels; its Fourier series
+    ``e^-kappa sum_m I_m(kappa) sum_v w_v cos(m (theta_v - phi))``, cut after the terms that matter
+    (:func:`_fourier_basis`), is within ``margin`` of the score everywhere: the terms left out, and
+    rounding with a wide allowance. Only the bins whose series value is within ``2 margin`` of the
+    series' maximum can hold the score's maximum; the score itself is computed there, in the bins'
+    order, so the first maximum is found as ``np.argmax`` of the whole would find it. The answer is
+    that of the full computation, for ``(terms + candidates) x votes`` work instead of
+    ``len(phi) x votes``.
+    """
+    basis, bessel, tail = _fourier_basis(float(kappa), phi.tobytes())
+    terms = bessel.shape[0] - 1
+    if terms >= phi.shape[0] // 4:  # a kernel too sharp for the series to save work
+        return int(np.argmax(_vote_scores(theta_v, wts_v, phi, kappa)))
+    # sum_v w_v e^{i m theta_v}, m = 1 .. terms, from the powers of e^{i theta_v}
+    powers = np.cumprod(np.broadcast_to(np.exp(1j * theta_v), (terms, theta_v.shape[0])), axis=0)
+    f = powers @ wts_v.astype(np.complex128)
+    series = bessel[0] * float(wts_v.sum()) + 2.0 * (basis @ (bessel[1:] * f)).real
+    margin = (tail + 1e-9) * float(np.abs(wts_v).sum())
+    candidates = np.flatnonzero(series >= series.max() - 2.0 * margin)
+    exact = _vote_scores(theta_v, wts_v, phi[candidates], kappa)
+    return int(candidates[int(np.argmax(exact))])
+
+
+@functools.lru_cache(maxsize=8)
+def _fourier_basis(
+    kappa: float, phi_bytes: bytes
+) -> tuple[NDArray[np.complex128], NDArray[np.float64], float]:
+    """The cut Fourier series of the von Mises kernel of ``kappa`` at the bins ``phi``.
+
+    Returns ``e^{-i m phi}`` (len(phi), terms) for m = 1 .. terms, ``I_m(kappa) e^-kappa`` (terms + 1,)
+    for m = 0 .. terms, and the bound ``2 sum_{m > terms} I_m(kappa) e^-kappa`` on the left-out part
+    per unit of vote weight; terms is the fewest that bring that bound below 1e-12.
+    """
+    phi = np.frombuffer(phi_bytes, dtype=np.float64)
+    bessel = special.ive(np.arange(0, 4 * int(kappa) + 200), kappa)
+    tails = 2.0 * np.cumsum(bessel[::-1])[::-1]  # tails[m] = 2 sum_{j >= m} I_j e^-kappa
+    terms = int(np.argmax(tails < 1e-12)) - 1
+    basis = np.exp(-1j * np.outer(phi, np.arange(1, terms + 1)))
+    return basis, bessel[: terms + 1], float(tails[terms + 1])
 
 
 def align_walk(

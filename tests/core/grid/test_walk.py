@@ -4,6 +4,7 @@ import pytest
 from tests.common import rectangle_loop, straight_walk, unsorted_time, walk_with_nan
 from w2m_core.errors import InvalidInputError, WalkTooLargeError
 from w2m_core.grid import align_walk, dominant_orientation_rad, inverse_distance_map, resample_polyline
+from w2m_core.grid._walk import _peak_bin, _vote_scores
 from w2m_core.params import GridParams
 from w2m_core.types import RigidTransform, Walk
 
@@ -128,3 +129,33 @@ def test_walk_rejects_nan_and_unsorted_time_and_one_sample() -> None:
         Walk(*unsorted_time())
     with pytest.raises(InvalidInputError, match="at least two samples"):
         Walk(np.array([0.0]), np.zeros((1, 2)))
+
+
+PHI = np.linspace(-np.pi, np.pi, 720, endpoint=False)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_vote_peak_is_the_full_argmax_for_random_votes(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 3000))
+    theta = rng.uniform(-np.pi, np.pi, n) if seed % 2 else rng.normal(0.3, 0.05, n)
+    w = rng.uniform(0.5, 1.0, n)
+    assert _peak_bin(theta, w, PHI, 20.0) == int(np.argmax(_vote_scores(theta, w, PHI, 20.0)))
+
+
+def test_the_vote_peak_breaks_a_tie_between_two_bins_as_the_full_argmax() -> None:
+    """Votes mirrored about the midpoint of two bins: equal scores there but for rounding."""
+    mid = 0.5 * (PHI[400] + PHI[401])
+    offsets = np.array([0.01, 0.03, 0.2])
+    theta = np.r_[mid - offsets, mid + offsets]
+    w = np.ones_like(theta)
+    full = _vote_scores(theta, w, PHI, 20.0)
+    assert abs(full[400] - full[401]) < 1e-12 * full.max()
+    assert _peak_bin(theta, w, PHI, 20.0) == int(np.argmax(full)) in (400, 401)
+
+
+@pytest.mark.parametrize("kappa", [0.0, 1.0, 20.0, 400.0])
+def test_the_vote_peak_holds_for_blunt_and_sharp_kernels(kappa: float) -> None:
+    rng = np.random.default_rng(3)
+    theta, w = rng.normal(-1.0, 0.2, 500), rng.uniform(0.1, 1.0, 500)
+    assert _peak_bin(theta, w, PHI, kappa) == int(np.argmax(_vote_scores(theta, w, PHI, kappa)))
