@@ -138,10 +138,11 @@ def _peak_bin(
     terms = bessel.shape[0] - 1
     if terms >= phi.shape[0] // 4:  # a kernel too sharp for the series to save work
         return int(np.argmax(_vote_scores(theta_v, wts_v, phi, kappa)))
-    # sum_v w_v e^{i m theta_v}, m = 1 .. terms, from the powers of e^{i theta_v}
+    # sum_v w_v e^{i m theta_v}, m = 1 .. terms, from the powers of e^{i theta_v}; products and sums,
+    # not matrix products, which would wake BLAS's threads (spinning ones, beside planning workers)
     powers = np.cumprod(np.broadcast_to(np.exp(1j * theta_v), (terms, theta_v.shape[0])), axis=0)
-    f = powers @ wts_v.astype(np.complex128)
-    series = bessel[0] * float(wts_v.sum()) + 2.0 * (basis @ (bessel[1:] * f)).real
+    f = (powers * wts_v).sum(axis=1)
+    series = bessel[0] * float(wts_v.sum()) + 2.0 * (basis * (bessel[1:] * f)).sum(axis=1).real
     margin = (tail + 1e-9) * float(np.abs(wts_v).sum())
     candidates = np.flatnonzero(series >= series.max() - 2.0 * margin)
     exact = _vote_scores(theta_v, wts_v, phi[candidates], kappa)
