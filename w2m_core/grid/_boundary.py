@@ -125,14 +125,17 @@ def extract_boundary_loop(interior: NDArray[np.bool_], cell_size_m: float = 0.25
     left, right = cols[:, :-1], cols[:, 1:]  # v[i, j]: cell (i, j-1) left, (i, j) right
 
     # Directed edges on the lattice of corners (x = j, y = i), interior on the right.
+    def pairs(a: NDArray[np.intp], b: NDArray[np.intp]) -> NDArray[np.intp]:
+        return np.stack([a, b], axis=1)  # (k, 2), as np.c_[a, b]
+
     ei, ej = np.nonzero(above & ~below)  # interior above: go west
-    e1 = (np.c_[ej + 1, ei], np.c_[ej, ei], HORIZONTAL, np.c_[ei, ej], np.c_[ei, ej])
+    e1 = (pairs(ej + 1, ei), pairs(ej, ei), HORIZONTAL, pairs(ei, ej), pairs(ei, ej))
     ei2, ej2 = np.nonzero(below & ~above)  # interior below: go east
-    e2 = (np.c_[ej2, ei2], np.c_[ej2 + 1, ei2], HORIZONTAL, np.c_[ei2, ej2], np.c_[ei2 - 1, ej2])
+    e2 = (pairs(ej2, ei2), pairs(ej2 + 1, ei2), HORIZONTAL, pairs(ei2, ej2), pairs(ei2 - 1, ej2))
     ei3, ej3 = np.nonzero(right & ~left)  # interior on the right: go north
-    e3 = (np.c_[ej3, ei3], np.c_[ej3, ei3 + 1], VERTICAL, np.c_[ei3, ej3], np.c_[ei3, ej3])
+    e3 = (pairs(ej3, ei3), pairs(ej3, ei3 + 1), VERTICAL, pairs(ei3, ej3), pairs(ei3, ej3))
     ei4, ej4 = np.nonzero(left & ~right)  # interior on the left: go south
-    e4 = (np.c_[ej4, ei4 + 1], np.c_[ej4, ei4], VERTICAL, np.c_[ei4, ej4], np.c_[ei4, ej4 - 1])
+    e4 = (pairs(ej4, ei4 + 1), pairs(ej4, ei4), VERTICAL, pairs(ei4, ej4), pairs(ei4, ej4 - 1))
     groups = (e1, e2, e3, e4)
     start = np.concatenate([g[0] for g in groups]).astype(np.int64)
     end = np.concatenate([g[1] for g in groups]).astype(np.int64)
@@ -153,11 +156,13 @@ def extract_boundary_loop(interior: NDArray[np.bool_], cell_size_m: float = 0.25
     horizontal = np.nonzero(orient == HORIZONTAL)[0]
     first = horizontal[np.lexsort((index[horizontal, 1], index[horizontal, 0]))[0]]
     m = len(start)
-    seq = np.empty(m, dtype=np.int64)
-    k = first
+    nxt = succ.tolist()
+    walked = [int(first)] * m
+    k = walked[0]
     for t in range(m):
-        seq[t] = k
-        k = succ[k]
+        walked[t] = k
+        k = nxt[k]
+    seq = np.asarray(walked, dtype=np.int64)
     if k != first:  # pragma: no cover - guaranteed by hole filling
         raise InvalidInputError("the interior boundary has more than one loop")
     o = orient[seq]

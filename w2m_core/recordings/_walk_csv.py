@@ -75,15 +75,21 @@ def _first_ragged_record(path: Path, n_fields: int) -> tuple[int, int] | None:
     return None
 
 
+THREADED_PARSE_BYTES = 4 << 20
+"""Files from this size on are parsed on pyarrow's threads; smaller ones (a room's walk is tens of
+kB) on the calling thread, which is faster for them and wakes no threads beside planning workers."""
+
+
 def _read_csv_columns(
     path: Path, raw: dict[str, str], typ: pa.DataType, columns: tuple[str, ...]
 ) -> pa.Table:
     """The walk ``columns`` (raw header names in ``raw``) of a CSV file, parsed as ``typ``."""
     gz = path.name.lower().endswith(".gz")
+    threads = path.stat().st_size >= THREADED_PARSE_BYTES
     with pa.input_stream(str(path), compression="gzip" if gz else None) as src:
         return pa_csv.read_csv(
             src,
-            read_options=pa_csv.ReadOptions(encoding="utf8"),
+            read_options=pa_csv.ReadOptions(encoding="utf8", use_threads=threads),
             convert_options=pa_csv.ConvertOptions(
                 include_columns=[raw[c] for c in columns],
                 column_types={raw[c]: typ for c in columns},
