@@ -69,6 +69,33 @@ def network_threads(workers: int) -> Iterator[int]:
         torch.set_num_threads(before)
 
 
+M_TRIM_THRESHOLD = -1
+M_MMAP_THRESHOLD = -3
+"""glibc's ``mallopt`` parameters (malloc.h)."""
+
+REUSE_BLOCKS_BELOW_BYTES = 64 << 20
+KEEP_FREE_TOP_BYTES = 256 << 20
+
+
+def keep_freed_memory() -> bool:
+    """Make glibc keep freed memory for reuse in this process, instead of handing it back at once.
+
+    By default glibc serves a block of more than about 128 kB (a network's activations, a batch of
+    maps) from a fresh mapping and unmaps it when freed, so every batch of rooms faults its pages in
+    anew and the kernel zeroes them: a sixth of planning's CPU time (docs/benchmarks.md,
+    throughput). Here blocks below ``REUSE_BLOCKS_BELOW_BYTES`` come from the heap and are reused,
+    and the heap's free top is handed back only past ``KEEP_FREE_TOP_BYTES``. Memory stays bounded
+    by the largest batch's working set. Returns False where the C library is not glibc (nothing
+    changed).
+    """
+    if _LIBC is None:
+        return False
+    return bool(
+        _LIBC.mallopt(M_MMAP_THRESHOLD, REUSE_BLOCKS_BELOW_BYTES) == 1
+        and _LIBC.mallopt(M_TRIM_THRESHOLD, KEEP_FREE_TOP_BYTES) == 1
+    )
+
+
 def release_free_memory() -> None:
     """Hand the C heap's free pages back to the system (glibc ``malloc_trim``; elsewhere nothing).
 
@@ -84,6 +111,7 @@ def _libc() -> ctypes.CDLL | None:
     try:
         libc = ctypes.CDLL("libc.so.6")
         libc.malloc_trim.argtypes = [ctypes.c_size_t]
+        libc.mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
         return libc
     except (OSError, AttributeError):  # not glibc
         return None
@@ -117,15 +145,19 @@ def map_batches(
     pool: Pool = "threads",
     initializer: Callable[..., object] | None = None,
     initargs: tuple[Any, ...] = (),
+    keep_memory: bool = False,
 ) -> Iterator[R]:
     """``fn`` of every batch on ``workers`` threads or worker processes, results in the batches' order.
 
     At most ``2 * workers`` batches are submitted and not yet collected; ``batches`` is consumed as
     results are taken, so a generator of batches is never read ahead further than that. With one
     thread, ``fn`` runs on the calling thread. An exception of ``fn`` is raised when its batch's
-    result is taken (``fn`` should catch what a bad room raises, to keep the batch going). Free
-    memory is handed back after every batch (:func:`release_free_memory`), in the process that
-    planned it.
+    result is taken (``fn`` should catch what a bad room raises, to keep the batch going).
+
+    Memory: by default free memory is handed back after every batch (:func:`release_free_memory`),
+    in the process that planned it. ``keep_memory=True``: freed memory is kept for the next batches
+    instead (:func:`keep_freed_memory`, in every planning process: this one for threads, each
+    worker for processes), which is faster and bounded by the largest batch's working set.
 
     With ``pool="processes"``, ``fn``, the batches and the results cross processes, so they must
     pickle (a module-level function or a :func:`functools.partial` of one); ``initializer(*initargs)``
@@ -136,29 +168,47 @@ def map_batches(
         raise InvalidInputError(f"workers={workers}; it must be at least 1")
     if pool not in ("threads", "processes"):
         raise InvalidInputError(f"pool={pool!r}; use 'threads' or 'processes'")
-    if pool == "threads" and initializer is not None:
-        initializer(*initargs)
+    trim: Callable[[], None] = _keep if keep_memory else release_free_memory
+    if pool == "threads":
+        if keep_memory:
+            keep_freed_memory()
+        if initializer is not None:
+            initializer(*initargs)
     if pool == "threads" and workers == 1:
         for batch in batches:
             yield fn(batch)
-            release_free_memory()
+            trim()
         return
     executor: Executor
     if pool == "processes":
-        executor = ProcessPoolExecutor(workers, process_context(), initializer, initargs)
+        start = (keep_memory, initializer, initargs)
+        executor = ProcessPoolExecutor(workers, process_context(), _start_worker, start)
     else:
         executor = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="w2m-plan")
     with executor:
         pending: list[Future[R]] = []
         for batch in batches:
-            pending.append(
-                executor.submit(_trimmed, fn, batch) if pool == "processes" else executor.submit(fn, batch)
-            )
+            work = (_trimmed, fn, batch) if pool == "processes" and not keep_memory else (fn, batch)
+            pending.append(executor.submit(*work))
             if len(pending) >= 2 * workers:
                 yield pending.pop(0).result()
-                release_free_memory()
+                trim()
         for fut in pending:
             yield fut.result()
+
+
+def _keep() -> None:
+    """Nothing: freed memory stays for the next batch (:func:`keep_freed_memory`)."""
+
+
+def _start_worker(
+    keep_memory: bool, initializer: Callable[..., object] | None, initargs: tuple[Any, ...]
+) -> None:
+    """A worker process's start: the allocator set up as asked, then ``initializer(*initargs)``."""
+    if keep_memory:
+        keep_freed_memory()
+    if initializer is not None:
+        initializer(*initargs)
 
 
 def _trimmed(fn: Callable[[T], R], batch: T) -> R:

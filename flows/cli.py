@@ -259,7 +259,10 @@ def plan_many_cmd(
     # no progress-refresh thread while workers are forked from this process
     with _progress(auto_refresh=kind == "threads") as bar, shared, _user_errors(), _worker_deaths(out):
         task = bar.add_task("rooms", total=len(rooms))
-        for n_rooms, batch_failed in map_batches(plan_batch, batches, workers, kind, *start):
+        planned = map_batches(
+            plan_batch, batches, workers, kind, initializer=start[0], initargs=start[1], keep_memory=True
+        )
+        for n_rooms, batch_failed in planned:
             failed.extend(batch_failed)
             bar.advance(task, n_rooms)
             bar.refresh()
