@@ -16,7 +16,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from flows.batches import cpu_cores, process_context
+from flows.batches import cpu_cores, keep_freed_memory, process_context
 from w2m_core.errors import InvalidInputError, StorageError, W2MError
 from w2m_core.types import FramedWalk, Method, Plan
 
@@ -28,10 +28,12 @@ def start_worker(method: str, models: Path | None, threads: int) -> None:
     """Once in each worker process: load the method, set torch's intra-op threads to ``threads``.
 
     The method is :func:`flows.methods.select_method` of ``method`` and ``models``; a loading error is
-    kept and raised by every batch.
+    kept and raised by every batch. A worker plans and nothing else, so it keeps freed memory for
+    the next batch (:func:`flows.batches.keep_freed_memory`).
     """
     from flows.methods import select_method
 
+    keep_freed_memory()
     try:
         _WORKER_METHOD[:] = [select_method(method, models)]
     except W2MError as exc:
