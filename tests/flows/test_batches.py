@@ -137,3 +137,34 @@ def test_a_worker_process_that_dies_breaks_the_pool_loudly() -> None:
 
     with pytest.raises(BrokenProcessPool):
         list(map_batches(_die, range(4), 2, "processes"))
+
+
+_MAPPED_PROBE = """
+import ctypes, sys
+import numpy as np
+from flows.batches import keep_freed_memory
+class Info(ctypes.Structure):
+    _fields_ = [(n, ctypes.c_size_t) for n in
+                ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks", "uordblks", "fordblks", "keepcost")]
+libc = ctypes.CDLL("libc.so.6")
+libc.mallinfo2.restype = Info
+kept = keep_freed_memory() if sys.argv[1] == "keep" else None
+block = np.ones(40 << 17)  # 40 MiB
+print(kept, libc.mallinfo2().hblkhd >> 20)
+"""
+
+
+def test_kept_memory_comes_from_the_heap_not_a_fresh_mapping() -> None:
+    """A 40 MiB block: glibc maps it afresh (and unmaps it when freed) unless told to keep memory."""
+
+    def mapped_mib(mode: str) -> tuple[str, int]:
+        out = subprocess.run(
+            [sys.executable, "-c", _MAPPED_PROBE, mode], capture_output=True, text=True, check=True
+        )
+        kept, n = out.stdout.split()
+        return kept, int(n)
+
+    _, default = mapped_mib("default")
+    kept, keep = mapped_mib("keep")
+    assert default >= 40 and kept == "True"
+    assert keep <= default - 40
