@@ -22,7 +22,7 @@ then, in one run:
    every 20 ms, and the
    largest single process's ``ru_maxrss`` (read by a parent that runs nothing else).
 4. The reconstruct flow on ``--reconstruct`` changed rooms (ingested first into a fresh database),
-   on the threads and the processes executors, on SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL, run
+   on the threads and the processes executors (each run starting its own planning workers), on SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL, run
    ``--reconstruct-repeats`` times each (median): rooms/min beside ``w2m plan-many`` on the same rooms
    in the same run (median of ``--repeats``, interleaved with ``--few`` rooms for the marginal rate).
 """
@@ -273,6 +273,7 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
                         url = f"sqlite:///{db / 'w2m.db'}"
                     else:
                         _reset_postgres(url)
+                    close_planning_pools()  # every run starts its planning workers, as a fresh process does
                     got = ingest(str(rooms), url, str(db / "blobs"))
                     # the local Prefect server records the ingest's task runs for a while after it
                     # returns, and a flow run created meanwhile waits for it (docs/benchmarks.md)

@@ -101,6 +101,22 @@ def planning_pool(method: str, model_dir: str, workers: int) -> ProcessPoolExecu
         return pool
 
 
+def warm_planning_pool(method: str, model_dir: str, workers: int) -> None:
+    """Start the workers of :func:`planning_pool` now, without waiting for them.
+
+    Each worker starts (imports torch, loads the models) while the caller goes on, e.g. with its
+    database queries, instead of when the first batch is sent.
+    """
+    pool = planning_pool(method, model_dir, workers)
+    for _ in range(workers):
+        pool.submit(_ready)
+
+
+def _ready() -> bool:
+    """A task that only makes a worker start."""
+    return True
+
+
 def close_planning_pools() -> None:
     """End the worker processes of every :func:`planning_pool` (the next call starts new ones)."""
     with _LOCK:

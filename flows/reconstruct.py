@@ -26,7 +26,7 @@ from prefect.task_runners import ThreadPoolTaskRunner
 from flows.batches import DEFAULT_WORKERS, network_threads
 from flows.common import repository, retrying_task, settings_for
 from flows.methods import select_method
-from flows.planning import plan_all, plan_all_in_worker, planning_pool
+from flows.planning import plan_all, plan_all_in_worker, planning_pool, warm_planning_pool
 from flows.reports import log_reconstruct, publish_summary, reconstruct_lines
 from flows.run_health import record_and_sweep
 from storage.extras import import_extra
@@ -247,6 +247,8 @@ def reconstruct(
     cluster of ``n_workers`` processes, or the scheduler named by ``W2M_DASK_ADDRESS``; the database must then be reachable from every worker
     (PostgreSQL), and so must the model folder.
     """
+    if executor == "processes" and n_workers >= 1:  # the workers load their models meanwhile
+        warm_planning_pool("cascade", model_dir or str(DEFAULT_MODEL_DIR), n_workers)
     record_and_sweep()  # runs left RUNNING by a killed process: Crashed
     t0 = time.perf_counter()
     if batch_size < 1:
