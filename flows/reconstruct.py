@@ -192,8 +192,12 @@ def find_changed_rooms(settings: StorageSettings, version: str) -> list[str]:
 
 
 def _task_runner(executor: Executor, n_workers: int) -> Any:
-    if executor in ("threads", "processes"):
+    if executor == "threads":
         return ThreadPoolTaskRunner(max_workers=max(1, n_workers))
+    if executor == "processes":
+        # two batch tasks per planning worker: while one task reads or stores its batch here, the
+        # worker plans the other's, instead of waiting
+        return ThreadPoolTaskRunner(max_workers=2 * max(1, n_workers))
     DaskTaskRunner = import_extra("prefect_dask.task_runners", "dask").DaskTaskRunner
 
     address = os.environ.get(DASK_ADDRESS_ENV)
