@@ -12,8 +12,8 @@ then, in one run:
    command's: the marginal rate ``(many - few) / (t_many - t_few)`` and its per-room time; beside it
    the same with ``--pool auto`` (which plans ``--few`` rooms, one batch, on threads); all
    beside the per-room forward time of the shipped networks alone on the same rooms' inputs
-   (recorded from one planning pass, then replayed: footprint U-Net, door GCN, furniture U-Net,
-   batches of 32) both on one thread of torch with two cores (torch's threads = 2) and on two
+   (measured after each repeat, median; recorded from one planning pass, then replayed: footprint
+   U-Net, door GCN, furniture U-Net, batches of 32) both on one thread of torch with two cores (torch's threads = 2) and on two
    threads with one core each, as plan-many runs them; the faster is the yardstick.
 2. ``w2m plan`` of one room beside ``python -c "import torch"`` (fresh processes, interleaved,
    median of ``2 * repeats + 1``).
@@ -69,10 +69,36 @@ def subset(src: Path, dst: Path, n: int) -> Path:
     return dst
 
 
-def timed(cmd: list[str]) -> float:
+CHILD_USAGE: dict[str, list[tuple[float, float, int]]] = {}
+"""Per command label: (user s, system s, minor page faults) of each timed run, from ``RUSAGE_CHILDREN``."""
+
+
+def timed(cmd: list[str], label: str = "") -> float:
+    """Wall seconds of ``cmd``; with ``label``, its CPU time and page faults recorded in CHILD_USAGE."""
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if label:
+        usage = (
+            after.ru_utime - before.ru_utime,
+            after.ru_stime - before.ru_stime,
+            after.ru_minflt - before.ru_minflt,
+        )
+        CHILD_USAGE.setdefault(label, []).append(usage)
+    return wall
+
+
+def _marginal_usage(many: str, few: str, n: int) -> str:
+    """Median user and system CPU ms and minor faults per room between the ``many`` and ``few`` runs."""
+    med = [
+        statistics.median(u[k] for u in CHILD_USAGE[many]) - statistics.median(u[k] for u in CHILD_USAGE[few])
+        for k in range(3)
+    ]
+    return f"CPU per marginal room: user {1000 * med[0] / n:.2f} ms, system {1000 * med[1] / n:.2f} ms, {med[2] / n:.0f} minor page faults"
 
 
 def _tree_rss_kb(pid: int) -> int:
@@ -184,32 +210,40 @@ def bench_plan_many(root: Path, a: argparse.Namespace) -> float:
     many = subset(root / "all", root / f"many-{a.many}", a.many)
     few = subset(root / "all", root / f"few-{a.few}", a.few)
     t_many, t_few, t_many_auto, t_few_auto = [], [], [], []
+    forward: dict[str, list[float]] = {}
     for _ in range(a.repeats):
-        t_few.append(timed(_plan_many(few, root / "out-few", "processes")))
-        t_many.append(timed(_plan_many(many, root / "out-many", "processes")))
+        t_few.append(timed(_plan_many(few, root / "out-few", "processes"), "few"))
+        t_many.append(timed(_plan_many(many, root / "out-many", "processes"), "many"))
         t_few_auto.append(timed(_plan_many(few, root / "out-few")))
         t_many_auto.append(timed(_plan_many(many, root / "out-many")))
+        # the networks alone between the timed commands, so that the machine's hour is shared
+        fwd = subprocess.run(
+            [sys.executable, __file__, "--forward-child", str(many), str(a.many)],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        for name, ms in json.loads(fwd.stdout.strip().splitlines()[-1])["ms_per_room"].items():
+            forward.setdefault(name, []).append(ms)
     dm, df = statistics.median(t_many), statistics.median(t_few)
     dma, dfa = statistics.median(t_many_auto), statistics.median(t_few_auto)
     rate = (a.many - a.few) / (dm - df)
-    fwd = subprocess.run(
-        [sys.executable, __file__, "--forward-child", str(many), str(a.many)],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
-    res = json.loads(fwd.stdout.strip().splitlines()[-1])
+    res = {"ms_per_room": {name: statistics.median(ms) for name, ms in forward.items()}}
     per_room = 1000 / rate
     print(
         f"plan-many --pool processes: {a.few} rooms {df:.2f} s, {a.many} rooms {dm:.2f} s (medians of {a.repeats})"
     )
     print(f"  marginal {rate:.1f} rooms/s = {per_room:.2f} ms/room (bar: >= 60 rooms/s)")
+    print(f"  {_marginal_usage('many', 'few', a.many - a.few)}")
     auto = (a.many - a.few) / (dma - dfa)
     print(
         f"plan-many --pool auto: {a.few} rooms {dfa:.2f} s, {a.many} rooms {dma:.2f} s: marginal {auto:.1f} rooms/s"
     )
     for name, ms in res["ms_per_room"].items():
-        print(f"  networks alone, {name}: {ms:.2f} ms/room -> plan-many / networks {per_room / ms:.2f}x")
+        print(
+            f"  networks alone, {name}: {ms:.2f} ms/room (median of {a.repeats}, one run after each repeat) "
+            f"-> plan-many / networks {per_room / ms:.2f}x"
+        )
     best = min(res["ms_per_room"].values())
     print(f"  per-room time / fastest networks-alone time: {per_room / best:.2f}x (bar: <= 2)")
     return rate
