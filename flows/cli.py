@@ -194,10 +194,10 @@ def _room_inputs(rooms_dir: Path) -> list[tuple[str, list[Path]]]:
     return rooms
 
 
-PROCESS_MIN_BATCHES = 4
+PROCESS_MIN_BATCHES = 2
 """``plan-many --pool auto`` plans on worker processes from this many batches on, on threads below:
-a worker's start-up (import torch, load the models) pays for itself only over a few batches
-(docs/benchmarks.md, throughput)."""
+one batch is planned on one worker either way, and a worker's start-up (import torch, load the
+models) does not pay for itself there (docs/benchmarks.md, throughput)."""
 
 
 @app.command("plan-many")
