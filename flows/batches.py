@@ -49,12 +49,21 @@ def cpu_cores() -> int:
         return os.cpu_count() or 1
 
 
+SWITCH_INTERVAL_S = 0.0005
+"""The interpreter's thread switch interval while threads plan (Python's default is 5 ms).
+
+A thread whose network op has returned waits for the GIL until the thread holding it lets go, at
+the latest after the switch interval, once per op; a shorter one keeps the networks fed while
+another thread runs Python (the reconstruct flow on threads: docs/benchmarks.md, throughput)."""
+
+
 @contextmanager
 def network_threads(workers: int) -> Iterator[int]:
     """Give each of ``workers`` planning threads an equal share of the cores for the networks.
 
-    Sets torch's intra-op threads to ``max(1, cores // workers)`` for the block and restores them
-    after; yields that number. Imports torch (the callers plan with it anyway).
+    Sets torch's intra-op threads to ``max(1, cores // workers)`` for the block, and the thread
+    switch interval to at most :data:`SWITCH_INTERVAL_S`; restores both after; yields the number of
+    threads. Imports torch (the callers plan with it anyway).
     """
     import torch
 
@@ -63,10 +72,13 @@ def network_threads(workers: int) -> Iterator[int]:
     before = torch.get_num_threads()
     each = max(1, cpu_cores() // workers)
     torch.set_num_threads(each)
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(min(interval, SWITCH_INTERVAL_S))
     try:
         yield each
     finally:
         torch.set_num_threads(before)
+        sys.setswitchinterval(interval)
 
 
 M_TRIM_THRESHOLD = -1

@@ -11,7 +11,7 @@ from collections.abc import Iterator
 import pytest
 import torch
 
-from flows.batches import cpu_cores, map_batches, network_threads, process_context
+from flows.batches import SWITCH_INTERVAL_S, cpu_cores, map_batches, network_threads, process_context
 from w2m_core.errors import InvalidInputError
 
 
@@ -61,11 +61,13 @@ def test_no_worker_is_refused() -> None:
 
 
 def test_network_threads_split_the_cores_and_are_restored() -> None:
-    before = torch.get_num_threads()
+    before, interval = torch.get_num_threads(), sys.getswitchinterval()
     with network_threads(2) as each:
         assert each == max(1, cpu_cores() // 2)
         assert torch.get_num_threads() == each
+        assert sys.getswitchinterval() == pytest.approx(min(interval, SWITCH_INTERVAL_S))
     assert torch.get_num_threads() == before
+    assert sys.getswitchinterval() == interval
 
 
 _STARTED: list[int] = []
