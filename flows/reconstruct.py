@@ -246,13 +246,11 @@ def reconstruct(
 
     On threads (the default, ``n_workers`` of them), the cores are shared among the threads' networks
     (:func:`flows.batches.network_threads`). ``executor="processes"``: the batches' tasks on
-    ``n_workers`` threads, their planning on ``n_workers`` worker processes
-    (:func:`flows.planning.planning_pool`, kept for the process's next run), the database here. ``executor="dask"`` runs the batches on Dask: a local
+    ``2 * n_workers`` threads here, which read and store them, their planning on ``n_workers``
+    worker processes (:func:`flows.planning.planning_pool`, kept for the process's next run). ``executor="dask"`` runs the batches on Dask: a local
     cluster of ``n_workers`` processes, or the scheduler named by ``W2M_DASK_ADDRESS``; the database must then be reachable from every worker
     (PostgreSQL), and so must the model folder.
     """
-    if executor == "processes" and n_workers >= 1:  # the workers load their models meanwhile
-        warm_planning_pool("cascade", model_dir or str(DEFAULT_MODEL_DIR), n_workers)
     record_and_sweep()  # runs left RUNNING by a killed process: Crashed
     t0 = time.perf_counter()
     if batch_size < 1:
@@ -261,6 +259,8 @@ def reconstruct(
         import_extra("prefect_dask.task_runners", "dask")
     settings = settings_for(database_url, blob_root)
     mdir = model_dir or str(DEFAULT_MODEL_DIR)
+    if executor == "processes" and n_workers >= 1:  # the workers load their models while we query
+        warm_planning_pool("cascade", mdir, n_workers)
     version = model_version(mdir)
     todo = find_changed_rooms(settings, version)
     if rooms is not None:
