@@ -22,7 +22,9 @@ then, in one run:
    every 20 ms, and the
    largest single process's ``ru_maxrss`` (read by a parent that runs nothing else).
 4. The reconstruct flow on ``--reconstruct`` changed rooms (ingested first into a fresh database),
-   on the threads and the processes executors (each run starting its own planning workers), on SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL, run
+   on the threads executor as it runs by default (``pool="auto"``: planning on worker processes
+   from two batches on, each run starting its own) and with ``pool="threads"`` (planning on the
+   flow's threads), on SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL, run
    ``--reconstruct-repeats`` times each (median): rooms/min beside ``w2m plan-many`` on the same rooms
    in the same run (median of ``--repeats``, interleaved with ``--few`` rooms for the marginal rate).
 """
@@ -39,6 +41,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Literal
 
 _SCRIPT = Path(sys.executable).with_name("w2m")
 W2M = [str(_SCRIPT)] if _SCRIPT.exists() else [sys.executable, "-c", "from flows.cli import main; main()"]
@@ -294,10 +297,10 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
     pg = os.environ.get("W2M_TEST_POSTGRES_URL")
     if pg:
         backends.append(("postgresql", pg))
-    runs: dict[tuple[str, str], list[float]] = {(e, name): [] for e in EXECUTORS for name, _ in backends}
+    runs: dict[tuple[str, str], list[float]] = {(e, name): [] for e in POOLS for name, _ in backends}
     with prefect_test_harness(server_startup_timeout=120):
         for _ in range(a.reconstruct_repeats):
-            for executor in EXECUTORS:
+            for pool in POOLS:
                 for name, url in backends:
                     forget_repositories()  # each run on a fresh database, through a fresh engine
                     db = root / f"db-{name}"
@@ -312,11 +315,11 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
                     # the local Prefect server records the ingest's task runs for a while after it
                     # returns, and a flow run created meanwhile waits for it (docs/benchmarks.md)
                     time.sleep(a.settle)
-                    done = reconstruct(url, str(db / "blobs"), batch_size=32, executor=executor, n_workers=2)
+                    done = reconstruct(url, str(db / "blobs"), batch_size=32, n_workers=2, pool=pool)
                     assert done.n_failed == 0, done.failed
-                    runs[executor, name].append(60 * done.n_rooms / done.seconds)
+                    runs[pool, name].append(60 * done.n_rooms / done.seconds)
                     print(
-                        f"  reconstruct, {executor}, {name}: {done.n_rooms} changed rooms ({got.n_ingested} walks) "
+                        f"  reconstruct, pool {pool} ({done.executor}), {name}: {done.n_rooms} changed rooms ({got.n_ingested} walks) "
                         f"in {done.seconds:.1f} s",
                         flush=True,
                     )
@@ -325,17 +328,18 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
         f"plan-many --pool processes of the same {a.reconstruct} rooms: {pm_rate:.0f} rooms/min marginal, "
         f"{pm_whole:.0f} whole command (medians of {a.repeats})"
     )
-    for (executor, name), rates in runs.items():
+    for (kind, name), rates in runs.items():
         rate = statistics.median(rates)
         print(
-            f"reconstruct, {executor}, {name}: {rate:.0f} rooms/min (median of {len(rates)}: "
+            f"reconstruct, threads executor, pool {kind}, {name}: {rate:.0f} rooms/min (median of {len(rates)}: "
             f"{', '.join(f'{r:.0f}' for r in rates)}): {rate / pm_rate:.2f}x marginal / {rate / pm_whole:.2f}x "
             "whole command (bar: >= 0.7)"
         )
 
 
-EXECUTORS = ("threads", "processes")
-"""The reconstruct flow's executors timed: tasks on threads, planning there or on worker processes."""
+POOLS: tuple[Literal["auto", "threads"], ...] = ("auto", "threads")
+"""Where the reconstruct flow's threads executor plans, timed: as by default (worker processes for
+these rooms), and on its threads."""
 
 
 def _reset_postgres(url: str) -> None:

@@ -17,7 +17,7 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
-from flows.batches import DEFAULT_WORKERS, Pool, cpu_cores, map_batches, network_threads
+from flows.batches import DEFAULT_WORKERS, cpu_cores, map_batches, network_threads
 from flows.cli_common import METHOD_HELP, check_input_file, check_method_name, check_output_file
 from flows.cli_common import console as console
 from flows.cli_common import err_console as err_console
@@ -28,7 +28,7 @@ from flows.cli_common import user_errors as _user_errors
 from flows.cli_data import data_app
 from flows.cli_eval import eval_cmd
 from flows.cli_train import train_cmd
-from flows.planning import start_worker
+from flows.planning import POOL_CHOICES, PROCESS_MIN_BATCHES, choose_pool, start_worker
 from w2m_core.errors import W2MError
 
 # The temporary Prefect server that a run without PREFECT_API_URL starts sends no telemetry (walk2map
@@ -194,12 +194,6 @@ def _room_inputs(rooms_dir: Path) -> list[tuple[str, list[Path]]]:
     return rooms
 
 
-PROCESS_MIN_BATCHES = 2
-"""``plan-many --pool auto`` plans on worker processes from this many batches on, on threads below:
-one batch is planned on one worker either way, and a worker's start-up (import torch, load the
-models) does not pay for itself there (docs/benchmarks.md, throughput)."""
-
-
 @app.command("plan-many")
 def plan_many_cmd(
     rooms_dir: Annotated[
@@ -232,16 +226,14 @@ def plan_many_cmd(
         _fail(f"{rooms_dir}: not a folder")
     if batch < 1 or workers < 1:
         _fail(f"--batch {batch} --workers {workers}: both must be at least 1")
-    if pool not in ("auto", "threads", "processes"):
+    if pool not in POOL_CHOICES:
         _fail(f"--pool {pool!r}: use threads, processes or auto")
     rooms = _room_inputs(rooms_dir)
     if not rooms:
         _fail(f"{rooms_dir}: no room folders or walk files (.csv, .csv.gz, .parquet) inside")
     out.mkdir(parents=True, exist_ok=True)
     batches = [rooms[k : k + batch] for k in range(0, len(rooms), batch)]
-    kind: Pool = "threads"
-    if pool == "processes" or (pool == "auto" and workers > 1 and len(batches) >= PROCESS_MIN_BATCHES):
-        kind = "processes"
+    kind = choose_pool(pool, workers, len(batches))
     failed: list[tuple[str, str]] = []
     if kind == "processes":
         check_method_name(method)  # the workers load it

@@ -22,6 +22,7 @@ from flows.batches import DEFAULT_WORKERS
 from flows.cli_common import check_output_file, exit_code, progress_bar
 from flows.cli_common import console as _out
 from flows.cli_common import fail as _fail
+from flows.planning import POOL_CHOICES, PROCESS_MIN_BATCHES
 from w2m_core.errors import PlanNotFoundError, W2MError
 
 plans_app = typer.Typer(
@@ -100,12 +101,17 @@ def _run_planning(
     batch_size: int,
     executor: str,
     workers: int,
+    pool: str,
     bars: Sequence[tuple[str, Callable[[], Counter]]],
 ) -> Any:
-    """:func:`_run` for a flow that plans rooms: ``--executor`` checked, the batch options passed on."""
+    """:func:`_run` for a flow that plans rooms: ``--executor`` and ``--pool`` checked, the batch options passed on."""
     if executor not in ("threads", "processes", "dask"):
         _fail(f"--executor {executor!r}: use threads, processes or dask")
-    return _run(fn, *args, batch_size=batch_size, executor=executor, n_workers=workers, bars=bars)
+    if pool not in POOL_CHOICES:
+        _fail(f"--pool {pool!r}: use threads, processes or auto")
+    if batch_size < 1 or workers < 1:
+        _fail(f"--batch-size {batch_size} --workers {workers}: both must be at least 1")
+    return _run(fn, *args, batch_size=batch_size, executor=executor, n_workers=workers, pool=pool, bars=bars)
 
 
 def _counts_table(title: str, columns: Sequence[str], counts: Sequence[int], seconds: float) -> Table:
@@ -214,26 +220,30 @@ def requeue_cmd(
         raise typer.Exit(1)
 
 
+EXECUTOR_HELP = (
+    "threads (the batches' tasks here) or dask (W2M_DASK_ADDRESS or a local cluster);"
+    " processes: threads with --pool processes"
+)
+WORKERS_HELP = "planning threads or processes (the cores shared among them), or local Dask worker processes"
+POOL_HELP = (
+    "where the threads executor plans: threads, processes,"
+    f" or auto (processes from {PROCESS_MIN_BATCHES} batches and 2 workers on)"
+)
+
+
 def reconstruct_cmd(
     batch_size: Annotated[int, typer.Option(help="rooms per cascade batch")] = 16,
-    executor: Annotated[
-        str,
-        typer.Option(
-            help="threads, processes (threads, planning on worker processes) or dask (W2M_DASK_ADDRESS or a local cluster)"
-        ),
-    ] = "threads",
-    workers: Annotated[
-        int,
-        typer.Option(
-            help="threads (the cores shared among them), planning processes or local Dask worker processes"
-        ),
-    ] = DEFAULT_WORKERS,
+    executor: Annotated[str, typer.Option(help=EXECUTOR_HELP)] = "threads",
+    workers: Annotated[int, typer.Option(help=WORKERS_HELP)] = DEFAULT_WORKERS,
+    pool: Annotated[str, typer.Option(metavar="KIND", help=POOL_HELP)] = "auto",
 ) -> None:
     """Plan every room whose evidence changed since its current plan."""
     from flows.reconstruct import reconstruct
 
     bars = [("re-planning rooms", _reconstruct_counter)]
-    s = _run_planning(reconstruct, batch_size=batch_size, executor=executor, workers=workers, bars=bars)
+    s = _run_planning(
+        reconstruct, batch_size=batch_size, executor=executor, workers=workers, pool=pool, bars=bars
+    )
     _out.print(reconstruct_summary_table(s))
     print_problems(s.quarantined, s.rejected, s.failed)
     if s.n_failed:
@@ -243,19 +253,17 @@ def reconstruct_cmd(
 def nightly_cmd(
     inbox: Annotated[str, typer.Argument(metavar="INBOX", help="inbox folder (or fsspec URL)")],
     batch_size: Annotated[int, typer.Option(help="rooms per cascade batch")] = 16,
-    executor: Annotated[str, typer.Option(help="threads, processes or dask")] = "threads",
-    workers: Annotated[
-        int,
-        typer.Option(
-            help="threads (the cores shared among them), planning processes or local Dask worker processes"
-        ),
-    ] = DEFAULT_WORKERS,
+    executor: Annotated[str, typer.Option(help=EXECUTOR_HELP)] = "threads",
+    workers: Annotated[int, typer.Option(help=WORKERS_HELP)] = DEFAULT_WORKERS,
+    pool: Annotated[str, typer.Option(metavar="KIND", help=POOL_HELP)] = "auto",
 ) -> None:
     """Ingest, then reconstruct: what the scheduled nightly deployment runs."""
     from flows.nightly import nightly
 
     bars = [("storing new recordings", _ingest_counter), ("re-planning rooms", _reconstruct_counter)]
-    s = _run_planning(nightly, inbox, batch_size=batch_size, executor=executor, workers=workers, bars=bars)
+    s = _run_planning(
+        nightly, inbox, batch_size=batch_size, executor=executor, workers=workers, pool=pool, bars=bars
+    )
     _print_nightly(s)
 
 

@@ -17,7 +17,7 @@ from prefect import flow, get_run_logger
 
 from flows.batches import DEFAULT_WORKERS
 from flows.ingest import IngestSummary, ingest
-from flows.reconstruct import Executor, ReconstructSummary, reconstruct
+from flows.reconstruct import Executor, PoolChoice, ReconstructSummary, reconstruct
 from flows.reports import ingest_lines, publish_quarantine, publish_summary, reconstruct_lines
 from flows.run_health import record_and_sweep
 from w2m_core.recordings import ReadLimits
@@ -72,12 +72,13 @@ def nightly(
     n_workers: int = DEFAULT_WORKERS,
     model_dir: str | None = None,
     limits: ReadLimits | None = None,
+    pool: PoolChoice = "auto",
 ) -> NightlySummary:
-    """Ingest ``inbox`` (default ``W2M_INBOX``) within ``limits``, then reconstruct the rooms whose evidence changed (see the two flows)."""
+    """Ingest ``inbox`` (default ``W2M_INBOX``) within ``limits``, then reconstruct the rooms whose evidence changed (see the two flows; ``pool``: where the threads executor plans)."""
     record_and_sweep()  # runs left RUNNING by a killed process: Crashed
     t0 = time.perf_counter()
     got = ingest(inbox, database_url, blob_root, limits=limits)
-    done = reconstruct(database_url, blob_root, batch_size, executor, n_workers, model_dir)
+    done = reconstruct(database_url, blob_root, batch_size, executor, n_workers, model_dir, pool=pool)
     summary = NightlySummary(got, done, time.perf_counter() - t0)
     publish_summary("nightly-summary", "walk2map nightly run", summary.lines())
     publish_quarantine("nightly-quarantine", {**got.quarantined, **done.quarantined})

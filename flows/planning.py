@@ -1,7 +1,7 @@
 """Planning in worker processes: each loads its method once, then plans the batches sent to it.
 
-``w2m plan-many --pool processes`` and the reconstruct flow's ``executor="processes"`` plan on such
-workers, so that the Python of two batches runs at once instead of taking turns on one GIL
+``w2m plan-many`` and the reconstruct flow plan on such workers (``pool="processes"``, or
+``"auto"`` from :data:`PROCESS_MIN_BATCHES` batches on), so that the Python of two batches runs at once instead of taking turns on one GIL
 (docs/benchmarks.md, throughput). The functions here run in the workers; they and their arguments
 pickle. :func:`planning_pool` is the reconstruct flow's pool, one per process and method, kept for
 the next run. Importing this module imports no torch.
@@ -16,9 +16,32 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from flows.batches import cpu_cores, keep_freed_memory, process_context
+from flows.batches import Pool, cpu_cores, keep_freed_memory, process_context
 from w2m_core.errors import InvalidInputError, StorageError, W2MError
 from w2m_core.types import FramedWalk, Method, Plan
+
+PROCESS_MIN_BATCHES = 2
+"""``pool="auto"`` plans on worker processes from this many batches on, on threads below: one batch
+is planned on one worker either way, and a worker's start-up (import torch, load the models) does
+not pay for itself there (docs/benchmarks.md, throughput)."""
+
+POOL_CHOICES = ("auto", "threads", "processes")
+"""What ``plan-many --pool`` and the reconstruct flow's ``pool`` accept."""
+
+
+def choose_pool(pool: str, workers: int, n_batches: int) -> Pool:
+    """Where ``n_batches`` batches are planned for ``pool`` (one of :data:`POOL_CHOICES`).
+
+    ``auto``: on worker processes when there are at least two workers and
+    :data:`PROCESS_MIN_BATCHES` batches, so that the Python of two batches runs at once; on threads
+    of this process otherwise.
+    """
+    if pool not in POOL_CHOICES:
+        raise InvalidInputError(f"pool={pool!r}; use threads, processes or auto")
+    if pool == "processes" or (pool == "auto" and workers > 1 and n_batches >= PROCESS_MIN_BATCHES):
+        return "processes"
+    return "threads"
+
 
 _WORKER_METHOD: list[Any] = []
 """In a worker process: its method and version, or the error that loading them raised."""
@@ -85,7 +108,9 @@ def planning_pool(method: str, model_dir: str, workers: int) -> ProcessPoolExecu
 
     The cores are shared among them (torch's threads: ``cores // workers`` each). The pool lives as
     long as this process, or until :func:`close_planning_pools`; one that broke (a worker killed) is
-    replaced by the next call.
+    replaced by the next call. One pool is kept: a call for another method, folder or number of
+    workers ends the earlier pool's workers once they have planned what was sent to them, so that a
+    long-lived process (a test session, a served flow) does not gather idle workers.
     """
     if workers < 1:
         raise InvalidInputError(f"workers={workers}; it must be at least 1")
@@ -93,6 +118,9 @@ def planning_pool(method: str, model_dir: str, workers: int) -> ProcessPoolExecu
     with _LOCK:
         pool = _POOLS.get(key)
         if pool is None or getattr(pool, "_broken", False):
+            for old in [p for k, p in _POOLS.items() if k != key]:
+                old.shutdown(wait=False)  # its submitted batches still finish
+            _POOLS.clear()
             threads = max(1, cpu_cores() // workers)
             pool = ProcessPoolExecutor(
                 workers, process_context(), start_worker, (method, Path(model_dir), threads)

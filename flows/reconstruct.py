@@ -3,9 +3,10 @@
 The rooms come from :meth:`storage.repository.Repository.rooms_to_replan` (new walks, erased walks,
 another model version or other parameters), so the work grows with the rooms that changed, not with
 all rooms. They are planned in batches of ``batch_size`` rooms (one cascade forward pass per batch,
-each room's walks fused), on threads of this process by default, on worker processes fed by those
-threads (``executor="processes"``), or on Dask (``executor="dask"``: a
-local cluster of ``n_workers`` processes, or the scheduler at ``W2M_DASK_ADDRESS``). A batch's plans
+each room's walks fused). By default the batches' tasks run on threads of this process, which read
+and store them, and their networks on worker processes as in ``w2m plan-many`` (``pool="auto"``: from
+two batches on; ``pool="threads"`` plans on the threads themselves). ``executor="dask"`` runs them on
+Dask instead: a local cluster of ``n_workers`` processes, or the scheduler at ``W2M_DASK_ADDRESS``. A batch's plans
 are written in one transaction (:meth:`~storage.repository.Repository.save_plans`), so a batch killed
 half-way leaves whole batches only and the next run completes the rest.
 """
@@ -26,7 +27,7 @@ from prefect.task_runners import ThreadPoolTaskRunner
 from flows.batches import DEFAULT_WORKERS, network_threads
 from flows.common import repository, retrying_task, settings_for
 from flows.methods import select_method
-from flows.planning import plan_all, plan_all_in_worker, planning_pool, warm_planning_pool
+from flows.planning import choose_pool, plan_all, plan_all_in_worker, planning_pool, warm_planning_pool
 from flows.reports import log_reconstruct, publish_summary, reconstruct_lines
 from flows.run_health import record_and_sweep
 from storage.extras import import_extra
@@ -45,6 +46,10 @@ from w2m_core.params import GridParams
 log = logging.getLogger(__name__)
 
 Executor = Literal["threads", "processes", "dask"]
+"""Where the batches' tasks run: threads of this process, or Dask. ``"processes"`` is the threads
+executor with ``pool="processes"``."""
+PoolChoice = Literal["auto", "threads", "processes"]
+"""Where the threads executor plans (:func:`flows.planning.choose_pool`)."""
 DASK_ADDRESS_ENV = "W2M_DASK_ADDRESS"
 FUSION_RULE = "register-max-v3"
 """Names the rule that fuses a room's walks (:func:`w2m_core.fusion.fuse_walks`: registration to the
@@ -185,16 +190,26 @@ def _quarantine_unfit(
     return fit, tuple(unfit)
 
 
+def _mode_name(mode: str, n_workers: int) -> str:
+    """How a run planned, as its summary says it."""
+    if mode == "processes":
+        return f"threads, planning on {n_workers} processes"
+    if mode == "dask" and os.environ.get(DASK_ADDRESS_ENV):
+        return "dask (remote)"
+    return mode
+
+
 @retrying_task("find-changed-rooms")
 def find_changed_rooms(settings: StorageSettings, version: str) -> list[str]:
     """The rooms whose evidence changed since their current plan (see the module docstring)."""
     return repository(settings).rooms_to_replan(version, PARAM_HASH)
 
 
-def _task_runner(executor: Executor, n_workers: int) -> Any:
-    if executor == "threads":
+def _task_runner(mode: Executor, n_workers: int) -> Any:
+    """The task runner of ``mode``: threads planning here, threads feeding planning workers, or Dask."""
+    if mode == "threads":
         return ThreadPoolTaskRunner(max_workers=max(1, n_workers))
-    if executor == "processes":
+    if mode == "processes":
         # two batch tasks per planning worker: while one task reads or stores its batch here, the
         # worker plans the other's, instead of waiting
         return ThreadPoolTaskRunner(max_workers=2 * max(1, n_workers))
@@ -241,25 +256,34 @@ def reconstruct(
     n_workers: int = DEFAULT_WORKERS,
     model_dir: str | None = None,
     rooms: list[str] | None = None,
+    pool: PoolChoice = "auto",
 ) -> ReconstructSummary:
     """Plan every room whose evidence changed (or only ``rooms``, when given).
 
-    On threads (the default, ``n_workers`` of them), the cores are shared among the threads' networks
-    (:func:`flows.batches.network_threads`). ``executor="processes"``: the batches' tasks on
-    ``2 * n_workers`` threads here, which read and store them, their planning on ``n_workers``
-    worker processes (:func:`flows.planning.planning_pool`, kept for the process's next run). ``executor="dask"`` runs the batches on Dask: a local
-    cluster of ``n_workers`` processes, or the scheduler named by ``W2M_DASK_ADDRESS``; the database must then be reachable from every worker
-    (PostgreSQL), and so must the model folder.
+    On threads (the default executor), ``pool`` says where the networks run:
+    ``"processes"``, the batches' tasks on ``2 * n_workers`` threads here, which read and store
+    them, their planning on ``n_workers`` worker processes (:func:`flows.planning.planning_pool`,
+    kept for the process's next run); ``"threads"``, on ``n_workers`` threads here, the cores shared
+    among their networks (:func:`flows.batches.network_threads`); ``"auto"``, processes from two
+    batches and two workers on (:func:`flows.planning.choose_pool`). ``executor="processes"`` is
+    threads with ``pool="processes"``. ``executor="dask"`` runs the batches on Dask: a local cluster
+    of ``n_workers`` processes, or the scheduler named by ``W2M_DASK_ADDRESS``; the database must
+    then be reachable from every worker (PostgreSQL), and so must the model folder.
     """
     record_and_sweep()  # runs left RUNNING by a killed process: Crashed
     t0 = time.perf_counter()
-    if batch_size < 1:
-        raise ValueError(f"batch_size={batch_size}; it must be at least 1")
+    if batch_size < 1 or n_workers < 1:
+        raise ValueError(f"batch_size={batch_size}, n_workers={n_workers}; both must be at least 1")
+    if executor not in ("threads", "processes", "dask"):
+        raise ValueError(f"executor={executor!r}; use threads, processes or dask")
+    choose_pool(pool, n_workers, 0)  # a bad choice is said before any work
     if executor == "dask":  # a missing extra is said before any work, not when work first appears
         import_extra("prefect_dask.task_runners", "dask")
     settings = settings_for(database_url, blob_root)
     mdir = model_dir or str(DEFAULT_MODEL_DIR)
-    if executor == "processes" and n_workers >= 1:  # the workers load their models while we query
+    if executor == "processes":
+        executor, pool = "threads", "processes"
+    if executor == "threads" and pool == "processes":  # the workers load their models while we query
         warm_planning_pool("cascade", mdir, n_workers)
     version = model_version(mdir)
     todo = find_changed_rooms(settings, version)
@@ -275,11 +299,14 @@ def reconstruct(
         version,
     )
     results: list[RoomResult] = []
+    mode: Executor = "dask" if executor == "dask" else choose_pool(pool, n_workers, len(batches))
     if batches:
-        runner = _task_runner(executor, n_workers)
+        if mode == "processes" and pool == "auto":  # every worker starts now, not at its first batch
+            warm_planning_pool("cascade", mdir, n_workers)
+        runner = _task_runner(mode, n_workers)
         # on threads the batches' networks share this process's cores
-        shared = network_threads(n_workers) if executor == "threads" else contextlib.nullcontext()
-        planners = n_workers if executor == "processes" else 0
+        shared = network_threads(n_workers) if mode == "threads" else contextlib.nullcontext()
+        planners = n_workers if mode == "processes" else 0
         with shared:
             results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir, planners)
     summary = ReconstructSummary(
@@ -288,7 +315,7 @@ def reconstruct(
         n_unchanged=sum(r.outcome == "unchanged" for r in results),
         n_rejected=sum(r.outcome == "rejected" for r in results),
         n_failed=sum(r.outcome == "failed" for r in results),
-        executor=executor if executor != "dask" or not os.environ.get(DASK_ADDRESS_ENV) else "dask (remote)",
+        executor=_mode_name(mode, n_workers),
         seconds=time.perf_counter() - t0,
         versions={r.room_key: r.version for r in results if r.outcome == "planned" and r.version is not None},
         rejected={r.room_key: r.error or "" for r in results if r.outcome == "rejected"},

@@ -52,8 +52,10 @@ def test_operator_commands_end_to_end(tmp_path: Path, w2m_env: Path) -> None:
         (["plans", "export", "room-x", "--out", "x.geojson", "--crs", "EPSG:4326"], "no georeference"),
         (["ingest", "/no/such/inbox"], "not a folder"),
         (["reconstruct", "--executor", "spark"], "--executor"),
+        (["reconstruct", "--pool", "gpu"], "--pool 'gpu': use threads, processes or auto"),
+        (["nightly", "inbox", "--workers", "0"], "--workers 0: both must be at least 1"),
     ],
-    ids=["unknown-room", "not-georeferenced", "missing-inbox", "bad-executor"],
+    ids=["unknown-room", "not-georeferenced", "missing-inbox", "bad-executor", "bad-pool", "no-workers"],
 )
 def test_bad_input_is_one_line_and_status_2(
     tmp_path: Path, w2m_env: Path, args: list[str], message: str

@@ -53,8 +53,16 @@ def test_dask_local_cluster_matches_single_process(tmp_path: Path, w2m_env: Path
             drop()
 
 
-def test_planning_processes_give_the_plans_of_threads(tmp_path: Path, w2m_env: Path) -> None:
-    """``executor="processes"``: the batches planned on worker processes, stored here; the same plans."""
+@pytest.mark.parametrize(
+    "how",
+    [{"executor": "processes"}, {"pool": "processes"}, {}],
+    ids=["processes-executor", "processes-pool", "auto"],
+)
+def test_planning_processes_give_the_plans_of_threads(
+    tmp_path: Path, w2m_env: Path, how: dict[str, str]
+) -> None:
+    """Planning on worker processes (by name, or ``pool="auto"`` for three batches), stored here;
+    the plans of planning on threads."""
     from flows.planning import close_planning_pools
 
     inbox = make_inbox(tmp_path / "inbox", {f"room-{k}": 1 + k % 2 for k in range(6)})
@@ -62,9 +70,18 @@ def test_planning_processes_give_the_plans_of_threads(tmp_path: Path, w2m_env: P
     for url, blobs in ((one, tmp_path / "b1"), (two, tmp_path / "b2")):
         assert ingest(str(inbox), url, str(blobs)).n_ingested == 9
     try:
-        a = reconstruct(one, str(tmp_path / "b1"), batch_size=2)
-        b = reconstruct(two, str(tmp_path / "b2"), batch_size=2, executor="processes", n_workers=2)
+        a = reconstruct(one, str(tmp_path / "b1"), batch_size=2, pool="threads")
+        b = reconstruct(two, str(tmp_path / "b2"), batch_size=2, n_workers=2, **how)  # type: ignore[arg-type]
     finally:
         close_planning_pools()
-    assert a.n_planned == b.n_planned == 6 and b.executor == "processes" and b.n_failed == 0
+    assert a.executor == "threads" and b.executor == "threads, planning on 2 processes"
+    assert a.n_planned == b.n_planned == 6 and b.n_failed == 0
     assert _plans(one, tmp_path / "b1") == _plans(two, tmp_path / "b2")
+
+
+def test_one_batch_is_planned_on_threads_by_default(tmp_path: Path, w2m_env: Path) -> None:
+    inbox = make_inbox(tmp_path / "inbox", {f"room-{k}": 1 for k in range(3)})
+    url = f"sqlite:///{tmp_path / 'one.db'}"
+    assert ingest(str(inbox), url, str(tmp_path / "b")).n_ingested == 3
+    done = reconstruct(url, str(tmp_path / "b"), batch_size=16)
+    assert done.n_planned == 3 and done.executor == "threads"
