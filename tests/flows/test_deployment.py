@@ -85,7 +85,7 @@ def _prefect(env: dict[str, str], *args: str, cwd: Path = REPO, timeout: float =
     return r.stdout
 
 
-def test_deploy_and_run_ingest_on_a_real_server(prefect_server: dict[str, str], tmp_path: Path) -> None:
+def test_deploy_and_run_ingest_and_reconstruct_on_a_real_server(prefect_server: dict[str, str], tmp_path: Path) -> None:
     env = prefect_server
     inbox = make_inbox(tmp_path / "inbox", {"room-a": 1, "room-b": 1}, broken={"empty.csv": "room-b"})
     data = tmp_path / "w2m-data"
@@ -116,3 +116,14 @@ def test_deploy_and_run_ingest_on_a_real_server(prefect_server: dict[str, str], 
         assert q.room_key == "room-b" and "empty" in (q.error or "")
     runs = json.loads(_prefect(env, "flow-run", "ls", "--flow-name", "ingest", "--output", "json"))
     assert [r["state_type"] for r in runs] == ["COMPLETED"]
+
+    # reconstruct as a deployment run, two batches of one room: planned on worker processes started
+    # inside the worker's flow-run process (pool="auto"), as a nightly run of many rooms is
+    _prefect(env, "deployment", "run", "reconstruct/changed-rooms", "--param", "batch_size=1")
+    _prefect(worker_env, "worker", "start", "--pool", "w2m-pool", "--run-once", cwd=elsewhere, timeout=300)
+    with Repository.open(StorageSettings(data_dir=data)) as repo:
+        assert repo.counts()["plan_versions"] == 2
+    runs = json.loads(_prefect(env, "flow-run", "ls", "--flow-name", "reconstruct", "--output", "json"))
+    assert [r["state_type"] for r in runs] == ["COMPLETED"]
+    (summary,) = json.loads(_prefect(env, "artifact", "inspect", "reconstruct-summary", "--output", "json"))
+    assert "| threads, planning on 2 processes |" in summary["data"]
