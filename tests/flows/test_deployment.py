@@ -85,7 +85,9 @@ def _prefect(env: dict[str, str], *args: str, cwd: Path = REPO, timeout: float =
     return r.stdout
 
 
-def test_deploy_and_run_ingest_and_reconstruct_on_a_real_server(prefect_server: dict[str, str], tmp_path: Path) -> None:
+def test_deploy_and_run_ingest_and_reconstruct_on_a_real_server(
+    prefect_server: dict[str, str], tmp_path: Path
+) -> None:
     env = prefect_server
     inbox = make_inbox(tmp_path / "inbox", {"room-a": 1, "room-b": 1}, broken={"empty.csv": "room-b"})
     data = tmp_path / "w2m-data"
