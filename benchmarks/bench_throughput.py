@@ -26,7 +26,9 @@ then, in one run:
    from two batches on, each run starting its own) and with ``pool="threads"`` (planning on the
    flow's threads), on SQLite and, when ``W2M_TEST_POSTGRES_URL`` names a server, PostgreSQL, run
    ``--reconstruct-repeats`` times each (median): rooms/min beside ``w2m plan-many`` on the same rooms
-   in the same run (median of ``--repeats``, interleaved with ``--few`` rooms for the marginal rate).
+   in the same run (``--few`` rooms, then all of them, for the marginal rate: ``--repeats`` such pairs
+   first, then one just before each reconstruct run, all pooled into medians). Each run is also
+   compared with the pair just before it, so that both sides of that ratio share the machine's hour.
 """
 
 from __future__ import annotations
@@ -288,16 +290,21 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
     rooms = subset(root / "all", root / f"recon-{a.reconstruct}", a.reconstruct)
     few = subset(root / "all", root / f"few-{a.few}", a.few)
     t_pm, t_few = [], []
-    for _ in range(a.repeats):
+
+    def plan_many_pair() -> float:
+        """One timing of ``few`` then all the rooms; the marginal rate of the pair, rooms/min."""
         t_few.append(timed(_plan_many(few, root / "out-few", "processes")))
         t_pm.append(timed(_plan_many(rooms, root / "out-recon", "processes")))
-    pm_rate = 60 * (a.reconstruct - a.few) / (statistics.median(t_pm) - statistics.median(t_few))
-    pm_whole = 60 * a.reconstruct / statistics.median(t_pm)
+        return 60 * (a.reconstruct - a.few) / (t_pm[-1] - t_few[-1])
+
+    for _ in range(a.repeats):
+        plan_many_pair()
     backends = [("sqlite", None)]
     pg = os.environ.get("W2M_TEST_POSTGRES_URL")
     if pg:
         backends.append(("postgresql", pg))
     runs: dict[tuple[str, str], list[float]] = {(e, name): [] for e in POOLS for name, _ in backends}
+    paired: dict[tuple[str, str], list[float]] = {key: [] for key in runs}
     with prefect_test_harness(server_startup_timeout=120):
         for _ in range(a.reconstruct_repeats):
             for pool in POOLS:
@@ -311,6 +318,7 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
                     else:
                         _reset_postgres(url)
                     close_planning_pools()  # every run starts its planning workers, as a fresh process does
+                    pair_rate = plan_many_pair()  # plan-many just before, in the same hour
                     got = ingest(str(rooms), url, str(db / "blobs"))
                     # the local Prefect server records the ingest's task runs for a while after it
                     # returns, and a flow run created meanwhile waits for it (docs/benchmarks.md)
@@ -318,22 +326,28 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
                     done = reconstruct(url, str(db / "blobs"), batch_size=32, n_workers=2, pool=pool)
                     assert done.n_failed == 0, done.failed
                     runs[pool, name].append(60 * done.n_rooms / done.seconds)
+                    paired[pool, name].append(runs[pool, name][-1] / pair_rate)
                     print(
                         f"  reconstruct, pool {pool} ({done.executor}), {name}: {done.n_rooms} changed rooms ({got.n_ingested} walks) "
                         f"in {done.seconds:.1f} s",
                         flush=True,
                     )
     close_planning_pools()
+    pm_rate = 60 * (a.reconstruct - a.few) / (statistics.median(t_pm) - statistics.median(t_few))
+    pm_whole = 60 * a.reconstruct / statistics.median(t_pm)
     print(
         f"plan-many --pool processes of the same {a.reconstruct} rooms: {pm_rate:.0f} rooms/min marginal, "
-        f"{pm_whole:.0f} whole command (medians of {a.repeats})"
+        f"{pm_whole:.0f} whole command (medians of {len(t_pm)}: {a.repeats} first, then one before each "
+        "reconstruct run)"
     )
     for (kind, name), rates in runs.items():
         rate = statistics.median(rates)
         print(
             f"reconstruct, threads executor, pool {kind}, {name}: {rate:.0f} rooms/min (median of {len(rates)}: "
             f"{', '.join(f'{r:.0f}' for r in rates)}): {rate / pm_rate:.2f}x marginal / {rate / pm_whole:.2f}x "
-            "whole command (bar: >= 0.7)"
+            f"whole command; each run against the plan-many pair just before it: median "
+            f"{statistics.median(paired[kind, name]):.2f}x ({', '.join(f'{r:.2f}' for r in paired[kind, name])}) "
+            "(bar: >= 0.7)"
         )
 
 
