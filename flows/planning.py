@@ -118,7 +118,7 @@ def planning_pool(method: str, model_dir: str, workers: int) -> ProcessPoolExecu
     with _LOCK:
         pool = _POOLS.get(key)
         if pool is None or getattr(pool, "_broken", False):
-            for old in [p for k, p in _POOLS.items() if k != key]:
+            for old in _POOLS.values():  # another key's pool, or this key's broken one
                 old.shutdown(wait=False)  # its submitted batches still finish
             _POOLS.clear()
             threads = max(1, cpu_cores() // workers)
@@ -130,10 +130,11 @@ def planning_pool(method: str, model_dir: str, workers: int) -> ProcessPoolExecu
 
 
 def warm_planning_pool(method: str, model_dir: str, workers: int) -> None:
-    """Start the workers of :func:`planning_pool` now, without waiting for them.
+    """Start the workers of :func:`planning_pool` now, without waiting for them to load their models.
 
-    Each worker starts (imports torch, loads the models) while the caller goes on, e.g. with its
-    database queries, instead of when the first batch is sent.
+    Each worker loads its models while the caller goes on, e.g. with its database queries, instead
+    of when the first batch is sent. In a process whose fork server has not started yet, this call
+    waits for it to import torch (docs/benchmarks.md, throughput, fifth pass).
     """
     pool = planning_pool(method, model_dir, workers)
     for _ in range(workers):
