@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import logging
 import os
+import time
 import weakref
 from collections.abc import Callable
 from typing import Any, ParamSpec, TypeVar
@@ -126,6 +127,23 @@ def retry_transient(task: Task[..., Any], task_run: TaskRun, state: State[Any]) 
 
 P = ParamSpec("P")
 R = TypeVar("R")
+
+
+def call_retrying(fn: Callable[[], R], what: str) -> R:
+    """``fn()``, called again after each transient failure (:func:`is_transient`), as a task is.
+
+    It waits :data:`RETRY_DELAYS_S` between the attempts; the last attempt's error, or the first
+    that is not transient, is raised. ``what`` names the work in the warnings.
+    """
+    for delay in RETRY_DELAYS_S:
+        try:
+            return fn()
+        except Exception as exc:
+            if not is_transient(exc):
+                raise
+            log.warning("%s failed (%s: %s); retrying in %g s", what, type(exc).__name__, exc, delay)
+            time.sleep(delay)
+    return fn()
 
 
 def retrying_task(name: str, task_run_name: str | None = None) -> Callable[[Callable[P, R]], Task[P, R]]:

@@ -3,10 +3,11 @@
 The rooms come from :meth:`storage.repository.Repository.rooms_to_replan` (new walks, erased walks,
 another model version or other parameters), so the work grows with the rooms that changed, not with
 all rooms. They are planned in batches of ``batch_size`` rooms (one cascade forward pass per batch,
-each room's walks fused). By default the batches' tasks run on threads of this process, which read
-and store them, and their networks on worker processes as in ``w2m plan-many`` (``pool="auto"``: from
-two batches on; ``pool="threads"`` plans on the threads themselves). ``executor="dask"`` runs them on
-Dask instead: a local cluster of ``n_workers`` processes, or the scheduler at ``W2M_DASK_ADDRESS``. A batch's plans
+each room's walks fused). By default the batches are dealt into lanes, one task per thread of this
+process; a lane's task reads and stores its batches in turn, and their networks run on worker
+processes as in ``w2m plan-many`` (``pool="auto"``: from two batches on; ``pool="threads"`` plans on
+the threads themselves). ``executor="dask"`` runs each batch as a task on Dask instead: a local
+cluster of ``n_workers`` processes, or the scheduler at ``W2M_DASK_ADDRESS``. A batch's plans
 are written in one transaction (:meth:`~storage.repository.Repository.save_plans`), so a batch killed
 half-way leaves whole batches only and the next run completes the rest.
 """
@@ -14,6 +15,7 @@ half-way leaves whole batches only and the next run completes the rest.
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import os
 import time
@@ -21,11 +23,11 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
-from prefect import flow, get_run_logger
+from prefect import flow, get_run_logger, task
 from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.batches import DEFAULT_WORKERS, network_threads
-from flows.common import repository, retrying_task, settings_for
+from flows.common import call_retrying, repository, retrying_task, settings_for
 from flows.methods import select_method
 from flows.planning import choose_pool, plan_all, plan_all_in_worker, planning_pool, warm_planning_pool
 from flows.reports import log_reconstruct, publish_summary, reconstruct_lines
@@ -124,9 +126,8 @@ def _why(exc: W2MError) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
-@retrying_task("plan-rooms", "plan {room_keys[0]} (+{n_more})")
 def plan_rooms(
-    room_keys: list[str], settings: StorageSettings, model_dir: str, n_more: int = 0, planners: int = 0
+    room_keys: list[str], settings: StorageSettings, model_dir: str, planners: int = 0
 ) -> list[RoomResult]:
     """Fuse each room's walks, run the cascade on the batch, store one new version per room.
 
@@ -173,6 +174,38 @@ def plan_rooms(
     return [replace(r, quarantined=left_out.get(r.room_key, ())) for r in results]
 
 
+@task(name="plan-rooms", task_run_name="plan {n_rooms} rooms from {batches[0][0]}")
+def plan_lane(
+    batches: list[list[str]], settings: StorageSettings, model_dir: str, n_rooms: int = 0, planners: int = 0
+) -> list[RoomResult]:
+    """:func:`plan_rooms` of each batch in turn; a batch that fails is reported, and the next goes on.
+
+    A transient failure (the database busy or away) is retried as a task is
+    (:func:`flows.common.call_retrying`); a batch that still fails, or fails on its data, gives
+    ``failed`` results for its rooms. Its rooms are then not stored (one transaction per batch), and
+    the next run plans them. The batches stored before it stay.
+    """
+    out: list[RoomResult] = []
+    for batch in batches:
+        try:
+            out += call_retrying(
+                functools.partial(plan_rooms, batch, settings, model_dir, planners),
+                f"plan {batch[0]} (+{len(batch) - 1})",
+            )
+        except Exception as exc:
+            out += [RoomResult(k, "failed", error=f"{type(exc).__name__}: {exc}") for k in batch]
+    return out
+
+
+def lanes(batches: list[list[str]], n: int) -> list[list[list[str]]]:
+    """``batches`` dealt round-robin into at most ``n`` lanes, one task each (every lane non-empty).
+
+    >>> lanes([["a"], ["b"], ["c"]], 2)
+    [[['a'], ['c']], [['b']]]
+    """
+    return [batches[k::n] for k in range(min(n, len(batches)))]
+
+
 def _quarantine_unfit(
     repo: Repository, walks: list[StoredWalk]
 ) -> tuple[list[StoredWalk], tuple[tuple[str, str], ...]]:
@@ -210,7 +243,7 @@ def _task_runner(mode: Executor, n_workers: int) -> Any:
     if mode == "threads":
         return ThreadPoolTaskRunner(max_workers=max(1, n_workers))
     if mode == "processes":
-        # two batch tasks per planning worker: while one task reads or stores its batch here, the
+        # two lanes per planning worker: while one lane's task reads or stores a batch here, the
         # worker plans the other's, instead of waiting
         return ThreadPoolTaskRunner(max_workers=2 * max(1, n_workers))
     DaskTaskRunner = import_extra("prefect_dask.task_runners", "dask").DaskTaskRunner
@@ -232,18 +265,25 @@ def _task_runner(mode: Executor, n_workers: int) -> Any:
 
 @flow(name="plan-batches")
 def plan_batches(
-    batches: list[list[str]], settings: StorageSettings, model_dir: str, planners: int = 0
+    batches: list[list[str]], settings: StorageSettings, model_dir: str, planners: int = 0, n_lanes: int = 0
 ) -> list[RoomResult]:
-    """Run :func:`plan_rooms` on every batch on this flow's task runner; a failed batch is reported."""
-    futures = [plan_rooms.submit(b, settings, model_dir, len(b) - 1, planners) for b in batches]
+    """Run :func:`plan_lane` on every lane of batches on this flow's task runner.
+
+    ``n_lanes`` > 0: the batches are dealt into that many lanes (:func:`lanes`), one task each, so
+    that a run of many batches makes a few task runs, not one per batch (each costs the Prefect
+    server tens of milliseconds: docs/benchmarks.md, throughput, sixth pass); 0: one task per batch.
+    A lane whose task fails (its process or thread, not one of its batches) is reported room by room.
+    """
+    dealt = lanes(batches, n_lanes) if n_lanes > 0 else [[b] for b in batches]
+    futures = [plan_lane.submit(d, settings, model_dir, sum(map(len, d)), planners) for d in dealt]
     out: list[RoomResult] = []
-    for batch, fut in zip(batches, futures, strict=True):
+    for lane, fut in zip(dealt, futures, strict=True):
         fut.wait()
         if fut.state.is_completed():
             out.extend(fut.result())
         else:
             exc = fut.state.result(raise_on_failure=False)
-            out.extend(RoomResult(k, "failed", error=f"{type(exc).__name__}: {exc}") for k in batch)
+            out.extend(RoomResult(k, "failed", error=f"{type(exc).__name__}: {exc}") for b in lane for k in b)
     return out
 
 
@@ -261,9 +301,9 @@ def reconstruct(
     """Plan every room whose evidence changed (or only ``rooms``, when given).
 
     On threads (the default executor), ``pool`` says where the networks run:
-    ``"processes"``, the batches' tasks on ``2 * n_workers`` threads here, which read and store
-    them, their planning on ``n_workers`` worker processes (:func:`flows.planning.planning_pool`,
-    kept for the process's next run); ``"threads"``, on ``n_workers`` threads here, the cores shared
+    ``"processes"``, the batches dealt into ``2 * n_workers`` lanes, one task each on a thread here,
+    which reads and stores them, their planning on ``n_workers`` worker processes (:func:`flows.planning.planning_pool`,
+    kept for the process's next run); ``"threads"``, on ``n_workers`` lanes' threads here, the cores shared
     among their networks (:func:`flows.batches.network_threads`); ``"auto"``, processes from two
     batches and two workers on (:func:`flows.planning.choose_pool`). ``executor="processes"`` is
     threads with ``pool="processes"``. ``executor="dask"`` runs the batches on Dask: a local cluster
@@ -307,8 +347,12 @@ def reconstruct(
         # on threads the batches' networks share this process's cores
         shared = network_threads(n_workers) if mode == "threads" else contextlib.nullcontext()
         planners = n_workers if mode == "processes" else 0
+        # on threads, one lane of batches per task thread; on Dask, one task per batch
+        n_lanes = {"threads": n_workers, "processes": 2 * n_workers}.get(mode, 0)
         with shared:
-            results = plan_batches.with_options(task_runner=runner)(batches, settings, mdir, planners)
+            results = plan_batches.with_options(task_runner=runner)(
+                batches, settings, mdir, planners, n_lanes
+            )
     summary = ReconstructSummary(
         n_rooms=len(todo),
         n_planned=sum(r.outcome == "planned" for r in results),
