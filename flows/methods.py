@@ -54,7 +54,7 @@ def select_method(name: str = "auto", model_dir: Path | None = None) -> tuple[Me
     ModelNotFoundError
         When the models are missing or do not match their card.
     """
-    from storage.models import DEFAULT_MODEL_DIR
+    from storage.model_files import DEFAULT_MODEL_DIR
     from w2m_core.baseline import (
         BASELINE_VERSION,
         dilated_walk_method,

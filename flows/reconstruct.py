@@ -34,11 +34,11 @@ from flows.reports import log_reconstruct, publish_summary, reconstruct_lines
 from flows.run_health import record_and_sweep
 from storage.extras import import_extra
 from storage.inbox import clean_text
-from storage.models import DEFAULT_MODEL_DIR
+from storage.model_files import DEFAULT_MODEL_DIR, cascade_version
 from storage.records import PlanToSave, StoredWalk
 from storage.repository import Repository, hash_params
 from storage.settings import StorageSettings
-from w2m_core.cascade import CascadeParams
+from w2m_core.cascade_params import CascadeParams
 from w2m_core.errors import W2MError
 from w2m_core.frames import registered_to_first
 from w2m_core.fusion import GEO_TOLERANCE_M, MIN_MARGIN, NORTH_UP_TOLERANCE_DEG
@@ -76,8 +76,13 @@ PARAM_HASH = hash_params(run_params())
 
 
 def model_version(model_dir: str | None = None) -> str:
-    """The version string of the models in ``model_dir`` (default: the shipped ones)."""
-    return select_method("cascade", Path(model_dir or DEFAULT_MODEL_DIR))[1]
+    """The version string of the models in ``model_dir`` (default: the shipped ones).
+
+    Their files are checked against the card, as on loading, but the networks are not loaded: a
+    run that plans on worker processes never imports torch here
+    (:func:`storage.model_files.cascade_version`).
+    """
+    return cascade_version(Path(model_dir or DEFAULT_MODEL_DIR))
 
 
 @dataclass(frozen=True, slots=True)

@@ -11,7 +11,6 @@ by :func:`save_cascade`, or amended by one network (:func:`amend_card`).
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
@@ -20,28 +19,21 @@ from typing import Any
 import torch
 from torch import Tensor
 
-import w2m_core
+from storage.model_files import (  # re-exported: the folder's names and checks
+    DEFAULT_MODEL_DIR as DEFAULT_MODEL_DIR,
+)
+from storage.model_files import DOORS_FUSED_FILE as DOORS_FUSED_FILE
+from storage.model_files import EXTRA_FILES as EXTRA_FILES
+from storage.model_files import FILES as FILES
+from storage.model_files import FUSED_FILE as FUSED_FILE
+from storage.model_files import PAPER_MODEL_DIR as PAPER_MODEL_DIR
+from storage.model_files import PIX2PIX_FILE as PIX2PIX_FILE
+from storage.model_files import cascade_version as cascade_version
+from storage.model_files import check_file as check_file
+from storage.model_files import read_card as read_card
+from storage.model_files import sha256_of as sha256_of
 from w2m_core.cascade import CascadeModels
-from w2m_core.errors import ModelNotFoundError
 from w2m_core.nn import N_NODE_FEATURES, DoorGCN, UNet, n_walks_node_features
-
-DEFAULT_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v2"
-PAPER_MODEL_DIR = Path(w2m_core.__file__).resolve().parent / "weights" / "cascade-v1"
-"""``w2m-cascade-1.2``: the paper's inputs (kept so that plans and numbers of that version can be remade)."""
-FILES = {"footprint": "footprint.pt", "doors": "doors.pt", "furniture": "furniture.pt"}
-PIX2PIX_FILE = "pix2pix.pt"  # the pix2pix-like baseline, shipped beside the cascade
-EXTRA_FILES = (PIX2PIX_FILE,)
-FUSED_FILE = "footprint_fused.pt"  # the footprint network for rooms with several walks (optional)
-DOORS_FUSED_FILE = "doors_fused.pt"  # the door network for rooms with several walks (optional)
-
-
-def sha256_of(path: Path) -> str:
-    """Hex sha256 of a file."""
-    h = hashlib.sha256()
-    with path.open("rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def save_cascade(models: CascadeModels, out: Path, card: dict[str, Any]) -> dict[str, Any]:
@@ -164,17 +156,6 @@ def amend_card(
     return card
 
 
-def read_card(model_dir: Path = DEFAULT_MODEL_DIR) -> dict[str, Any]:
-    """The model card of a model folder."""
-    path = model_dir / "card.json"
-    if not path.is_file():
-        raise ModelNotFoundError(
-            f"{path} not found; train the models with `make train` or point to a model folder"
-        )
-    card: dict[str, Any] = json.loads(path.read_text())
-    return card
-
-
 def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
     """Load a model folder, checking every weight file against the sha256 in its card."""
     card = read_card(model_dir)
@@ -217,14 +198,7 @@ def load_cascade(model_dir: Path = DEFAULT_MODEL_DIR) -> CascadeModels:
 
 
 def _load_checked(net: torch.nn.Module, path: Path, card: dict[str, Any]) -> None:
-    if not path.is_file():
-        raise ModelNotFoundError(f"{path} not found; the model folder {path.parent} is incomplete")
-    digest = sha256_of(path)
-    if digest != card["sha256"].get(path.name):
-        raise ModelNotFoundError(
-            f"{path}: sha256 {digest[:12]}... does not match its model card; the file is damaged or "
-            "was replaced without updating card.json"
-        )
+    check_file(path, card)
     net.load_state_dict(load_state(path))
 
 

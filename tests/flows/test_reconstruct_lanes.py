@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import sqlite3
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -15,6 +17,8 @@ from flows.ingest import ingest
 from flows.reconstruct import lanes, reconstruct
 from tests.flows.helpers import make_inbox
 from w2m_core.errors import InvalidInputError, StorageError
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_lanes_deal_batches_round_robin() -> None:
@@ -87,3 +91,24 @@ def test_one_lane_plans_its_batches_in_turn_and_a_damaged_one_fails_alone(
     # nothing of the failed room was stored: the next run tries it again, and only it
     again = reconstruct(url, blobs, batch_size=1, n_workers=1, pool="threads")
     assert (again.n_rooms, again.n_failed) == (1, 1) and set(again.failed) == {"room-c"}
+
+
+@pytest.mark.usefixtures("prefect_api")
+def test_a_batch_planned_on_worker_processes_imports_no_torch_here(tmp_path: Path) -> None:
+    """The flow's process reads and stores; only its planning workers load torch and the models."""
+    url, blobs = f"sqlite:///{tmp_path / 'plans.db'}", str(tmp_path / "blobs")
+    assert ingest(str(make_inbox(tmp_path / "inbox", {"room-a": 1, "room-b": 2})), url, blobs).n_ingested == 3
+    code = f"""
+import sys
+from flows.common import settings_for
+from flows.planning import close_planning_pools
+from flows.reconstruct import model_version, plan_rooms
+from storage.model_files import DEFAULT_MODEL_DIR
+model_version()
+done = plan_rooms(["room-a", "room-b"], settings_for({url!r}, {blobs!r}), str(DEFAULT_MODEL_DIR), planners=1)
+close_planning_pools()
+print([(r.outcome, r.n_walks) for r in done], "torch" in sys.modules)
+"""
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[('planned', 1), ('planned', 2)] False"

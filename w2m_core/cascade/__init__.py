@@ -1,7 +1,7 @@
 """The Walk2Map cascade: footprint U-Net -> graph cut -> door GCN -> furniture U-Net (paper Sec. 4-6).
 
-- :mod:`._models`: the trained networks (:class:`CascadeModels`) and the thresholds
-  (:class:`CascadeParams`);
+- :mod:`._models`: the trained networks (:class:`CascadeModels`); the thresholds
+  (:class:`CascadeParams`) are in :mod:`w2m_core.cascade_params`, which imports no torch;
 - :mod:`._run`: a batch of rooms through the cascade (:func:`run_cascade`; the module docstring
   says how rooms of several walks are planned);
 - :mod:`._doors`: the door stage, its graphs classified in one batch and pooled over walks;
@@ -15,14 +15,9 @@ Computer Graphics Forum (Eurographics), 2021.
 
 from w2m_core.cascade._doors import pool_door_probabilities
 from w2m_core.cascade._method import cascade_method
-from w2m_core.cascade._models import (
-    SINGLE_NETWORK_FUSED_THRESHOLD,
-    STAGES,
-    CascadeModels,
-    CascadeParams,
-    DoorPooling,
-)
+from w2m_core.cascade._models import STAGES, CascadeModels
 from w2m_core.cascade._run import run_cascade
+from w2m_core.cascade_params import SINGLE_NETWORK_FUSED_THRESHOLD, CascadeParams, DoorPooling
 from w2m_core.nn import door_cell_maps, furniture_input, room_walk_maps
 
 __all__ = [

@@ -13,7 +13,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from w2m_core.cascade._models import CascadeModels, DoorPooling, class1_probability
+from w2m_core.cascade._models import CascadeModels, class1_probability
+from w2m_core.cascade_params import DoorPooling
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import BoundaryLoop
 from w2m_core.nn import N_NODE_FEATURES, batch_door_graphs, build_door_graph, build_walks_door_graph

@@ -7,8 +7,9 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from w2m_core.cascade._models import CascadeModels, CascadeParams
+from w2m_core.cascade._models import CascadeModels
 from w2m_core.cascade._run import run_cascade
+from w2m_core.cascade_params import CascadeParams
 from w2m_core.grid import walk_idm
 from w2m_core.nn import room_walk_maps, walk_channels
 from w2m_core.orientation import search_orientations_rad

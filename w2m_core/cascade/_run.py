@@ -50,11 +50,8 @@ import torch
 from numpy.typing import NDArray
 
 from w2m_core.cascade._doors import door_probabilities, door_stage_maps, pool_door_probabilities
-from w2m_core.cascade._models import (
-    CascadeModels,
-    CascadeParams,
-    class1_probability,
-)
+from w2m_core.cascade._models import CascadeModels, class1_probability
+from w2m_core.cascade_params import CascadeParams
 from w2m_core.errors import InvalidInputError
 from w2m_core.grid import extract_boundary_loop, make_grid
 from w2m_core.nn import furniture_input
