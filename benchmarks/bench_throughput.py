@@ -320,9 +320,10 @@ def bench_reconstruct(root: Path, a: argparse.Namespace) -> None:
                     close_planning_pools()  # every run starts its planning workers, as a fresh process does
                     pair_rate = plan_many_pair()  # plan-many just before, in the same hour
                     got = ingest(str(rooms), url, str(db / "blobs"))
-                    # the local Prefect server records the ingest's task runs for a while after it
-                    # returns, and a flow run created meanwhile waits for it (docs/benchmarks.md)
-                    time.sleep(a.settle)
+                    # the local Prefect server records the ingest's task runs (one per room) for a
+                    # while after it returns; reconstruct is timed once it is done (docs/benchmarks.md)
+                    waited, busy = wait_for_idle_server(a.settle, a.settle_max)
+                    print(f"  server idle after {waited:.0f} s ({busy:.2f} CPU s/s before)", flush=True)
                     done = reconstruct(url, str(db / "blobs"), batch_size=32, n_workers=2, pool=pool)
                     assert done.n_failed == 0, done.failed
                     runs[pool, name].append(60 * done.n_rooms / done.seconds)
@@ -356,6 +357,32 @@ POOLS: tuple[Literal["auto", "threads"], ...] = ("auto", "threads")
 these rooms), and on its threads."""
 
 
+IDLE_SERVER_CPU_PER_S = 0.1
+"""The Prefect server counts as idle below this CPU use (s per s; it idles near 0.03)."""
+
+
+def wait_for_idle_server(min_s: float, max_s: float) -> tuple[float, float]:
+    """Wait ``min_s``, then until the local Prefect server (this process's uvicorn child) is idle.
+
+    Idle: below :data:`IDLE_SERVER_CPU_PER_S` for two seconds running, or ``max_s`` in all. Returns
+    the seconds waited and the server's CPU use in the first second after ``min_s``.
+    """
+    import psutil
+
+    me = psutil.Process()
+    (server,) = [p for p in me.children(recursive=True) if "uvicorn" in " ".join(p.cmdline())]
+    t0 = time.monotonic()
+    time.sleep(min_s)
+    first, quiet = -1.0, 0
+    while quiet < 2 and time.monotonic() - t0 < max_s:
+        c0 = sum(server.cpu_times()[:2])
+        time.sleep(1.0)
+        rate = sum(server.cpu_times()[:2]) - c0
+        first = rate if first < 0 else first
+        quiet = quiet + 1 if rate < IDLE_SERVER_CPU_PER_S else 0
+    return time.monotonic() - t0, first
+
+
 def _reset_postgres(url: str) -> None:
     from sqlalchemy import create_engine, text
 
@@ -384,7 +411,10 @@ def main() -> None:
     ap.add_argument("--reconstruct", type=int, default=500)
     ap.add_argument("--reconstruct-repeats", type=int, default=3, help="reconstruct runs per backend")
     ap.add_argument("--skip-reconstruct", action="store_true")
-    ap.add_argument("--settle", type=float, default=20.0, help="s between ingest and reconstruct")
+    ap.add_argument("--settle", type=float, default=20.0, help="s at least between ingest and reconstruct")
+    ap.add_argument(
+        "--settle-max", type=float, default=180.0, help="s at most, waiting for the Prefect server to be idle"
+    )
     ap.add_argument("--work", default="", help="keep the generated rooms here between runs")
     ap.add_argument("--parts", default=",".join(PARTS), help=f"comma-separated, of {', '.join(PARTS)}")
     ap.add_argument("--forward-child", nargs=2)

@@ -43,7 +43,15 @@ from storage.repository._rows import (
     walk_frame_of,
 )
 from storage.repository._session import RetryIf, Sessions, database_error, is_transient
-from storage.schema import FloorPlanRow, PlanDoorRow, PlanFurnitureRow, PlanWalkRow, RoomRow, WalkRow
+from storage.schema import (
+    ConfidenceGridRow,
+    FloorPlanRow,
+    PlanDoorRow,
+    PlanFurnitureRow,
+    PlanWalkRow,
+    RoomRow,
+    WalkRow,
+)
 from w2m_core.errors import InvalidInputError, StorageError
 from w2m_core.frames import place_walks_in_room, plan_in_frame
 from w2m_core.geo import Georeference
@@ -371,10 +379,8 @@ def _write_run(s: Session, jobs: Sequence[_Job], lock: bool) -> list[SavedPlan]:
                 s.execute(insert(table), values)
         grids = []
         for plan_id, (slot, version, (room_key, plan, _, _, _, p, _)) in zip(plan_ids, new, strict=True):
-            grid = grid_row(plan, p["room_to_grid"])
-            grid.plan_id = plan_id
-            grids.append(grid)
+            grids.append(grid_row(plan_id, plan, p["room_to_grid"]))
             out[slot] = SavedPlan(room_key, plan_id, version, created=True)
-        s.add_all(grids)
+        s.execute(insert(ConfidenceGridRow), grids)
     s.flush()
     return [o for o in out if o is not None]

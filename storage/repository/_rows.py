@@ -216,25 +216,26 @@ def plan_summary(row: FloorPlanRow, room_key: str) -> PlanSummary:
     )
 
 
-def grid_row(plan: Plan, room_to_grid: RigidTransform) -> ConfidenceGridRow:
-    """The grid row of a plan (labels, probabilities, room-to-grid transform)."""
+def grid_row(plan_id: int, plan: Plan, room_to_grid: RigidTransform) -> dict[str, Any]:
+    """The ``confidence_grids`` row of a plan (labels, probabilities, room-to-grid transform), as columns."""
     conf = plan.confidence
-    return ConfidenceGridRow(
-        n_cells=plan.grid.n_cells,
-        cell_size_m=float(plan.grid.cell_size_m),
-        rotation_rad=float(room_to_grid.rotation_rad),
-        pivot_room_x_m=float(room_to_grid.pivot_from_m[0]),
-        pivot_room_y_m=float(room_to_grid.pivot_from_m[1]),
-        pivot_grid_x_m=float(room_to_grid.pivot_to_m[0]),
-        pivot_grid_y_m=float(room_to_grid.pivot_to_m[1]),
-        cells=plan.grid.cells,
-        seg_h=plan.grid.seg_h,
-        seg_v=plan.grid.seg_v,
-        interior_prob=None if conf is None else conf.interior_prob,
-        furniture_prob=None if conf is None else conf.furniture_prob,
-        door_prob_h=None if conf is None else conf.door_prob_h,
-        door_prob_v=None if conf is None else conf.door_prob_v,
-    )
+    return {
+        "plan_id": plan_id,
+        "n_cells": plan.grid.n_cells,
+        "cell_size_m": float(plan.grid.cell_size_m),
+        "rotation_rad": float(room_to_grid.rotation_rad),
+        "pivot_room_x_m": float(room_to_grid.pivot_from_m[0]),
+        "pivot_room_y_m": float(room_to_grid.pivot_from_m[1]),
+        "pivot_grid_x_m": float(room_to_grid.pivot_to_m[0]),
+        "pivot_grid_y_m": float(room_to_grid.pivot_to_m[1]),
+        "cells": plan.grid.cells,
+        "seg_h": plan.grid.seg_h,
+        "seg_v": plan.grid.seg_v,
+        "interior_prob": None if conf is None else conf.interior_prob,
+        "furniture_prob": None if conf is None else conf.furniture_prob,
+        "door_prob_h": None if conf is None else conf.door_prob_h,
+        "door_prob_v": None if conf is None else conf.door_prob_v,
+    }
 
 
 def stored_plan(
