@@ -7,7 +7,7 @@ import logging
 import os
 import time
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, ParamSpec, TypeVar
 
 from prefect import Task, task
@@ -127,6 +127,21 @@ def retry_transient(task: Task[..., Any], task_run: TaskRun, state: State[Any]) 
 
 P = ParamSpec("P")
 R = TypeVar("R")
+
+
+T = TypeVar("T")
+
+
+def lanes(items: Sequence[T], n: int) -> list[list[T]]:
+    """``items`` dealt round-robin into at most ``n`` lanes, one task each (every lane non-empty).
+
+    A flow's work in a few lanes makes a few task runs, not one per item: each task run costs the
+    Prefect server tens of milliseconds of CPU (docs/benchmarks.md, throughput, sixth pass).
+
+    >>> lanes(["a", "b", "c"], 2)
+    [['a', 'c'], ['b']]
+    """
+    return [list(items[k::n]) for k in range(min(n, len(items)))]
 
 
 def call_retrying(fn: Callable[[], R], what: str) -> R:

@@ -5,7 +5,8 @@ read it, validate it, trim a phone log's standing-still start and end, turn it i
 reckoning for IMU logs), and store the raw bytes, the recording and its walk in one transaction. A
 file that cannot be read is stored *quarantined* with its error (its bytes are kept); it never stops
 the batch. A file seen before (same bytes) is skipped. Transient failures (the database busy or away,
-I/O) are retried; bad data is not.
+I/O) are retried, room by room; bad data is not. The rooms are dealt into one lane per thread, a
+task each (:func:`ingest_lane`), so that an inbox of many rooms makes a few task runs, not one per room.
 
 Every file is read within :class:`~w2m_core.recordings.ReadLimits` (bytes after decompression, rows,
 duration, side-car size and nesting), checked while streaming it, before it is parsed; a file over a
@@ -18,15 +19,16 @@ error classes", lists them.
 
 from __future__ import annotations
 
+import functools
 import time
 import uuid
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal
 
-from prefect import flow, get_run_logger
+from prefect import flow, get_run_logger, task
 from prefect.task_runners import ThreadPoolTaskRunner
 
-from flows.common import repository, resolve_inbox, retrying_task, settings_for
+from flows.common import call_retrying, lanes, repository, resolve_inbox, retrying_task, settings_for
 from flows.reports import ingest_lines, log_ingest, publish_quarantine, publish_summary
 from flows.run_health import record_and_sweep
 from storage.blobs import StoredBlob
@@ -132,24 +134,47 @@ def _guess_format(name: str) -> str:
     return "walk-csv" if low.endswith((".csv", ".csv.gz")) else "unknown"
 
 
-@retrying_task("ingest-room", "ingest {label} ({n_files} files)")
 def ingest_room(
-    room_key: str,
     files: list[InboxFile],
     settings: StorageSettings,
     trim_imu: bool = True,
-    n_files: int = 0,
     limits: ReadLimits = DEFAULT_READ_LIMITS,
-    label: str = "",
     run_token: str | None = None,
 ) -> list[FileResult]:
-    """Ingest one room's new files in name order (so its walks are numbered the same on every run).
-
-    A retry after a transient failure starts the room again; the files already stored come back as
-    they are (:meth:`~storage.repository.Repository.ingest_recording` is idempotent) and still count
-    as this run's (``run_token``). ``label`` is the room key as the run's task names show it (printable).
-    """
+    """Ingest one room's new files in name order (so its walks are numbered the same on every run)."""
     return [ingest_file(f, settings, trim_imu, limits, run_token) for f in files]
+
+
+@task(name="ingest-rooms", task_run_name="ingest {label} (+{n_more} rooms)")
+def ingest_lane(
+    rooms: list[tuple[str, list[InboxFile]]],
+    settings: StorageSettings,
+    trim_imu: bool = True,
+    limits: ReadLimits = DEFAULT_READ_LIMITS,
+    run_token: str | None = None,
+    n_more: int = 0,
+    label: str = "",
+) -> list[FileResult]:
+    """:func:`ingest_room` of each room of a lane in turn; a room that fails is reported, the next goes on.
+
+    A transient failure (the database or the blob store busy or away) starts the room again, as a
+    task's retry would (:func:`flows.common.call_retrying`: waits 1, 2, 4 s); the files already
+    stored come back as they are (:meth:`~storage.repository.Repository.ingest_recording` is
+    idempotent) and still count as this run's (``run_token``). A room that still fails has its files
+    reported ``failed``. ``label`` is the lane's first room key as the run's task names show it
+    (printable), ``n_more`` the number of its other rooms.
+    """
+    out: list[FileResult] = []
+    for key, files in rooms:
+        try:
+            out += call_retrying(
+                functools.partial(ingest_room, files, settings, trim_imu, limits, run_token),
+                f"ingest {_label(key)}",
+            )
+        except Exception as exc:
+            why = clean_text(f"{type(exc).__name__}: {exc}")
+            out += [FileResult(clean_text(f.url), _label(key), "failed", error=why) for f in files]
+    return out
 
 
 def _read(
@@ -361,7 +386,11 @@ def find_new_files(
     return new, seen, gone, not_read
 
 
-@flow(name="ingest", task_runner=ThreadPoolTaskRunner(max_workers=4))
+INGEST_THREADS = 4
+"""Threads of the ingest flow, one lane of rooms each."""
+
+
+@flow(name="ingest", task_runner=ThreadPoolTaskRunner(max_workers=INGEST_THREADS))
 def ingest(
     inbox: str | None = None,
     database_url: str | None = None,
@@ -396,24 +425,28 @@ def ingest(
     for key in rooms_updated:
         get_run_logger().info("room %s: its changed room.json was applied", key)
     token = uuid.uuid4().hex  # what this run stores carries it: the summary counts only this run's work
-    futures = {
-        k: ingest_room.submit(k, fs, settings, trim_imu, len(fs), lim, _label(k), token)
-        for k, fs in by_room.items()
-    }
+    # the rooms in one lane per thread: a few task runs, not one per room
+    dealt = lanes(list(by_room.items()), INGEST_THREADS)
+    futures = [
+        ingest_lane.submit(lane, settings, trim_imu, lim, token, len(lane) - 1, _label(lane[0][0]))
+        for lane in dealt
+    ]
     results = [FileResult(clean_text(f.url), _label(f.room_key), "skipped") for f in seen]
     results += [
         FileResult(clean_text(f.url), _label(f.room_key), "erased", error="its bytes were erased")
         for f in gone
     ]
-    for key, fut in futures.items():
+    for lane, fut in zip(dealt, futures, strict=True):
         fut.wait()
         if fut.state.is_completed():
             results.extend(fut.result())
-        else:  # the room's task failed after its retries: report its files and go on
+        else:  # the lane's task itself failed (not one of its rooms): report its files and go on
             exc = fut.state.result(raise_on_failure=False)
             why = clean_text(f"{type(exc).__name__}: {exc}")
             results.extend(
-                FileResult(clean_text(f.url), _label(key), "failed", error=why) for f in by_room[key]
+                FileResult(clean_text(f.url), _label(key), "failed", error=why)
+                for key, fs in lane
+                for f in fs
             )
     warnings = {**meta_ignored, **{r.room_key: r.warning for r in results if r.warning is not None}}
     for key, why in warnings.items():

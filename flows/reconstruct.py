@@ -27,7 +27,7 @@ from prefect import flow, get_run_logger, task
 from prefect.task_runners import ThreadPoolTaskRunner
 
 from flows.batches import DEFAULT_WORKERS, network_threads
-from flows.common import call_retrying, repository, retrying_task, settings_for
+from flows.common import call_retrying, lanes, repository, retrying_task, settings_for
 from flows.methods import select_method
 from flows.planning import choose_pool, plan_all, plan_all_in_worker, planning_pool, warm_planning_pool
 from flows.reports import log_reconstruct, publish_summary, reconstruct_lines
@@ -179,9 +179,9 @@ def plan_rooms(
     return [replace(r, quarantined=left_out.get(r.room_key, ())) for r in results]
 
 
-@task(name="plan-rooms", task_run_name="plan {n_rooms} rooms from {batches[0][0]}")
+@task(name="plan-rooms", task_run_name="plan {batches[0][0]} (+{n_more} rooms)")
 def plan_lane(
-    batches: list[list[str]], settings: StorageSettings, model_dir: str, n_rooms: int = 0, planners: int = 0
+    batches: list[list[str]], settings: StorageSettings, model_dir: str, n_more: int = 0, planners: int = 0
 ) -> list[RoomResult]:
     """:func:`plan_rooms` of each batch in turn; a batch that fails is reported, and the next goes on.
 
@@ -200,15 +200,6 @@ def plan_lane(
         except Exception as exc:
             out += [RoomResult(k, "failed", error=f"{type(exc).__name__}: {exc}") for k in batch]
     return out
-
-
-def lanes(batches: list[list[str]], n: int) -> list[list[list[str]]]:
-    """``batches`` dealt round-robin into at most ``n`` lanes, one task each (every lane non-empty).
-
-    >>> lanes([["a"], ["b"], ["c"]], 2)
-    [[['a'], ['c']], [['b']]]
-    """
-    return [batches[k::n] for k in range(min(n, len(batches)))]
 
 
 def _quarantine_unfit(
@@ -280,7 +271,7 @@ def plan_batches(
     A lane whose task fails (its process or thread, not one of its batches) is reported room by room.
     """
     dealt = lanes(batches, n_lanes) if n_lanes > 0 else [[b] for b in batches]
-    futures = [plan_lane.submit(d, settings, model_dir, sum(map(len, d)), planners) for d in dealt]
+    futures = [plan_lane.submit(d, settings, model_dir, sum(map(len, d)) - 1, planners) for d in dealt]
     out: list[RoomResult] = []
     for lane, fut in zip(dealt, futures, strict=True):
         fut.wait()

@@ -1,4 +1,4 @@
-"""The reconstruct flow deals its batches into lanes, one task each; a bad batch fails alone."""
+"""The flows deal their work into lanes, one task each: ingest its rooms, reconstruct its batches."""
 
 from __future__ import annotations
 
@@ -6,19 +6,26 @@ import sqlite3
 import subprocess
 import sys
 from pathlib import Path
+from uuid import UUID
 
 import pytest
 from prefect.client.orchestration import get_client
 from prefect.client.schemas.filters import FlowRunFilter, FlowRunFilterId, FlowRunFilterParentFlowRunId
 
 import flows.common
-from flows.common import call_retrying
+from flows.common import call_retrying, lanes
 from flows.ingest import ingest
-from flows.reconstruct import lanes, reconstruct
+from flows.reconstruct import reconstruct
 from tests.flows.helpers import make_inbox
 from w2m_core.errors import InvalidInputError, StorageError
 
 ROOT = Path(__file__).resolve().parents[2]
+
+
+def _task_names(flow_run_id: UUID) -> list[str]:
+    with get_client(sync_client=True) as client:
+        tasks = client.read_task_runs(flow_run_filter=FlowRunFilter(id=FlowRunFilterId(any_=[flow_run_id])))
+    return sorted(t.name for t in tasks)
 
 
 def test_lanes_deal_batches_round_robin() -> None:
@@ -85,8 +92,7 @@ def test_one_lane_plans_its_batches_in_turn_and_a_damaged_one_fails_alone(
         (sub,) = client.read_flow_runs(
             flow_run_filter=FlowRunFilter(parent_flow_run_id=FlowRunFilterParentFlowRunId(any_=[parent]))
         )
-        tasks = client.read_task_runs(flow_run_filter=FlowRunFilter(id=FlowRunFilterId(any_=[sub.id])))
-    assert [t.name for t in tasks] == ["plan 4 rooms from room-a"]
+    assert _task_names(sub.id) == ["plan room-a (+3 rooms)"]
 
     # nothing of the failed room was stored: the next run tries it again, and only it
     again = reconstruct(url, blobs, batch_size=1, n_workers=1, pool="threads")
@@ -112,3 +118,20 @@ print([(r.outcome, r.n_walks) for r in done], "torch" in sys.modules)
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[('planned', 1), ('planned', 2)] False"
+
+
+@pytest.mark.usefixtures("prefect_api")
+def test_ingest_stores_every_room_in_one_task_run_per_thread(tmp_path: Path) -> None:
+    url, blobs = f"sqlite:///{tmp_path / 'plans.db'}", str(tmp_path / "blobs")
+    inbox = make_inbox(tmp_path / "inbox", {f"room-{k}": 1 + k % 2 for k in range(6)})
+    state = ingest(str(inbox), url, blobs, return_state=True)
+    s = state.result()
+    assert (s.n_ingested, s.n_failed) == (9, 0) and s.rooms == tuple(f"room-{k}" for k in range(6))
+    names = _task_names(state.state_details.flow_run_id)
+    lanes_ = [n for n in names if n.startswith("ingest ")]
+    assert lanes_ == [  # six rooms dealt into four lanes: two of two rooms, two of one
+        "ingest room-0 (+1 rooms)",
+        "ingest room-1 (+1 rooms)",
+        "ingest room-2 (+0 rooms)",
+        "ingest room-3 (+0 rooms)",
+    ], names
