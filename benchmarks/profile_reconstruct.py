@@ -10,7 +10,8 @@ ingested database. For each run it prints the wall time and the CPU seconds of
 - the planning workers (``pool=auto|processes``),
 - the Prefect server,
 
-each per room, and the share of the three. The first ``pool=auto|processes`` run also times the
+each per room, and the share of the three. The ingest is timed too, with the Prefect server's CPU
+during it and after it, until the server is idle. The first ``pool=auto|processes`` run also times the
 start of the workers, the fork server included, in this fresh process. The Prefect server's CPU while
 idle is printed first, so that its share can be told from its baseline.
 
@@ -52,7 +53,7 @@ def main() -> None:
     os.environ.setdefault("PREFECT_LOGGING_LEVEL", "ERROR")
 
     import psutil
-    from bench_throughput import make_rooms, subset
+    from bench_throughput import make_rooms, subset, wait_for_idle_server
     from prefect.testing.utilities import prefect_test_harness
 
     from flows.common import forget_repositories
@@ -71,7 +72,14 @@ def main() -> None:
         (server,) = [p for p in me.children(recursive=True) if "uvicorn" in " ".join(p.cmdline())]
         shutil.rmtree(seed, ignore_errors=True)
         seed.mkdir(parents=True)
+        c0, t0 = _cpu_s(server), time.perf_counter()
         got = ingest(str(rooms), f"sqlite:///{seed / 'w2m.db'}", str(seed / "blobs"))
+        t1, c1 = time.perf_counter(), _cpu_s(server)
+        waited, _ = wait_for_idle_server(0.0, 300.0)
+        print(
+            f"ingest of {got.n_ingested} walks: {t1 - t0:.1f} s; Prefect server CPU {c1 - c0:.1f} s during it, "
+            f"{_cpu_s(server) - c1:.1f} s in the {waited:.0f} s after it until idle"
+        )
         time.sleep(a.settle)
         c0 = _cpu_s(server)
         time.sleep(5.0)
